@@ -28,14 +28,17 @@ find_package(benchmark REQUIRED)
 
 enable_testing()
 
+# INSMC_BUILD_SIM=OFF builds the flight code and its tests alone (Eigen is then the only need).
+option(INSMC_BUILD_SIM "Build the simulation, analysis and the insmc command" ON)
+
 add_subdirectory(nav)
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt")
+if(INSMC_BUILD_SIM)
   add_subdirectory(sim)
 endif()
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/analysis/CMakeLists.txt")
+if(INSMC_BUILD_SIM AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/analysis/CMakeLists.txt")
   add_subdirectory(analysis)
 endif()
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")
+if(INSMC_BUILD_SIM AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")
   add_subdirectory(app)
 endif()
 add_subdirectory(tests)

@@ -1,0 +1,159 @@
+#include "nav/ekf.hpp"
+
+#include <cmath>
+
+#include "nav/attitude.hpp"
+#include "nav/earth.hpp"
+
+namespace nav {
+
+const char* toString(Status s) {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kNotInitialised: return "not initialised";
+    case Status::kRejectedByGate: return "rejected by the innovation gate";
+    case Status::kNumericalError: return "numerical error";
+    case Status::kBadInput: return "bad input";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool positive(const Eigen::Vector3d& v) { return (v.array() > 0.0).all() && v.allFinite(); }
+bool nonNegative(const Eigen::Vector3d& v) { return (v.array() >= 0.0).all() && v.allFinite(); }
+
+Eigen::Vector3d orIfZero(const Eigen::Vector3d& v, const Eigen::Vector3d& fallback) {
+  Eigen::Vector3d out;
+  for (int i = 0; i < 3; ++i) out(i) = v(i) > 0.0 ? v(i) : fallback(i);
+  return out;
+}
+
+}  // namespace
+
+template <int N>
+Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const NavState& s0) {
+  const earth::Radii r = earth::radii(s0.lat);
+  Eigen::Matrix<double, N, 1> sd;
+  sd(0) = cfg.p0.pos_enu.y() / (r.M + s0.h);
+  sd(1) = cfg.p0.pos_enu.x() / ((r.N + s0.h) * std::cos(s0.lat));
+  sd(2) = cfg.p0.pos_enu.z();
+  sd.template segment<3>(state::kVel.index) = cfg.p0.vel_enu;
+  sd.template segment<3>(state::kAtt.index) = cfg.p0.att_enu;
+  if constexpr (N == state::kFull) {
+    sd.template segment<3>(state::kGyroDrift.index) = orIfZero(cfg.p0.gyro_drift, cfg.imu.gyro_drift.sigma);
+    sd.template segment<3>(state::kAccelBias.index) = orIfZero(cfg.p0.accel_bias, cfg.imu.accel_bias.sigma);
+  }
+  return sd.cwiseProduct(sd).asDiagonal();
+}
+
+template <int N>
+Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eigen::Vector3d& gyro_drift0_b,
+                          const Eigen::Vector3d& accel_bias0_b) {
+  return initialise(cfg, s0, gyro_drift0_b, accel_bias0_b, initialCovariance<N>(cfg, s0));
+}
+
+template <int N>
+Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eigen::Vector3d& gyro_drift0_b,
+                          const Eigen::Vector3d& accel_bias0_b, const Matrix& P0) {
+  initialised_ = false;
+  const ImuNoiseModel& m = cfg.imu;
+  if (!positive(m.gyro_drift.tau) || !positive(m.accel_bias.tau) || !nonNegative(m.gyro_arw) ||
+      !nonNegative(m.accel_vrw) || !nonNegative(m.gyro_drift.sigma) || !nonNegative(m.accel_bias.sigma) ||
+      cfg.covariance_decimation < 1 || !(cfg.gate_chi2_pos_vel > 0.0) || !(cfg.gate_chi2_pos > 0.0) ||
+      !P0.allFinite() || !gyro_drift0_b.allFinite() || !accel_bias0_b.allFinite()) {
+    return Status::kBadInput;
+  }
+  cfg_ = cfg;
+  mech_.reset(s0);
+  P_ = 0.5 * (P0 + P0.transpose());
+  gyro_drift_b_ = gyro_drift0_b;
+  accel_bias_b_ = accel_bias0_b;
+  omega_ib_b_.setZero();
+  pending_dt_ = 0.0;
+  pending_dvel_l_.setZero();
+  pending_samples_ = 0;
+  initialised_ = true;
+  return Status::kOk;
+}
+
+template <int N>
+Status Ekf<N>::predict(const ImuIncrement& imu) {
+  if (!initialised_) return Status::kNotInitialised;
+  if (!(imu.dt > 0.0) || !imu.dtheta_b.allFinite() || !imu.dvel_b.allFinite()) return Status::kBadInput;
+  ImuIncrement c = imu;
+  c.dtheta_b -= gyro_drift_b_ * imu.dt;
+  c.dvel_b -= accel_bias_b_ * imu.dt;
+  omega_ib_b_ = c.dtheta_b / imu.dt;
+  mech_.update(c);
+  pending_dt_ += imu.dt;
+  pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;
+  if (++pending_samples_ >= cfg_.covariance_decimation) flushCovariance();
+  return Status::kOk;
+}
+
+template <int N>
+void Ekf<N>::flushCovariance() {
+  if (pending_samples_ == 0) return;
+  const NavState& s = mech_.state();
+  const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
+  const Matrix15d F15 = continuousF(cfg_.model, s, f_l, cfg_.imu);
+  const Matrix15d Q15 = continuousQ(cfg_, s.q_lb.toRotationMatrix());
+  Matrix Phi, Qd;
+  discretise<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, Phi, Qd);
+  Matrix PhiP;
+  PhiP.noalias() = Phi * P_;
+  P_.noalias() = PhiP * Phi.transpose();
+  P_ += Qd;
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  pending_dt_ = 0.0;
+  pending_dvel_l_.setZero();
+  pending_samples_ = 0;
+}
+
+template <int N>
+void Ekf<N>::feedback(const Vector& dx) {
+  NavState s = mech_.state();
+  s.lat -= dx(0);
+  s.lon -= dx(1);
+  s.h -= dx(2);
+  s.v_l -= dx.template segment<3>(state::kVel.index);
+  // R_true = exp(-[eps x]) R_computed.
+  s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
+  mech_.correct(s);
+  if constexpr (N == state::kFull) {
+    // The states are residual errors (true minus estimate), so the estimates grow by them.
+    gyro_drift_b_ += dx.template segment<3>(state::kGyroDrift.index);
+    accel_bias_b_ += dx.template segment<3>(state::kAccelBias.index);
+  }
+}
+
+template <int N>
+template <int M>
+void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
+                          const Eigen::Matrix<double, M, M>& R) {
+  Matrix IKH = Matrix::Identity();
+  IKH.noalias() -= K * H;
+  Matrix tmp;
+  tmp.noalias() = IKH * P_;
+  P_.noalias() = tmp * IKH.transpose();
+  Eigen::Matrix<double, N, M> KR;
+  KR.noalias() = K * R;
+  P_.noalias() += KR * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+}
+
+template class Ekf<state::kFull>;
+template class Ekf<state::kNav>;
+template Eigen::Matrix<double, 15, 15> initialCovariance<15>(const FilterConfig&, const NavState&);
+template Eigen::Matrix<double, 9, 9> initialCovariance<9>(const FilterConfig&, const NavState&);
+template void Ekf<15>::josephUpdate<6>(const Eigen::Matrix<double, 15, 6>&, const Eigen::Matrix<double, 6, 15>&,
+                                       const Eigen::Matrix<double, 6, 6>&);
+template void Ekf<15>::josephUpdate<3>(const Eigen::Matrix<double, 15, 3>&, const Eigen::Matrix<double, 3, 15>&,
+                                       const Eigen::Matrix<double, 3, 3>&);
+template void Ekf<9>::josephUpdate<6>(const Eigen::Matrix<double, 9, 6>&, const Eigen::Matrix<double, 6, 9>&,
+                                      const Eigen::Matrix<double, 6, 6>&);
+template void Ekf<9>::josephUpdate<3>(const Eigen::Matrix<double, 9, 3>&, const Eigen::Matrix<double, 3, 9>&,
+                                      const Eigen::Matrix<double, 3, 3>&);
+
+}  // namespace nav

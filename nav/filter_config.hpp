@@ -1,0 +1,56 @@
+// Configuration of the navigation filter: IMU noise model, tuning, GPS gating, lever arm and the
+// initial covariance. SI throughout; the YAML loaders of the harness convert units at load.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "nav/error_state.hpp"
+
+namespace nav {
+
+// First-order Gauss-Markov sensor error per axis (paper equations 4-5):
+//   x' = -beta x + sqrt(2 beta sigma^2) w,  beta = 1 / tau.
+struct GaussMarkov3 {
+  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();          // steady-state 1-sigma
+  Eigen::Vector3d tau = Eigen::Vector3d::Constant(3600.0);  // correlation time [s] (> 0)
+};
+
+struct ImuNoiseModel {
+  Eigen::Vector3d gyro_arw = Eigen::Vector3d::Zero();   // angle random walk [rad/sqrt(s)] (= rad/s/sqrt(Hz))
+  Eigen::Vector3d accel_vrw = Eigen::Vector3d::Zero();  // velocity random walk [m/s/sqrt(s)]
+  GaussMarkov3 gyro_drift;  // [rad/s]
+  GaussMarkov3 accel_bias;  // [m/s^2]
+};
+
+struct InitialUncertainty {
+  Eigen::Vector3d pos_enu = Eigen::Vector3d::Constant(3.0);   // 1-sigma E, N, U [m]
+  Eigen::Vector3d vel_enu = Eigen::Vector3d::Constant(0.1);   // 1-sigma [m/s]
+  Eigen::Vector3d att_enu = Eigen::Vector3d::Constant(0.02);  // 1-sigma misalignment E, N, U [rad]
+  Eigen::Vector3d gyro_drift = Eigen::Vector3d::Zero();       // 1-sigma [rad/s]; zero: use the GM sigma
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();       // 1-sigma [m/s^2]; zero: use the GM sigma
+};
+
+struct FilterConfig {
+  ErrorModel model = ErrorModel::kFull;
+  ImuNoiseModel imu;
+  // Multipliers of the process noise per group (tuning; 1 = the physical model).
+  double q_scale_velocity = 1.0;
+  double q_scale_attitude = 1.0;
+  double q_scale_gyro = 1.0;
+  double q_scale_accel = 1.0;
+  // Multipliers of the receiver's reported variances.
+  double r_scale_position = 1.0;
+  double r_scale_velocity = 1.0;
+  // Chi-square gates on the normalised innovation squared. Defaults are the 0.9999 quantiles
+  // for 6 (position + velocity) and 3 (position only) degrees of freedom.
+  double gate_chi2_pos_vel = 27.8563;
+  double gate_chi2_pos = 21.1075;
+  Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]
+  InitialUncertainty p0;
+  // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates
+  // the mechanization at every sample but propagates P over n samples at once with the averaged
+  // specific force (P is always brought up to date before a measurement update).
+  int covariance_decimation = 1;
+};
+
+}  // namespace nav

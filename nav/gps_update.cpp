@@ -1,0 +1,126 @@
+#include "nav/gps_update.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "nav/attitude.hpp"
+#include "nav/earth.hpp"
+#include "nav/ekf.hpp"
+#include "nav/error_state.hpp"
+
+namespace nav {
+
+GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState& s, const Eigen::Vector3d& omega_ib_b,
+                                        const GpsFix& fix) {
+  const earth::Radii r = earth::radii(s.lat);
+  const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+  const Eigen::Vector3d& l_b = cfg.lever_arm_b;
+  const Eigen::Vector3d l_l = R_lb * l_b;
+  const Eigen::Vector3d w_il = earth::omegaIeL(s.lat) + earth::omegaElL(s.lat, s.h, r, s.v_l);
+  const Eigen::Vector3d omega_lb_b = omega_ib_b - R_lb.transpose() * w_il;
+  const Eigen::Vector3d lever_vel_l = R_lb * omega_lb_b.cross(l_b);
+
+  GpsMeasurementModel m;
+  m.metres_per_unit = {r.M + s.h, (r.N + s.h) * std::cos(s.lat), 1.0};
+  const Eigen::Vector3d d_geo = earth::enuToGeodeticDelta(s.lat, s.h, r, l_l);
+  m.innovation(0) = s.lat + d_geo(0) - fix.lat;
+  m.innovation(1) = wrapPi(s.lon + d_geo(1) - fix.lon);
+  m.innovation(2) = s.h + d_geo(2) - fix.h;
+  m.innovation.segment<3>(3) = s.v_l + lever_vel_l - fix.v_l;
+
+  // D^-1 (N, E, U rows reordered to lat, lon, h) times the ENU lever-arm sensitivity.
+  Eigen::Matrix3d Dinv = Eigen::Matrix3d::Zero();
+  Dinv(0, 1) = 1.0 / m.metres_per_unit(0);
+  Dinv(1, 0) = 1.0 / m.metres_per_unit(1);
+  Dinv(2, 2) = 1.0;
+  m.H.setZero();
+  m.H.block<3, 3>(0, state::kPos.index).setIdentity();
+  m.H.block<3, 3>(0, state::kAtt.index) = Dinv * (-skew(l_l));
+  m.H.block<3, 3>(3, state::kVel.index).setIdentity();
+  m.H.block<3, 3>(3, state::kAtt.index) = -skew(lever_vel_l);
+  // A gyro drift residual dw changes the compensated rate by dw: d(v_ant) = R_lb (dw x l_b).
+  m.H.block<3, 3>(3, state::kGyroDrift.index) = -R_lb * skew(l_b);
+
+  Eigen::Matrix<double, 6, 1> sd;
+  sd(0) = fix.pos_std_enu.y() / m.metres_per_unit(0);
+  sd(1) = fix.pos_std_enu.x() / m.metres_per_unit(1);
+  sd(2) = fix.pos_std_enu.z();
+  sd.segment<3>(3) = fix.vel_std_enu;
+  Eigen::Matrix<double, 6, 1> var = sd.cwiseProduct(sd);
+  var.head<3>() *= cfg.r_scale_position;
+  var.tail<3>() *= cfg.r_scale_velocity;
+  m.R = var.asDiagonal();
+  return m;
+}
+
+namespace {
+
+template <int N, int M>
+GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, double gate) {
+  GpsUpdateReport rep;
+  rep.dim = M;
+  rep.gate = gate;
+  const Eigen::Matrix<double, M, N> H = m.H.template topLeftCorner<M, N>();
+  const Eigen::Matrix<double, M, M> R = m.R.template topLeftCorner<M, M>();
+  const Eigen::Matrix<double, M, 1> nu = m.innovation.template head<M>();
+  rep.innovation.template head<M>() = nu;
+  rep.innovation_m.template head<M>() = nu;
+  for (int i = 0; i < 3; ++i) rep.innovation_m(i) *= m.metres_per_unit(i);
+
+  const auto& P = ekf.covariance();
+  Eigen::Matrix<double, N, M> PHt;
+  PHt.noalias() = P * H.transpose();
+  Eigen::Matrix<double, M, M> S;
+  S.noalias() = H * PHt;
+  S += R;
+  rep.S.template topLeftCorner<M, M>() = S;
+  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  if (llt.info() != Eigen::Success) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  rep.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(rep.nis)) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  if (rep.nis > gate) {
+    rep.status = Status::kRejectedByGate;
+    return rep;
+  }
+  // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
+  const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  ekf.josephUpdate(K, H, R);
+  ekf.feedback(dx);
+  rep.accepted = true;
+  rep.status = Status::kOk;
+  return rep;
+}
+
+bool validFix(const GpsFix& f) {
+  return std::isfinite(f.lat) && std::isfinite(f.lon) && std::isfinite(f.h) && (f.pos_std_enu.array() > 0.0).all() &&
+         f.pos_std_enu.allFinite() && std::abs(f.lat) <= 0.5 * std::numbers::pi &&
+         (!f.has_velocity || (f.v_l.allFinite() && (f.vel_std_enu.array() > 0.0).all() && f.vel_std_enu.allFinite()));
+}
+
+}  // namespace
+
+template <int N>
+GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
+  GpsUpdateReport rep;
+  if (!initialised_) return rep;
+  if (!validFix(fix)) {
+    rep.status = Status::kBadInput;
+    return rep;
+  }
+  flushCovariance();
+  const GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
+  if (fix.has_velocity) return applyGps<N, 6>(*this, m, cfg_.gate_chi2_pos_vel);
+  return applyGps<N, 3>(*this, m, cfg_.gate_chi2_pos);
+}
+
+template GpsUpdateReport Ekf<state::kFull>::updateGps(const GpsFix&);
+template GpsUpdateReport Ekf<state::kNav>::updateGps(const GpsFix&);
+
+}  // namespace nav

@@ -1,0 +1,123 @@
+// A scenario: one experiment described by one YAML file (scenarios/*.yaml).
+//
+// It names the drive (start point, alignment period, motion segments), the IMU and GPS that
+// observe it, the Monte Carlo size and seed, and the filter settings. Every quantity here is SI
+// (rad, m, s, m/s, rad/s, m/s^2); the YAML keys carry their units and are converted at load
+// (scenario_io.cpp). Frames: l = east-north-up, body = right-forward-up, as in nav/.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace sim {
+
+// One motion segment. Each segment's commanded longitudinal acceleration, yaw rate and grade are
+// shaped with bounded jerk (the truth generator ramps them smoothly), so a real car could drive it.
+struct Segment {
+  enum class Kind { Accelerate, Cruise, Turn, Climb, Brake, Wait };
+  Kind kind = Kind::Cruise;
+  int yaml_line = 0;  // 1-based line of the segment in its file, for error messages
+
+  double speed = 0.0;           // Accelerate: target speed [m/s]
+  double accel = 0.0;           // Accelerate / Brake: magnitude of the acceleration [m/s^2] (> 0)
+  double duration = 0.0;        // Cruise / Wait / Climb: duration [s]
+  double turn_angle = 0.0;      // Turn: signed heading change [rad], positive = right (clockwise)
+  double turn_rate = 0.0;       // Turn: yaw rate magnitude [rad/s] (0 if radius given)
+  double turn_radius = 0.0;     // Turn: radius [m] (0 if rate given)
+  double grade = 0.0;           // Climb: signed grade as the tangent of the road angle [-]
+  double jerk_time = 1.0;       // time over which the acceleration / rate ramps [s]
+};
+
+struct StartPoint {
+  double lat = 0.5252232;  // [rad] 30.093283 deg, the paper's start
+  double lon = 0.5476144;  // [rad] 31.376692 deg
+  double h = 101.4;        // ellipsoidal height [m]
+  double azimuth = 0.0;    // initial heading, clockwise from north [rad]
+};
+
+// IMU error parameters, per axis (x right, y forward, z up), SI. A profile (mpu6050, tactical,
+// navigation, mpu6050_raw) fills these; the scenario may override any entry.
+struct ImuErrors {
+  Eigen::Vector3d gyro_arw = Eigen::Vector3d::Zero();        // white rate noise density [rad/s/sqrt(Hz)] = ARW [rad/sqrt(s)]
+  Eigen::Vector3d accel_vrw = Eigen::Vector3d::Zero();       // white accel noise density [m/s^2/sqrt(Hz)]
+  Eigen::Vector3d gyro_turn_on = Eigen::Vector3d::Zero();    // 1-sigma turn-on bias [rad/s]
+  Eigen::Vector3d accel_turn_on = Eigen::Vector3d::Zero();   // 1-sigma turn-on bias [m/s^2]
+  Eigen::Vector3d gyro_gm_sigma = Eigen::Vector3d::Zero();   // Gauss-Markov drift steady-state sigma [rad/s]
+  Eigen::Vector3d gyro_gm_tau = Eigen::Vector3d::Constant(3600.0);  // correlation time [s]
+  Eigen::Vector3d accel_gm_sigma = Eigen::Vector3d::Zero();  // [m/s^2]
+  Eigen::Vector3d accel_gm_tau = Eigen::Vector3d::Constant(3600.0);  // [s]
+  Eigen::Vector3d gyro_rrw = Eigen::Vector3d::Zero();        // rate random walk [rad/s/sqrt(s)]
+  Eigen::Vector3d accel_rrw = Eigen::Vector3d::Zero();       // acceleration random walk [m/s^2/sqrt(s)]
+  Eigen::Vector3d gyro_scale_sigma = Eigen::Vector3d::Zero();   // 1-sigma scale-factor error [-]
+  Eigen::Vector3d accel_scale_sigma = Eigen::Vector3d::Zero();  // [-]
+  double gyro_misalign_sigma = 0.0;    // 1-sigma cross-axis coupling per off-diagonal entry [rad]
+  double accel_misalign_sigma = 0.0;   // [rad]
+  double gyro_g_sensitivity = 0.0;     // 1-sigma linear-acceleration sensitivity [rad/s per m/s^2]
+  double gyro_full_scale = 0.0;        // saturation [rad/s]; 0 = none
+  double accel_full_scale = 0.0;       // saturation [m/s^2]; 0 = none
+  double gyro_lsb = 0.0;               // quantisation step [rad/s]; 0 = none
+  double accel_lsb = 0.0;              // quantisation step [m/s^2]; 0 = none
+};
+
+struct ImuConfig {
+  std::string profile = "mpu6050";
+  double rate_hz = 50.0;  // sample rate [Hz]
+  Eigen::Vector3d mounting_rpy = Eigen::Vector3d::Zero();  // IMU-to-body mounting roll, pitch, yaw [rad]
+  ImuErrors errors;
+};
+
+struct OutageWindow {
+  double start = 0.0;     // [s] from the scenario start
+  double duration = 0.0;  // [s]
+};
+
+struct GpsConfig {
+  double rate_hz = 1.0;
+  double pos_sigma_h = 1.5;   // white horizontal position noise per axis [m]
+  double pos_sigma_v = 3.0;   // white vertical position noise [m]
+  double vel_sigma = 0.1;     // white velocity noise per axis [m/s]
+  double gm_sigma_h = 0.0;    // correlated (first-order Gauss-Markov) horizontal position error [m]
+  double gm_sigma_v = 0.0;    // [m]
+  double gm_tau = 60.0;       // its correlation time [s]
+  Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // antenna in the body frame [m]
+  double latency = 0.0;       // delivery delay of each fix [s]
+  std::vector<OutageWindow> outages;
+  double outlier_rate = 0.0;  // probability of an outlier per fix [-]
+  double outlier_size = 0.0;  // outlier magnitude (horizontal) [m]
+  // The standard deviations each fix reports; defaults to the white + GM sigmas combined.
+  std::optional<double> reported_pos_sigma_h, reported_pos_sigma_v, reported_vel_sigma;
+};
+
+// Filter settings of the experiment; turned into nav::FilterConfig by the harness.
+struct FilterSettings {
+  std::vector<std::string> estimators = {"ins_only", "gps_only", "ekf15_full"};
+  // Process noise the filter assumes; defaults copy the IMU truth parameters (a matched filter).
+  std::optional<Eigen::Vector3d> gyro_arw, accel_vrw, gyro_gm_sigma, gyro_gm_tau, accel_gm_sigma, accel_gm_tau;
+  double q_scale_attitude = 1.0, q_scale_velocity = 1.0, q_scale_gyro = 1.0, q_scale_accel = 1.0;
+  double r_scale_position = 1.0, r_scale_velocity = 1.0;
+  double gate_probability = 0.9999;     // chi-square gate on the GPS innovation [-]
+  double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
+  bool azimuth_given = false;           // take the initial azimuth from the scenario instead
+  double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]
+  double output_rate_hz = 1.0;          // statistics epoch rate [Hz]
+};
+
+struct Scenario {
+  std::string name;         // file stem unless `name:` is given
+  std::string source_path;  // the YAML file it came from
+  std::string description;
+  StartPoint start;
+  double alignment_duration = 60.0;  // initial stationary period [s]
+  std::vector<Segment> segments;
+  ImuConfig imu;
+  GpsConfig gps;
+  int trials = 100;
+  std::uint64_t seed = 1;
+  FilterSettings filter;
+};
+
+}  // namespace sim
