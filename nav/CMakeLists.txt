@@ -11,8 +11,11 @@ target_include_directories(nav PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nav PUBLIC Eigen3::Eigen)
 target_compile_options(nav PRIVATE ${INSMC_WARNINGS})
 
-# The same sources built with exceptions disabled proves they never throw or catch.
-add_library(nav_noexcept STATIC ${NAV_SOURCES})
-target_include_directories(nav_noexcept PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nav_noexcept PUBLIC Eigen3::Eigen)
-target_compile_options(nav_noexcept PRIVATE ${INSMC_WARNINGS} -fno-exceptions)
+# The flight-check build: the same sources with exceptions disabled (they must never throw or
+# catch) and Eigen's run-time heap check compiled in (EIGEN_RUNTIME_NO_MALLOC, with assertions on
+# so that a forbidden allocation aborts). tests/nav/test_flight_rules.cpp runs it.
+add_library(nav_flightcheck STATIC ${NAV_SOURCES})
+target_include_directories(nav_flightcheck PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(nav_flightcheck PUBLIC Eigen3::Eigen)
+target_compile_definitions(nav_flightcheck PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(nav_flightcheck PUBLIC -UNDEBUG PRIVATE ${INSMC_WARNINGS} -fno-exceptions)

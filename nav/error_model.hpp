@@ -13,11 +13,13 @@
 // Process noise w: accelerometer white noise (VRW) into dv through R_lb, gyro white noise (ARW) into
 // eps through R_lb, and the Gauss-Markov driving noises sqrt(2 beta sigma^2) w of eqs. 4-5.
 //
-// Discretisation over dt (second order; Farrell 2008, sec. 4.7; the neglected terms are
-// O((|F| dt)^3), below 1e-9 relative for the 20 ms IMU interval and below 1e-5 over a 1 s
-// decimated interval):
-//   Phi = I + F dt + (F dt)^2 / 2
-//   Qd  = (Phi Qc Phi^T + Qc) dt / 2            (trapezoid on Phi(t) Qc Phi(t)^T)
+// Discretisation over dt: third-order Taylor series of the matrix exponential and of Van Loan's
+// integral Qd = int_0^dt Phi(s) Qc Phi(s)^T ds (Van Loan 1978), both exact to O((|F| dt)^4):
+//   Phi = I + F dt + (F dt)^2 / 2 + (F dt)^3 / 6
+//   Qd  = Qc dt + (F Qc + Qc F^T) dt^2 / 2 + (F^2 Qc + 2 F Qc F^T + Qc F^T^2) dt^3 / 6
+// The third-order Qd term matters: the common trapezoid (Phi Qc Phi^T + Qc) dt / 2 overstates the
+// noise that reaches position through velocity, and velocity through tilt, by 50 %, which would
+// make a filter propagated over decimated intervals inconsistent with one propagated every sample.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,15 +42,20 @@ Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb);
 template <int N>
 void discretise(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
                 Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd) {
-  const Eigen::Matrix<double, N, N> Fdt = F * dt;
+  using Mat = Eigen::Matrix<double, N, N>;
+  const Mat A = F * dt;
+  Mat A2;
+  A2.noalias() = A * A;
   Phi.setIdentity();
-  Phi.noalias() += Fdt;
-  Phi.noalias() += 0.5 * Fdt * Fdt;
-  Eigen::Matrix<double, N, N> PhiQ;
-  PhiQ.noalias() = Phi * Qc;
-  Qd.noalias() = PhiQ * Phi.transpose();
-  Qd += Qc;
-  Qd *= 0.5 * dt;
+  Phi += A + 0.5 * A2;
+  Phi.noalias() += (1.0 / 6.0) * A2 * A;
+  Mat AQ;  // F Qc dt
+  AQ.noalias() = A * Qc;
+  Mat AAQ, AQAt;
+  AAQ.noalias() = A * AQ;
+  AQAt.noalias() = AQ * A.transpose();
+  Qd = Qc + 0.5 * (AQ + AQ.transpose()) + (1.0 / 6.0) * (AAQ + AAQ.transpose() + 2.0 * AQAt);
+  Qd *= dt;
 }
 
 }  // namespace nav

@@ -36,8 +36,14 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
   m.H.setZero();
   m.H.block<3, 3>(0, state::kPos.index).setIdentity();
   m.H.block<3, 3>(0, state::kAtt.index) = Dinv * (-skew(l_l));
-  m.H.block<3, 3>(3, state::kVel.index).setIdentity();
-  m.H.block<3, 3>(3, state::kAtt.index) = -skew(lever_vel_l);
+  // v_ant = v_l + R_lb (omega_ib_b x l_b) - omega_il_l x l_l: the second term depends on the
+  // attitude through l_l and on the velocity through the transport rate.
+  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();  // d(omega_el_l)/d(v_l)
+  W_v(0, 1) = -1.0 / (r.M + s.h);
+  W_v(1, 0) = 1.0 / (r.N + s.h);
+  W_v(2, 0) = std::tan(s.lat) / (r.N + s.h);
+  m.H.block<3, 3>(3, state::kVel.index) = Eigen::Matrix3d::Identity() + skew(l_l) * W_v;
+  m.H.block<3, 3>(3, state::kAtt.index) = -skew(R_lb * omega_ib_b.cross(l_b)) + skew(w_il) * skew(l_l);
   // A gyro drift residual dw changes the compensated rate by dw: d(v_ant) = R_lb (dw x l_b).
   m.H.block<3, 3>(3, state::kGyroDrift.index) = -R_lb * skew(l_b);
 

@@ -1,0 +1,225 @@
+// The EKF: the measurement update against the closed-form posterior of a linear-Gaussian case,
+// the innovation gate, feedback and reset, the ekf9 state set, and alignment.
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
+#include "nav/nav.hpp"
+
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+nav::NavState restState() {
+  nav::NavState s;
+  s.lat = 30.093283 * kDeg;
+  s.lon = 31.376692 * kDeg;
+  s.h = 101.4;
+  s.q_lb = nav::quatLbFromEuler({1.0 * kDeg, -2.0 * kDeg, 30.0 * kDeg});
+  return s;
+}
+
+nav::FilterConfig mpuConfig() {
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(0.005 * kDeg);         // 0.005 deg/s/sqrt(Hz), MPU-6050 datasheet
+  cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);    // 400 ug/sqrt(Hz)
+  cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
+  cfg.imu.gyro_drift.tau.setConstant(300.0);
+  cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
+  cfg.imu.accel_bias.tau.setConstant(1000.0);
+  return cfg;
+}
+
+nav::GpsFix fixAt(const nav::NavState& s, double north_m, double east_m, double up_m, const Eigen::Vector3d& v) {
+  const auto r = nav::earth::radii(s.lat);
+  nav::GpsFix f;
+  f.t = s.t;
+  f.lat = s.lat + north_m / (r.M + s.h);
+  f.lon = s.lon + east_m / ((r.N + s.h) * std::cos(s.lat));
+  f.h = s.h + up_m;
+  f.v_l = v;
+  f.pos_std_enu = {2.0, 2.5, 4.0};
+  f.vel_std_enu = {0.1, 0.15, 0.2};
+  return f;
+}
+}  // namespace
+
+// Given a 15-state prior with correlated covariance and a GPS fix with no lever arm (so the
+// measurement is linear: H picks position and velocity), when the filter updates,
+// then the posterior mean and covariance equal the closed-form information-form posterior.
+TEST(Ekf, UpdateEqualsClosedFormLinearGaussianPosterior) {
+  const nav::NavState s0 = restState();
+  nav::FilterConfig cfg = mpuConfig();
+  cfg.gate_chi2_pos_vel = 1e9;  // no gating in this test
+  const auto r = nav::earth::radii(s0.lat);
+  // A correlated prior in metres, mapped to filter units.
+  Eigen::Matrix<double, 15, 15> L = Eigen::Matrix<double, 15, 15>::Zero();
+  std::mt19937 gen(7);
+  std::normal_distribution<double> nd;
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j <= i; ++j) L(i, j) = (i == j ? 1.0 : 0.3) * nd(gen);
+  Eigen::Matrix<double, 15, 1> scale;
+  scale << 1.0 / (r.M + s0.h), 1.0 / ((r.N + s0.h) * std::cos(s0.lat)), 1.0, 0.2, 0.2, 0.2, 0.01, 0.01, 0.03, 1e-4, 1e-4,
+      1e-4, 0.03, 0.03, 0.03;
+  L = scale.asDiagonal() * L;
+  const Eigen::Matrix<double, 15, 15> P0 = L * L.transpose() + Eigen::Matrix<double, 15, 15>(scale.cwiseProduct(scale).asDiagonal()) * 0.1;
+  nav::Ekf15 ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
+
+  const nav::GpsFix fix = fixAt(s0, 3.0, -2.0, 1.5, Eigen::Vector3d(0.2, -0.1, 0.05));
+  const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+  ASSERT_TRUE(rep.accepted);
+
+  // Closed form: dz = H dx + v, H = [I6 0], prior dx ~ N(0, P0), v ~ N(0, R).
+  Eigen::Matrix<double, 6, 15> H = Eigen::Matrix<double, 6, 15>::Zero();
+  H.leftCols<6>().setIdentity();
+  Eigen::Matrix<double, 6, 1> dz, sd;
+  dz << s0.lat - fix.lat, s0.lon - fix.lon, s0.h - fix.h, -fix.v_l;
+  sd << fix.pos_std_enu.y() / (r.M + s0.h), fix.pos_std_enu.x() / ((r.N + s0.h) * std::cos(s0.lat)), fix.pos_std_enu.z(),
+      fix.vel_std_enu;
+  const Eigen::Matrix<double, 6, 6> Rinv = sd.cwiseProduct(sd).cwiseInverse().asDiagonal();
+  const Eigen::Matrix<double, 15, 15> info = P0.inverse() + H.transpose() * Rinv * H;
+  const Eigen::Matrix<double, 15, 15> P_post = info.inverse();
+  const Eigen::Matrix<double, 15, 1> dx_post = P_post * H.transpose() * Rinv * dz;
+
+  const nav::NavState& s1 = ekf.state();
+  Eigen::Matrix<double, 15, 1> applied;
+  applied << s0.lat - s1.lat, s0.lon - s1.lon, s0.h - s1.h, s0.v_l - s1.v_l, nav::attitudeErrorL(s0.q_lb, s1.q_lb),
+      ekf.gyroDrift(), ekf.accelBias();
+  for (int i = 0; i < 15; ++i) {
+    EXPECT_NEAR(applied(i), dx_post(i), 1e-9 * scale(i)) << "state " << i;
+    for (int j = 0; j < 15; ++j)
+      EXPECT_NEAR(ekf.covariance()(i, j), P_post(i, j), 1e-9 * scale(i) * scale(j)) << i << "," << j;
+  }
+  EXPECT_EQ(ekf.covariance(), ekf.covariance().transpose());
+  // NIS from the closed form.
+  const Eigen::Matrix<double, 6, 6> S = H * P0 * H.transpose() + Eigen::Matrix<double, 6, 6>(Rinv.inverse());
+  EXPECT_NEAR(rep.nis, dz.dot(S.inverse() * dz), 1e-9 * rep.nis);
+}
+
+// Given a stationary filter fed ordinary fixes (2-4 m noise), when a fix jumps 100 m north,
+// then the gate rejects it, reports its NIS above the threshold and leaves the state unchanged,
+// while every ordinary fix is accepted.
+TEST(Ekf, GateRejectsA100mJumpAndPassesOrdinaryFixes) {
+  nav::NavState s0 = restState();
+  const nav::FilterConfig cfg = mpuConfig();
+  nav::Ekf15 ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  const Eigen::Matrix3d R_lb = s0.q_lb.toRotationMatrix();
+  const Eigen::Vector3d w_b = R_lb.transpose() * nav::earth::omegaIeL(s0.lat);
+  const Eigen::Vector3d f_b = R_lb.transpose() * Eigen::Vector3d(0, 0, nav::earth::normalGravity(s0.lat, s0.h).g);
+  std::mt19937 gen(42);
+  std::normal_distribution<double> nd;
+  const double dt = 0.02;
+  int accepted = 0;
+  for (int sec = 1; sec <= 60; ++sec) {
+    for (int k = 0; k < 50; ++k) ekf.predict(nav::incrementFromRates(sec - 1 + (k + 1) * dt, dt, w_b, f_b));
+    nav::GpsFix fix = fixAt(s0, 2.5 * nd(gen), 2.0 * nd(gen), 4.0 * nd(gen),
+                            Eigen::Vector3d(0.1 * nd(gen), 0.15 * nd(gen), 0.2 * nd(gen)));
+    const auto rep = ekf.updateGps(fix);
+    EXPECT_TRUE(rep.accepted) << "second " << sec << " NIS " << rep.nis;
+    accepted += rep.accepted;
+  }
+  EXPECT_EQ(accepted, 60);
+  const nav::NavState before = ekf.state();
+  const auto P_before = ekf.covariance();
+  const auto rep = ekf.updateGps(fixAt(s0, 100.0, 0.0, 0.0, Eigen::Vector3d::Zero()));
+  EXPECT_FALSE(rep.accepted);
+  EXPECT_EQ(rep.status, nav::Status::kRejectedByGate);
+  EXPECT_GT(rep.nis, rep.gate);
+  EXPECT_NEAR(rep.innovation_m(0), -100.0, 5.0);  // predicted minus measured, north
+  EXPECT_EQ(ekf.state().lat, before.lat);
+  EXPECT_EQ(ekf.covariance(), P_before);
+}
+
+// Given ekf9, when it updates, then it changes position, velocity and attitude only and keeps
+// the sensor errors it was given.
+TEST(Ekf, Ekf9KeepsTheCalibratedSensorErrors) {
+  const nav::NavState s0 = restState();
+  nav::Ekf9 ekf;
+  const Eigen::Vector3d bg(1e-4, -2e-4, 3e-4), ba(0.01, 0.02, -0.03);
+  ASSERT_EQ(ekf.initialise(mpuConfig(), s0, bg, ba), nav::Status::kOk);
+  const auto rep = ekf.updateGps(fixAt(s0, 1.0, 1.0, 1.0, Eigen::Vector3d::Zero()));
+  EXPECT_TRUE(rep.accepted);
+  EXPECT_EQ(ekf.gyroDrift(), bg);
+  EXPECT_EQ(ekf.accelBias(), ba);
+  EXPECT_NE(ekf.state().lat, s0.lat);
+}
+
+// Given a lever arm and a rotating vehicle, when the measurement model is linearised,
+// then H matches central differences of the predicted antenna position and velocity.
+TEST(GpsUpdate, LeverArmJacobianMatchesNumerical) {
+  nav::NavState s = restState();
+  s.v_l = {5.0, 12.0, 0.3};
+  nav::FilterConfig cfg = mpuConfig();
+  cfg.lever_arm_b = {0.4, 1.2, 0.9};
+  const Eigen::Vector3d w_b(0.05, -0.02, 0.4);
+  nav::GpsFix fix = fixAt(s, 0, 0, 0, Eigen::Vector3d::Zero());
+  const auto m0 = nav::gpsMeasurementModel(cfg, s, w_b, fix);
+  const double step[15] = {1e-7, 1e-7, 1.0, 1e-2, 1e-2, 1e-2, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-3};
+  for (int j = 0; j < 15; ++j) {
+    Eigen::Matrix<double, 6, 1> d[2];
+    for (int sgn = 0; sgn < 2; ++sgn) {
+      const double e = (sgn == 0 ? 1.0 : -1.0) * step[j];
+      nav::NavState p = s;
+      Eigen::Vector3d w = w_b;
+      if (j < 3) (j == 0 ? p.lat : j == 1 ? p.lon : p.h) += e;
+      else if (j < 6) p.v_l(j - 3) += e;
+      else if (j < 9) p.q_lb = nav::quatFromRotationVector(Eigen::Vector3d::Unit(j - 6) * e) * s.q_lb;
+      else if (j < 12) w(j - 9) += e;
+      d[sgn] = nav::gpsMeasurementModel(cfg, p, w, fix).innovation;
+    }
+    const Eigen::Matrix<double, 6, 1> num = (d[0] - d[1]) / (2 * step[j]);
+    for (int i = 0; i < 6; ++i) {
+      const double unit_i = i < 2 ? m0.metres_per_unit(i) : 1.0;
+      const double unit_j = j < 2 ? m0.metres_per_unit(j) : 1.0;
+      // Round-off of a latitude-sized number (~0.5 rad, 6.4e6 m/rad) differenced over the step
+      // dominates the position rows; O(step^2) truncation the rest. The lever arm's dependence
+      // on the radii through the position columns is ~|l| / R and left out of H.
+      const double step_m = step[j] * unit_j;
+      const double tol = (i < 3 ? 4.0 * 1.1e-16 * 0.6 * 6.4e6 / step_m : 1e-12 / step_m) + 1e-7 +
+                         (j < 3 && i < 3 ? 2.0 * cfg.lever_arm_b.norm() / 6.3e6 : 0.0);
+      EXPECT_NEAR(m0.H(i, j) * unit_i / unit_j, num(i) * unit_i / unit_j, tol) << "H(" << i << "," << j << ")";
+    }
+  }
+}
+
+// Given a stationary IMU with a known attitude, when levelled, then pitch and roll are recovered;
+// and the azimuth follows the velocity once above the threshold speed.
+TEST(Alignment, LevellingAndAzimuthFromVelocity) {
+  const nav::NavState s = restState();
+  const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+  const Eigen::Vector3d f_b = R_lb.transpose() * Eigen::Vector3d(0, 0, 9.79);
+  nav::StaticLeveller lev;
+  for (int k = 0; k < 500; ++k) lev.add(nav::incrementFromRates(k * 0.02, 0.02, Eigen::Vector3d::Zero(), f_b));
+  nav::EulerAngles e{};
+  ASSERT_EQ(lev.level(0.5, e), nav::Status::kOk);
+  const nav::EulerAngles truth = nav::eulerFromRotationLb(R_lb);
+  EXPECT_NEAR(e.pitch, truth.pitch, 1e-12);
+  EXPECT_NEAR(e.roll, truth.roll, 1e-12);
+  EXPECT_NEAR(e.azimuth, 0.5, 1e-15);
+  // 5 mg of bias tilts by ~5e-3 rad: the reported sigma says so.
+  EXPECT_NEAR(lev.tiltSigma(5e-3 * 9.80665, 0.0), 5e-3 * 9.80665 / 9.78, 1e-4);
+  double az = 0;
+  EXPECT_EQ(nav::azimuthFromVelocity({1.0, 1.0, 0.0}, 2.0, az), nav::Status::kBadInput);
+  ASSERT_EQ(nav::azimuthFromVelocity({-3.0, -3.0, 0.0}, 2.0, az), nav::Status::kOk);
+  EXPECT_NEAR(az, 225.0 * kDeg, 1e-12);
+  nav::StaticLeveller moving;
+  moving.add(nav::incrementFromRates(0.02, 0.02, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 3.0, 2.0)));
+  EXPECT_EQ(moving.level(0.0, e), nav::Status::kBadInput);
+}
+
+TEST(Ekf, BadInputIsAStatusNotACrash) {
+  nav::Ekf15 ekf;
+  EXPECT_EQ(ekf.predict(nav::ImuIncrement{}), nav::Status::kNotInitialised);
+  nav::FilterConfig cfg = mpuConfig();
+  cfg.imu.gyro_drift.tau(1) = 0.0;
+  EXPECT_EQ(ekf.initialise(cfg, restState(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kBadInput);
+  ASSERT_EQ(ekf.initialise(mpuConfig(), restState(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::ImuIncrement bad;
+  bad.dt = 0.0;
+  EXPECT_EQ(ekf.predict(bad), nav::Status::kBadInput);
+  nav::GpsFix f = fixAt(restState(), 0, 0, 0, Eigen::Vector3d::Zero());
+  f.pos_std_enu.x() = 0.0;
+  EXPECT_EQ(ekf.updateGps(f).status, nav::Status::kBadInput);
+}

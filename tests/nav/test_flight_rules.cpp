@@ -1,0 +1,59 @@
+// Flight-code rules: the predict and update steps of the nav sources, built with -fno-exceptions,
+// run with Eigen's heap allocation forbidden (EIGEN_RUNTIME_NO_MALLOC). A forbidden allocation
+// aborts through eigen_assert; the death test shows that the check is live.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "nav/nav.hpp"
+
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+template <class Filter>
+void runStepsWithHeapForbidden() {
+  nav::NavState s;
+  s.lat = 30.09 * kDeg;
+  s.lon = 31.37 * kDeg;
+  s.h = 100.0;
+  s.v_l = {3.0, 10.0, 0.0};
+  s.q_lb = nav::quatLbFromEuler({0.0, 0.0, 17.0 * kDeg});
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-4);
+  cfg.imu.accel_vrw.setConstant(4e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(5e-5);
+  cfg.imu.accel_bias.sigma.setConstant(0.05);
+  cfg.lever_arm_b = {0.1, 0.5, 1.0};
+  Filter ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::GpsFix fix;
+  fix.lat = s.lat;
+  fix.lon = s.lon;
+  fix.h = s.h;
+  fix.v_l = s.v_l;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 1; k <= 200; ++k) {
+    nav::ImuIncrement imu{k * 0.02, 0.02, Eigen::Vector3d(1e-4, 2e-4, 1e-3), Eigen::Vector3d(0.0, 0.01, 0.196)};
+    ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
+  }
+  const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+  fix.has_velocity = false;
+  const nav::GpsUpdateReport rep3 = ekf.updateGps(fix);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_NE(rep.status, nav::Status::kNotInitialised);
+  EXPECT_EQ(rep3.dim, 3);
+}
+}  // namespace
+
+TEST(FlightRules, Ekf15PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf15>(); }
+TEST(FlightRules, Ekf9PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf9>(); }
+
+TEST(FlightRules, TheHeapCheckIsLive) {
+  EXPECT_DEATH(
+      {
+        Eigen::internal::set_is_malloc_allowed(false);
+        Eigen::MatrixXd m(20, 20);
+        m.setZero();
+      },
+      "heap allocation is forbidden");
+}
