@@ -58,10 +58,16 @@ void Strapdown::update(const ImuIncrement& imu) {
   const earth::Radii r_mid = earth::radii(lat_mid);
   const Eigen::Vector3d w_ie_mid = earth::omegaIeL(lat_mid);
   const Eigen::Vector3d w_el_mid = earth::omegaElL(lat_mid, h_mid, r_mid, v_mid);
-  Eigen::Vector3d dv_b = dv + 0.5 * dth.cross(dv);
+  // Rotation compensation to third order: for a constant rate the body-frame integral is
+  // dvel + 1/2 dtheta x dvel + 1/6 dtheta x (dtheta x dvel); the third-order term is what keeps a
+  // sustained turn (0.5 rad/s, 4 m/s^2 lateral) from leaking ~1e-4 m/s^2 into the velocity.
+  Eigen::Vector3d dv_b = dv + 0.5 * dth.cross(dv) + dth.cross(dth.cross(dv)) / 6.0;
   if (have_prev_imu_) dv_b += (prev_dtheta_.cross(dv) + prev_dvel_.cross(dth)) / 12.0;
+  // The l-frame turns by zeta over the interval; the increment is averaged over that turn,
+  // int_0^1 exp(-s [zeta x]) ds = I - 1/2 [zeta x] + 1/6 [zeta x]^2.
   const Eigen::Vector3d zeta = (w_ie_mid + w_el_mid) * dt;
-  const Eigen::Vector3d dv_f_l = (old.q_lb * dv_b) - 0.5 * zeta.cross(old.q_lb * dv_b);
+  const Eigen::Vector3d dv_b_l = old.q_lb * dv_b;
+  const Eigen::Vector3d dv_f_l = dv_b_l - 0.5 * zeta.cross(dv_b_l) + zeta.cross(zeta.cross(dv_b_l)) / 6.0;
   const Eigen::Vector3d g_l(0.0, 0.0, -earth::normalGravity(lat_mid, h_mid).g);
   const Eigen::Vector3d dv_gcor_l = (g_l - (2.0 * w_ie_mid + w_el_mid).cross(v_mid)) * dt;
   state_.v_l = old.v_l + dv_f_l + dv_gcor_l;

@@ -7,9 +7,10 @@
 //
 // Discrete update at the IMU rate from the angle and velocity increments of one sample, in this
 // order (Savage 1998; Shin 2006 for the two-sample corrections):
-//   1. velocity: the body velocity increment gets the rotation compensation 1/2 dtheta x dvel and
-//      the sculling correction (dtheta_prev x dvel + dvel_prev x dtheta) / 12, is rotated into l with
-//      the attitude at t_{k-1} and the half-interval rotation of l, then gravity and Coriolis are
+//   1. velocity: the body velocity increment gets the rotation compensation (1/2 dtheta x dvel plus
+//      the third-order 1/6 dtheta x (dtheta x dvel)) and the sculling correction
+//      (dtheta_prev x dvel + dvel_prev x dtheta) / 12, is rotated into l with the attitude at t_{k-1}
+//      and averaged over the rotation of l during the interval, then gravity and Coriolis are
 //      added, evaluated at the mid-interval position and velocity (extrapolated from the last step);
 //   2. position: trapezoidal in velocity, height first, then latitude, then longitude, each with the
 //      radii at the mid-interval values;
