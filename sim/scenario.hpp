@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,8 +34,8 @@ struct Segment {
 };
 
 struct StartPoint {
-  double lat = 0.5252232;  // [rad] 30.093283 deg, the paper's start
-  double lon = 0.5476144;  // [rad] 31.376692 deg
+  double lat = 30.093283 * std::numbers::pi / 180.0;  // [rad] the paper's start
+  double lon = 31.376692 * std::numbers::pi / 180.0;  // [rad]
   double h = 101.4;        // ellipsoidal height [m]
   double azimuth = 0.0;    // initial heading, clockwise from north [rad]
 };
@@ -75,13 +76,17 @@ struct OutageWindow {
   double duration = 0.0;  // [s]
 };
 
+// Defaults: a u-blox NEO-6 class receiver (references.md): 2.5 m CEP horizontal is 2.12 m per axis
+// (CEP = 1.1774 sigma), split into 0.8 m white and 1.96 m correlated error, since its errors are
+// correlated over tens of seconds to minutes; vertical (not in the datasheet) twice the horizontal;
+// velocity 0.1 m/s.
 struct GpsConfig {
   double rate_hz = 1.0;
-  double pos_sigma_h = 1.5;   // white horizontal position noise per axis [m]
-  double pos_sigma_v = 3.0;   // white vertical position noise [m]
+  double pos_sigma_h = 0.8;   // white horizontal position noise per axis [m]
+  double pos_sigma_v = 1.6;   // white vertical position noise [m]
   double vel_sigma = 0.1;     // white velocity noise per axis [m/s]
-  double gm_sigma_h = 0.0;    // correlated (first-order Gauss-Markov) horizontal position error [m]
-  double gm_sigma_v = 0.0;    // [m]
+  double gm_sigma_h = 1.96;   // correlated (first-order Gauss-Markov) horizontal position error [m]
+  double gm_sigma_v = 3.93;   // [m]
   double gm_tau = 60.0;       // its correlation time [s]
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // antenna in the body frame [m]
   double latency = 0.0;       // delivery delay of each fix [s]
@@ -104,6 +109,13 @@ struct FilterSettings {
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]
   double output_rate_hz = 1.0;          // statistics epoch rate [Hz]
+  // Initial 1-sigma uncertainties (nav::InitialUncertainty); unset: the harness's defaults.
+  std::optional<Eigen::Vector3d> p0_pos;         // E, N, U [m]
+  std::optional<Eigen::Vector3d> p0_vel;         // E, N, U [m/s]
+  std::optional<Eigen::Vector3d> p0_att;         // misalignment E, N, U [rad]
+  std::optional<Eigen::Vector3d> p0_gyro_bias;   // body axes [rad/s]
+  std::optional<Eigen::Vector3d> p0_accel_bias;  // body axes [m/s^2]
+  int covariance_decimation = 1;  // nav::FilterConfig::covariance_decimation: P propagated every n samples
 };
 
 struct Scenario {

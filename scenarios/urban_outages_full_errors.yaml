@@ -1,0 +1,83 @@
+# urban_outages_full_errors: the urban_outages drive and outages with every MPU-6050 error the
+# sensor model knows, whether the filter models it or not, and correlated GPS error. Tests how far
+# the filters' accuracy and consistency degrade from the consistency reference (urban_outages.yaml)
+# when the truth is the real calibrated sensor: the turn-on bias as a true constant, scale factor,
+# cross-axis misalignment and g-sensitivity residuals, quantisation at +-250 deg/s / +-2 g and
+# saturation, rate random walk, and the NEO-6 receiver's time-correlated position error.
+#
+# The filter is the same as in urban_outages.yaml: its noise keys are set explicitly to that file's
+# truth values, so only the truth differs between the two files.
+# Work: 33 000 IMU epochs x 5 estimators x 200 trials = 33 M estimator-epochs.
+name: urban_outages_full_errors
+description: >-
+  The urban_outages drive with every MPU-6050 error (modelled or not) and correlated GPS error.
+start: {lat_deg: 30.093283, lon_deg: 31.376692, h_m: 101.4, azimuth_deg: 0}
+alignment_s: 60
+# A 5.5 km town loop at 12-13 m/s: six 90 deg corners (slowing to 6 m/s, 15 m radius, 2.4 m/s^2
+# lateral), three stops at lights, one 4 % rise.
+segments:
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}   # t = 60-69 s
+  - cruise: {duration_s: 45}
+  - accelerate: {speed_mps: 6, accel_mps2: 1.5}    # slow down for the corner
+  - turn: {angle_deg: 90, radius_m: 15}            # t = 119-124 s, now heading east
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 30}
+  - brake: {accel_mps2: 2}
+  - wait: {duration_s: 20}                         # lights, t = 166-186 s
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 40}                       # t = 195-235 s: the 10 s outage
+  - accelerate: {speed_mps: 6, accel_mps2: 1.5}
+  - turn: {angle_deg: -90, radius_m: 15}           # left, t = 240-245 s
+  - accelerate: {speed_mps: 13, accel_mps2: 1.5}
+  - cruise: {duration_s: 35}
+  - accelerate: {speed_mps: 6, accel_mps2: 1.5}    # t = 286-291 s
+  - turn: {angle_deg: 90, radius_m: 15}            # t = 291-296 s: inside the 30 s outage
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 50}
+  - brake: {accel_mps2: 2}
+  - wait: {duration_s: 25}                         # lights, t = 358-383 s
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 30}
+  - accelerate: {speed_mps: 6, accel_mps2: 1.5}
+  - turn: {angle_deg: 90, radius_m: 15}            # t = 427-432 s, now heading south
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 40}
+  - climb: {grade_pct: 4, duration_s: 20}          # t = 477-497 s, 9.1 m up
+  - cruise: {duration_s: 20}
+  - accelerate: {speed_mps: 6, accel_mps2: 1.5}
+  - turn: {angle_deg: -90, radius_m: 15}           # left, t = 522-527 s: inside the 60 s outage
+  - accelerate: {speed_mps: 12, accel_mps2: 1.5}
+  - cruise: {duration_s: 40}
+  - brake: {accel_mps2: 2}
+  - wait: {duration_s: 20}                         # lights, t = 579-599 s
+  - accelerate: {speed_mps: 10, accel_mps2: 1.5}
+  - cruise: {duration_s: 30}
+  - brake: {accel_mps2: 2}
+  - wait: {duration_s: 17.365}                     # parked until t = 660 s
+imu:
+  profile: mpu6050   # all of its errors (sim/imu_profiles.cpp)
+  rate_hz: 50
+  # Rate random walk: no published MPU-6050 figure; nominal consumer-MEMS levels that exercise the
+  # term (over 11 min they add ~4 deg/h and ~0.02 mg, small beside the turn-on residual).
+  gyro_rrw_dph_rth: 10
+  accel_rrw_mg_rth: 0.05
+gps:
+  rate_hz: 1
+  # The defaults are the NEO-6: 0.8 m white + 1.96 m Gauss-Markov (60 s) per horizontal axis,
+  # 2.5 m CEP together; the receiver reports the combined sigma.
+  outages:
+    - {start_s: 205, duration_s: 10}
+    - {start_s: 280, duration_s: 30}
+    - {start_s: 490, duration_s: 60}
+trials: 200
+seed: 4
+filter:
+  estimators: [ekf15_full, ekf15_paper, ekf9_paper, ins_only, gps_only]
+  azimuth: gps
+  # urban_outages.yaml's truth noise model (see that file).
+  gyro_arw_dps_rthz: 0.005
+  accel_vrw_ug_rthz: 400
+  gyro_gm_sigma_dps: 0.16
+  gyro_gm_tau_s: 3600
+  accel_gm_sigma_mg: [1.12, 1.12, 1.32]
+  accel_gm_tau_s: 3600
