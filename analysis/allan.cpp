@@ -1,0 +1,303 @@
+#include "analysis/allan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <source_location>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+#include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/tools/minima.hpp>
+
+namespace analysis {
+namespace {
+
+[[noreturn]] void fail(const std::string& msg, std::source_location loc = std::source_location::current()) {
+  throw std::runtime_error(std::string(loc.file_name()) + ":" + std::to_string(loc.line()) + ": " + msg);
+}
+
+// adev of flicker FM is sqrt(2 ln 2 / pi) B = 0.664 B (IEEE Std 952-1997 annex C).
+const double kFlickerFloor = std::sqrt(2.0 * std::log(2.0) / 3.14159265358979323846);
+
+// Local log-log slope of adev at each point (centred where both neighbours exist).
+std::vector<double> localSlopes(const std::vector<AllanPoint>& p) {
+  std::vector<double> s(p.size(), 0.0);
+  if (p.size() < 2) return s;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t a = i == 0 ? 0 : i - 1;
+    const std::size_t b = i + 1 == p.size() ? i : i + 1;
+    s[i] = std::log(p[b].adev / p[a].adev) / std::log(p[b].tau / p[a].tau);
+  }
+  return s;
+}
+
+SlopeFit fitSlope(const AllanDeviation& a, double slope, double tau_ref, double tau_min, double tau_max) {
+  SlopeFit fit;
+  const auto& p = a.points;
+  std::size_t i0 = 0, i1 = 0;  // [i0, i1)
+  if (tau_max > 0.0) {
+    while (i0 < p.size() && p[i0].tau < tau_min * (1.0 - 1e-12)) ++i0;
+    i1 = i0;
+    while (i1 < p.size() && p[i1].tau <= tau_max * (1.0 + 1e-12)) ++i1;
+  } else {
+    // Longest run of points whose local slope is near the target; the first run on ties.
+    const std::vector<double> s = localSlopes(p);
+    std::size_t start = 0;
+    for (std::size_t i = 0; i <= p.size(); ++i) {
+      const bool ok = i < p.size() && std::abs(s[i] - slope) < 0.1 && p[i].adev > 0.0;
+      if (!ok) {
+        if (i - start > i1 - i0) {
+          i0 = start;
+          i1 = i;
+        }
+        start = i + 1;
+      }
+    }
+  }
+  double sw = 0.0, swy = 0.0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    if (!(p[i].adev > 0.0)) continue;
+    const double w = p[i].edf;  // Var(ln adev) ~ 1 / (2 edf)
+    sw += w;
+    swy += w * (std::log(p[i].adev) - slope * std::log(p[i].tau));
+    ++fit.points;
+  }
+  if (fit.points == 0 || !(sw > 0.0)) return fit;
+  fit.valid = true;
+  fit.value = std::exp(swy / sw + slope * std::log(tau_ref));
+  fit.tau_min = p[i0].tau;
+  fit.tau_max = p[i1 - 1].tau;
+  return fit;
+}
+
+// 1 - (1/(2x)) (3 - 4 e^-x + e^-2x) for x = T / T_c. It is x^2/3 - x^3/4 + ... and the direct form
+// cancels at small x, so small x uses the series -(1/2) sum_{n>=3} (-1)^n (2^n - 4) x^(n-1) / n!.
+double gmBracket(double x) {
+  if (x > 0.1) return 1.0 - (3.0 - 4.0 * std::exp(-x) + std::exp(-2.0 * x)) / (2.0 * x);
+  double term = x;  // x^(n-1) / n! for n = 2: x / 2, built up below
+  term /= 2.0;
+  double pow2 = 4.0;
+  double sum = 0.0;
+  for (int n = 3; n <= 30; ++n) {
+    term *= x / n;
+    pow2 *= 2.0;
+    const double c = (n % 2 == 0 ? 1.0 : -1.0) * (pow2 - 4.0) * term;
+    sum += c;
+    if (std::abs(c) < 1e-18 * std::abs(sum)) break;
+  }
+  return -0.5 * sum;
+}
+
+struct LinearSolution {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();  // (N^2, sigma^2, K^2)
+  double cost = std::numeric_limits<double>::infinity();
+};
+
+// Non-negative weighted least squares by enumerating the active sets (at most 3 unknowns).
+LinearSolution solveNonNegative(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, int n_par) {
+  LinearSolution best;
+  for (int mask = 1; mask < (1 << n_par); ++mask) {
+    std::vector<int> cols;
+    for (int j = 0; j < n_par; ++j)
+      if (mask & (1 << j)) cols.push_back(j);
+    Eigen::MatrixXd As(A.rows(), static_cast<Eigen::Index>(cols.size()));
+    for (std::size_t j = 0; j < cols.size(); ++j) As.col(static_cast<Eigen::Index>(j)) = A.col(cols[j]);
+    const Eigen::VectorXd x = As.colPivHouseholderQr().solve(b);
+    if ((x.array() < 0.0).any() || !x.allFinite()) continue;
+    const double cost = (As * x - b).squaredNorm();
+    if (cost < best.cost) {
+      best.cost = cost;
+      best.c.setZero();
+      for (std::size_t j = 0; j < cols.size(); ++j) best.c[cols[j]] = x[static_cast<Eigen::Index>(j)];
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+double avarWhite(double N, double tau) { return N * N / tau; }
+double avarRateRandomWalk(double K, double tau) { return K * K * tau / 3.0; }
+double avarGaussMarkov(double sigma, double tau_c, double tau) {
+  const double q = 2.0 * sigma * sigma / tau_c;
+  return q * tau_c * tau_c / tau * gmBracket(tau / tau_c);
+}
+
+double overlappingAvar(std::span<const double> x, std::size_t m, double dt) {
+  if (x.size() < 3 || m < 1 || 2 * m > x.size() - 1)
+    fail("overlappingAvar: cluster size " + std::to_string(m) + " needs at least " + std::to_string(2 * m) +
+         " samples, got " + std::to_string(x.size() < 1 ? 0 : x.size() - 1));
+  const std::size_t n = x.size() - 1;
+  const std::size_t terms = n - 2 * m + 1;
+  double sum = 0.0;
+  for (std::size_t k = 0; k < terms; ++k) {
+    const double d = x[k + 2 * m] - 2.0 * x[k + m] + x[k];
+    sum += d * d;
+  }
+  const double tau = static_cast<double>(m) * dt;
+  return sum / (2.0 * tau * tau * static_cast<double>(terms));
+}
+
+double edfOverlapping(std::size_t n_phase, std::size_t m_in, EdfModel model) {
+  // Howe, Allan, Barnes (1981), as tabulated in NIST SP 1065 table 5; N = phase points.
+  const double N = static_cast<double>(n_phase), m = static_cast<double>(m_in);
+  double edf = N - 1.0;
+  switch (model) {
+    case EdfModel::WhiteFm:
+    case EdfModel::Auto:
+      edf = (3.0 * (N - 1.0) / (2.0 * m) - 2.0 * (N - 2.0) / N) * 4.0 * m * m / (4.0 * m * m + 5.0);
+      break;
+    case EdfModel::FlickerFm:
+      edf = m_in == 1 ? 2.0 * (N - 2.0) / (2.3 * N - 4.9) : 5.0 * N * N / (4.0 * m * (N + 3.0 * m));
+      break;
+    case EdfModel::RandomWalkFm:
+      edf = (N - 2.0) / (m * (N - 3.0) * (N - 3.0)) * ((N - 1.0) * (N - 1.0) - 3.0 * m * (N - 1.0) + 4.0 * m * m);
+      break;
+  }
+  return std::max(edf, 1.0);
+}
+
+AllanDeviation overlappingAllan(std::span<const double> rate, double dt, const AllanOptions& options) {
+  if (!(dt > 0.0)) fail("overlappingAllan: dt must be > 0");
+  if (rate.size() < 3) fail("overlappingAllan: need at least 3 samples, got " + std::to_string(rate.size()));
+  if (options.points_per_decade < 1) fail("overlappingAllan: points_per_decade must be >= 1");
+  if (!(options.confidence > 0.0 && options.confidence < 1.0)) fail("overlappingAllan: confidence must be in (0, 1)");
+  const std::size_t n = rate.size();
+  // The mean is removed before integrating: it cancels in the second differences, and without it
+  // the integral of a large constant (gravity on an accelerometer) would eat the precision.
+  const double mean = std::accumulate(rate.begin(), rate.end(), 0.0) / static_cast<double>(n);
+  std::vector<double> x(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) x[k + 1] = x[k] + (rate[k] - mean) * dt;
+
+  AllanDeviation out;
+  out.dt = dt;
+  out.n = n;
+  const std::size_t m_max = (n - 1) / 2;
+  std::size_t last = 0;
+  const double step = 1.0 / options.points_per_decade;
+  for (int j = 0;; ++j) {
+    const auto m = static_cast<std::size_t>(std::llround(std::pow(10.0, j * step)));
+    if (m > m_max) break;
+    if (m == last) continue;
+    last = m;
+    AllanPoint p;
+    p.m = m;
+    p.tau = static_cast<double>(m) * dt;
+    p.adev = std::sqrt(overlappingAvar(x, m, dt));
+    out.points.push_back(p);
+  }
+
+  const std::vector<double> slopes = localSlopes(out.points);
+  const double lo_p = 0.5 * (1.0 - options.confidence), hi_p = 1.0 - lo_p;
+  for (std::size_t i = 0; i < out.points.size(); ++i) {
+    AllanPoint& p = out.points[i];
+    EdfModel model = options.edf_model;
+    if (model == EdfModel::Auto) {
+      const double mu = 2.0 * slopes[i];  // AVAR ~ tau^mu: -1 white FM, 0 flicker FM, +1 random-walk FM
+      model = mu < -0.5 ? EdfModel::WhiteFm : (mu < 0.5 ? EdfModel::FlickerFm : EdfModel::RandomWalkFm);
+    }
+    p.edf = edfOverlapping(n + 1, p.m, model);
+    const boost::math::chi_squared chi2(p.edf);
+    const double avar = p.adev * p.adev;
+    p.adev_lo = std::sqrt(avar * p.edf / boost::math::quantile(chi2, hi_p));
+    p.adev_hi = std::sqrt(avar * p.edf / boost::math::quantile(chi2, lo_p));
+  }
+  return out;
+}
+
+SlopeFit fitRandomWalk(const AllanDeviation& a, double tau_min, double tau_max) {
+  return fitSlope(a, -0.5, 1.0, tau_min, tau_max);
+}
+
+SlopeFit fitRateRandomWalk(const AllanDeviation& a, double tau_min, double tau_max) {
+  return fitSlope(a, 0.5, 3.0, tau_min, tau_max);
+}
+
+BiasInstability fitBiasInstability(const AllanDeviation& a) {
+  // Only points averaged over at least 10 independent clusters: the last few points of a record
+  // scatter widely and would fake a minimum.
+  BiasInstability b;
+  for (const AllanPoint& p : a.points) {
+    if (p.m * 10 > a.n || !(p.adev > 0.0)) continue;
+    if (!b.valid || p.adev < b.adev_min) {
+      b.valid = true;
+      b.adev_min = p.adev;
+      b.tau = p.tau;
+    }
+  }
+  b.value = b.adev_min / kFlickerFloor;
+  return b;
+}
+
+GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFitOptions& options) {
+  GaussMarkovFit fit;
+  std::vector<const AllanPoint*> pts;
+  for (const AllanPoint& p : a.points) {
+    if (p.tau < options.tau_min * (1.0 - 1e-12)) continue;
+    if (options.tau_max > 0.0 && p.tau > options.tau_max * (1.0 + 1e-12)) continue;
+    if (p.adev > 0.0) pts.push_back(&p);
+  }
+  const int n_par = options.include_rrw ? 3 : 2;
+  if (static_cast<int>(pts.size()) <= n_par) return fit;
+  const auto rows = static_cast<Eigen::Index>(pts.size());
+
+  Eigen::VectorXd denom(rows), sqrt_w(rows);
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    denom[i] = pts[i]->adev * pts[i]->adev;
+    sqrt_w[i] = std::sqrt(0.5 * pts[i]->edf);
+  }
+  auto solveAt = [&](double tau_c) {
+    Eigen::MatrixXd A(rows, n_par);
+    Eigen::VectorXd b(rows);
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      const double tau = pts[i]->tau;
+      const double s = sqrt_w[i] / denom[i];
+      A(i, 0) = s / tau;
+      A(i, 1) = s * avarGaussMarkov(1.0, tau_c, tau);
+      if (n_par == 3) A(i, 2) = s * tau / 3.0;
+      b[i] = s * pts[i]->adev * pts[i]->adev;
+    }
+    return solveNonNegative(A, b, n_par);
+  };
+
+  const double lo = std::log(pts.front()->tau / 10.0), hi = std::log(pts.back()->tau * 10.0);
+  double best_log_tc = lo;
+  for (int pass = 0; pass < 3; ++pass) {
+    constexpr int kGrid = 80;
+    int best_i = 0;
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= kGrid; ++i) {
+      const double c = solveAt(std::exp(lo + (hi - lo) * i / kGrid)).cost;
+      if (c < best_cost) {
+        best_cost = c;
+        best_i = i;
+      }
+    }
+    const double a0 = lo + (hi - lo) * std::max(best_i - 1, 0) / kGrid;
+    const double a1 = lo + (hi - lo) * std::min(best_i + 1, kGrid) / kGrid;
+    const auto r = boost::math::tools::brent_find_minima([&](double lt) { return solveAt(std::exp(lt)).cost; },
+                                                         a0, a1, std::numeric_limits<double>::digits / 2);
+    best_log_tc = r.first;
+    const LinearSolution sol = solveAt(std::exp(best_log_tc));
+    fit.white = std::sqrt(sol.c[0]);
+    fit.sigma = std::sqrt(sol.c[1]);
+    fit.rrw = n_par == 3 ? std::sqrt(sol.c[2]) : 0.0;
+    fit.tau_c = std::exp(best_log_tc);
+    fit.cost = sol.cost;
+    // Next pass: relative residuals with respect to the model instead of the noisy estimate.
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      const double tau = pts[i]->tau;
+      const double model = avarWhite(fit.white, tau) + avarGaussMarkov(fit.sigma, fit.tau_c, tau) +
+                           avarRateRandomWalk(fit.rrw, tau);
+      if (model > 0.0) denom[i] = model;
+    }
+  }
+  fit.valid = std::isfinite(fit.cost) && fit.sigma > 0.0;
+  fit.points = pts.size();
+  return fit;
+}
+
+}  // namespace analysis
