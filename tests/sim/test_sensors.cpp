@@ -43,6 +43,26 @@ Interval fInterval(double d1, double d2, double p = 0.999) {
   return {boost::math::quantile(d, 0.5 * (1.0 - p)), boost::math::quantile(d, 1.0 - 0.5 * (1.0 - p))};
 }
 
+// Constant body rate and specific force at the paper's start point, with attitude q_lb (only the
+// increments matter to the IMU model; the state is what the GPS model and the tests read).
+sim::Trajectory constantIncrements(double dt, std::size_t n, const Eigen::Vector3d& w_b, const Eigen::Vector3d& f_b,
+                                   const Eigen::Quaterniond& q_lb = Eigen::Quaterniond::Identity()) {
+  std::vector<sim::TruthSample> s(n + 1);
+  for (std::size_t k = 0; k <= n; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    s[k].state.t = t;
+    s[k].state.lat = kLat;
+    s[k].state.lon = kLon;
+    s[k].state.h = kH;
+    s[k].state.q_lb = q_lb;
+    s[k].omega_ib_b = w_b;
+    s[k].f_ib_b = f_b;
+    s[k].imu.t = t;
+    if (k > 0) s[k].imu = nav::incrementFromRates(t, dt, w_b, f_b);
+  }
+  return sim::Trajectory(dt, std::move(s));
+}
+
 // A vehicle at rest at the paper's start point: the increments are the Earth rate and the
 // reaction to normal gravity, resolved in the body frame.
 sim::Trajectory staticTrajectory(double dt, double duration, const nav::EulerAngles& att = {0.0, 0.0, 0.0}) {
@@ -50,37 +70,7 @@ sim::Trajectory staticTrajectory(double dt, double duration, const nav::EulerAng
   const Eigen::Matrix3d R_lb = nav::rotationLbFromEuler(att);
   const Eigen::Vector3d omega_ib_b = R_lb.transpose() * nav::earth::omegaIeL(kLat);
   const Eigen::Vector3d f_ib_b = R_lb.transpose() * Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(kLat, kH).g);
-  std::vector<sim::TruthSample> s(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    s[k].state.t = t;
-    s[k].state.lat = kLat;
-    s[k].state.lon = kLon;
-    s[k].state.h = kH;
-    s[k].state.q_lb = Eigen::Quaterniond(R_lb);
-    s[k].omega_ib_b = omega_ib_b;
-    s[k].f_ib_b = f_ib_b;
-    s[k].imu.t = t;
-    if (k > 0) s[k].imu = nav::incrementFromRates(t, dt, omega_ib_b, f_ib_b);
-  }
-  return sim::Trajectory(dt, std::move(s));
-}
-
-// Constant body rate and specific force (not a physical motion: only the increments matter to the
-// IMU model).
-sim::Trajectory constantIncrements(double dt, std::size_t n, const Eigen::Vector3d& w_b, const Eigen::Vector3d& f_b) {
-  std::vector<sim::TruthSample> s(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    s[k].state.t = t;
-    s[k].state.lat = kLat;
-    s[k].state.lon = kLon;
-    s[k].state.h = kH;
-    s[k].omega_ib_b = w_b;
-    s[k].f_ib_b = f_b;
-    if (k > 0) s[k].imu = nav::incrementFromRates(t, dt, w_b, f_b);
-  }
-  return sim::Trajectory(dt, std::move(s));
+  return constantIncrements(dt, n, omega_ib_b, f_ib_b, Eigen::Quaterniond(R_lb));
 }
 
 // White noise densities of the MPU-6050 (PS-MPU-6000A-00 rev 3.4): rate noise spectral density
