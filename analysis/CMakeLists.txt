@@ -1,6 +1,7 @@
 # Analysis tools shared by the tests and the insmc command: Allan deviation and its fits.
 add_library(analysis STATIC
   allan.cpp
+  consistency.cpp
 )
 target_include_directories(analysis PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(analysis PUBLIC Eigen3::Eigen PRIVATE Boost::headers)

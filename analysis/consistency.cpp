@@ -1,0 +1,509 @@
+#include "analysis/consistency.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <source_location>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <boost/math/distributions/chi_squared.hpp>
+
+#include "nav/earth.hpp"
+#include "nav/error_state.hpp"
+
+namespace analysis {
+namespace {
+
+[[noreturn]] void fail(const std::string& msg, std::source_location loc = std::source_location::current()) {
+  throw std::runtime_error(std::string(loc.file_name()) + ":" + std::to_string(loc.line()) + ": " + msg);
+}
+
+// Below this reciprocal condition number of the correlation matrix the solve keeps fewer than
+// about 4 of the 16 significant digits: the NEES would be noise.
+constexpr double kMinRcond = 1e-12;
+
+// Grid points are matched to within this fraction of dt (times accumulated from 50 Hz steps
+// carry rounding far below it; a record off the grid is an engine bug).
+constexpr double kGridTolerance = 1e-3;
+constexpr std::int64_t kMaxEpochs = 100'000'000;
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
+              "the sums must be padding-free so that their bytes are their value");
+static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 1) * sizeof(ChiSquareSums),
+              "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
+
+void checkConfidence(double confidence) {
+  if (!(confidence > 0.0 && confidence < 1.0))
+    fail("confidence must be in (0, 1), got " + std::to_string(confidence));
+}
+
+void checkGrid(const EpochGrid& grid) {
+  if (!std::isfinite(grid.t0)) fail("EpochGrid.t0 must be finite");
+  if (!(grid.dt > 0.0 && std::isfinite(grid.dt))) fail("EpochGrid.dt must be > 0, got " + std::to_string(grid.dt));
+}
+
+std::int64_t gridIndex(const EpochGrid& grid, double t, const char* who) {
+  if (!std::isfinite(t)) fail(std::string(who) + ": EpochRecord.t is not finite");
+  const double x = (t - grid.t0) / grid.dt;
+  if (!(x > -0.5 && x < static_cast<double>(kMaxEpochs)))
+    fail(std::string(who) + ": EpochRecord.t = " + std::to_string(t) + " s is outside the epoch grid (t0 = " +
+         std::to_string(grid.t0) + " s, at most " + std::to_string(kMaxEpochs) + " epochs)");
+  const double k = std::round(x);
+  if (std::abs(x - k) > kGridTolerance)
+    fail(std::string(who) + ": EpochRecord.t = " + std::to_string(t) + " s is not on the epoch grid t0 + k dt (t0 = " +
+         std::to_string(grid.t0) + " s, dt = " + std::to_string(grid.dt) + " s)");
+  return static_cast<std::int64_t>(k);
+}
+
+double epochTime(const EpochGrid& grid, std::int64_t k) { return grid.t0 + static_cast<double>(k) * grid.dt; }
+
+void addMoment(MomentSums& m, double x) {
+  if (!std::isfinite(x)) return;
+  ++m.n;
+  m.sum += x;
+  m.sum_sq += x * x;
+}
+
+void addChiSquare(ChiSquareSums& s, const ChiSquareValue& v) {
+  if (v.dof <= 0) return;  // absent
+  if (std::isfinite(v.value) && v.value >= 0.0) {
+    ++s.n;
+    s.dof += v.dof;
+    s.sum += v.value;
+  } else {
+    ++s.failed;
+  }
+}
+
+// Quantiles are the expensive part of a summary; most epochs share (dof, runs).
+class BoundsCache {
+ public:
+  explicit BoundsCache(double confidence) : confidence_(confidence) {}
+  ChiSquareInterval get(std::int64_t dof, std::int64_t runs) {
+    const auto key = std::make_pair(dof, runs);
+    auto it = cache_.find(key);
+    if (it == cache_.end())
+      it = cache_.emplace(key, chiSquareBoundsTotalDof(static_cast<double>(dof), runs, confidence_)).first;
+    return it->second;
+  }
+
+ private:
+  double confidence_;
+  std::map<std::pair<std::int64_t, std::int64_t>, ChiSquareInterval> cache_;
+};
+
+ChiSquareStats chiSquareStats(const ChiSquareSums& s, BoundsCache& cache) {
+  ChiSquareStats out;
+  out.count = s.n;
+  out.dof = s.dof;
+  out.failed = s.failed;
+  if (s.n > 0 && s.dof > 0) {
+    out.average = s.sum / static_cast<double>(s.n);
+    const ChiSquareInterval b = cache.get(s.dof, s.n);
+    out.lower = b.lower;
+    out.upper = b.upper;
+  }
+  return out;
+}
+
+void tally(InsideFraction& f, const ChiSquareStats& s) {
+  if (!s.present()) return;
+  ++f.epochs;
+  if (s.inside()) ++f.inside;
+}
+
+void tally(InsideFractions& f, const ChiSquareStats& s, const EpochSummary& e) {
+  tally(f.all, s);
+  if (e.inOutage()) tally(f.in_outage, s);
+  if (e.gpsAvailable()) tally(f.gps_available, s);
+}
+
+void finish(InsideFraction& f) {
+  if (f.epochs > 0) f.fraction = static_cast<double>(f.inside) / static_cast<double>(f.epochs);
+}
+
+void finish(InsideFractions& f) {
+  finish(f.all);
+  finish(f.in_outage);
+  finish(f.gps_available);
+}
+
+PercentileStats percentileStats(std::vector<double> x) {
+  PercentileStats out;
+  out.count = static_cast<std::int64_t>(x.size());
+  if (x.empty()) return out;
+  out.p50 = percentile(x, 0.50);
+  out.p95 = percentile(x, 0.95);
+  out.max = *std::max_element(x.begin(), x.end());
+  return out;
+}
+
+std::array<double, kChannels> channels(const std::array<double, 3>& p, const std::array<double, 3>& v,
+                                       const std::array<double, 3>& a) {
+  return {p[0], p[1], p[2], std::hypot(p[0], p[1]),           //
+          v[0], v[1], v[2], std::hypot(v[0], v[1], v[2]),     //
+          a[0], a[1], a[2], std::hypot(a[0], a[1], a[2])};
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+ChiSquareInterval chiSquareBoundsTotalDof(double total_dof, std::int64_t runs, double confidence) {
+  if (!(total_dof > 0.0 && std::isfinite(total_dof))) fail("chi-square bounds need dof > 0, got " + std::to_string(total_dof));
+  if (runs < 1) fail("chi-square bounds need runs >= 1, got " + std::to_string(runs));
+  checkConfidence(confidence);
+  const boost::math::chi_squared_distribution<double> d(total_dof);
+  const double n = static_cast<double>(runs);
+  return {boost::math::quantile(d, 0.5 * (1.0 - confidence)) / n, boost::math::quantile(d, 0.5 * (1.0 + confidence)) / n};
+}
+
+ChiSquareInterval chiSquareBounds(double dof_per_run, int runs, double confidence) {
+  if (!(dof_per_run > 0.0 && std::isfinite(dof_per_run)))
+    fail("chiSquareBounds: dof_per_run must be > 0, got " + std::to_string(dof_per_run));
+  if (runs < 1) fail("chiSquareBounds: runs must be >= 1, got " + std::to_string(runs));
+  return chiSquareBoundsTotalDof(dof_per_run * static_cast<double>(runs), runs, confidence);
+}
+
+const char* toString(NeesStatus s) {
+  switch (s) {
+    case NeesStatus::kOk: return "ok";
+    case NeesStatus::kBadInput: return "bad input";
+    case NeesStatus::kNotPositiveDefinite: return "covariance not positive definite";
+    case NeesStatus::kIllConditioned: return "covariance ill-conditioned";
+  }
+  return "unknown";
+}
+
+NeesResult nees(const Eigen::Ref<const Eigen::VectorXd>& e, const Eigen::Ref<const Eigen::MatrixXd>& P) {
+  const Eigen::Index n = e.size();
+  if (n == 0 || P.rows() != n || P.cols() != n)
+    fail("nees: error vector of size " + std::to_string(n) + " with a " + std::to_string(P.rows()) + "x" +
+         std::to_string(P.cols()) + " covariance");
+  if (!e.allFinite() || !P.allFinite()) return {NeesStatus::kBadInput, kNaN};
+  if ((P.diagonal().array() <= 0.0).any()) return {NeesStatus::kBadInput, kNaN};
+
+  // Equilibrate: z = D e, C = D P D with D = diag(P)^-1/2 (C has a unit diagonal).
+  const Eigen::VectorXd d = P.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::VectorXd z = d.cwiseProduct(e);
+  const Eigen::MatrixXd C = d.asDiagonal() * P * d.asDiagonal();
+
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(C);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0))
+    return {NeesStatus::kNotPositiveDefinite, kNaN};
+  if (!(ldlt.rcond() >= kMinRcond)) return {NeesStatus::kIllConditioned, kNaN};
+  const double value = z.dot(ldlt.solve(z));
+  if (!std::isfinite(value) || value < 0.0) return {NeesStatus::kIllConditioned, kNaN};
+  return {NeesStatus::kOk, value};
+}
+
+Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h) {
+  if (n < 3) fail("errorStateToMetresScale: the error state needs at least the 3 position entries, got " + std::to_string(n));
+  const nav::earth::Radii r = nav::earth::radii(lat);
+  Eigen::VectorXd s = Eigen::VectorXd::Ones(n);
+  s(0) = r.M + h;                  // dlat [rad] -> north [m]
+  s(1) = (r.N + h) * std::cos(lat);  // dlon [rad] -> east [m]
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+const char* toString(NeesGroup g) {
+  switch (g) {
+    case NeesGroup::kState: return "state";
+    case NeesGroup::kPosition: return "position";
+    case NeesGroup::kVelocity: return "velocity";
+    case NeesGroup::kAttitude: return "attitude";
+  }
+  return "unknown";
+}
+
+const char* toString(Channel c) {
+  static constexpr const char* kNames[kChannels] = {
+      "pos_e_m",   "pos_n_m",   "pos_u_m",   "pos_horizontal_m",  //
+      "vel_e_mps", "vel_n_mps", "vel_u_mps", "vel_norm_mps",      //
+      "att_e_deg", "att_n_deg", "att_u_deg", "att_norm_deg"};
+  const std::size_t i = index(c);
+  return i < kChannels ? kNames[i] : "unknown";
+}
+
+double EpochRecord::horizontalError() const { return std::hypot(pos_err_enu_m[0], pos_err_enu_m[1]); }
+
+std::array<double, kChannels> EpochRecord::channelErrors() const {
+  return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg);
+}
+
+std::array<double, kChannels> EpochRecord::channelSigmas() const {
+  return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg);
+}
+
+void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h) {
+  if (e.size() < nav::state::kNav)
+    fail("setErrorsFromState: the error state needs at least " + std::to_string(nav::state::kNav) + " entries, got " +
+         std::to_string(e.size()));
+  const Eigen::VectorXd s = errorStateToMetresScale(static_cast<int>(e.size()), lat, h);
+  const int p = nav::state::kPos.index, v = nav::state::kVel.index, a = nav::state::kAtt.index;
+  r.pos_err_enu_m = {s(p + 1) * e(p + 1), s(p) * e(p), e(p + 2)};  // state order is lat, lon, h
+  r.vel_err_enu_mps = {e(v), e(v + 1), e(v + 2)};
+  r.att_err_enu_deg = {kRadToDeg * e(a), kRadToDeg * e(a + 1), kRadToDeg * e(a + 2)};
+}
+
+void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,
+                        const Eigen::Ref<const Eigen::MatrixXd>& P, double lat, double h) {
+  if (P.rows() != e.size() || P.cols() != e.size())
+    fail("setErrorsFromState: error state of size " + std::to_string(e.size()) + " with a " + std::to_string(P.rows()) +
+         "x" + std::to_string(P.cols()) + " covariance");
+  setErrorsFromState(r, e, lat, h);
+  const Eigen::VectorXd s = errorStateToMetresScale(static_cast<int>(e.size()), lat, h);
+  const auto sigma = [&](int i) { return s(i) * std::sqrt(P(i, i)); };  // NaN for a negative variance
+  const int p = nav::state::kPos.index, v = nav::state::kVel.index, a = nav::state::kAtt.index;
+  r.pos_sigma_enu_m = {sigma(p + 1), sigma(p), sigma(p + 2)};
+  r.vel_sigma_enu_mps = {sigma(v), sigma(v + 1), sigma(v + 2)};
+  r.att_sigma_enu_deg = {kRadToDeg * sigma(a), kRadToDeg * sigma(a + 1), kRadToDeg * sigma(a + 2)};
+
+  const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
+  const int n = static_cast<int>(e.size());
+  r.nees[index(NeesGroup::kState)] = value(nees(e, P), n);
+  const std::pair<NeesGroup, nav::StateBlock> blocks[] = {
+      {NeesGroup::kPosition, nav::state::kPos}, {NeesGroup::kVelocity, nav::state::kVel}, {NeesGroup::kAttitude, nav::state::kAtt}};
+  for (const auto& [g, b] : blocks)
+    r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void TrialOrder::check(std::int64_t trial, std::int64_t epoch, const char* who) {
+  if (trial < 0) fail(std::string(who) + ": EpochRecord.trial must be >= 0, got " + std::to_string(trial));
+  if (trial < trial_)
+    fail(std::string(who) + ": record of trial " + std::to_string(trial) + " after trial " + std::to_string(trial_) +
+         ": trials must be added in increasing index, each trial's records together");
+  if (trial == trial_ && epoch <= epoch_)
+    fail(std::string(who) + ": trial " + std::to_string(trial) + ": epoch " + std::to_string(epoch) + " after epoch " +
+         std::to_string(epoch_) + ": a trial's records must be added in increasing time, each epoch once");
+  if (trial > trial_) {
+    trial_ = trial;
+    ++trials_;
+  }
+  epoch_ = epoch;
+}
+
+EpochStatistics::EpochStatistics(EpochGrid grid, double confidence, std::size_t expected_epochs)
+    : grid_(grid), confidence_(confidence) {
+  checkGrid(grid_);
+  checkConfidence(confidence_);
+  sums_.reserve(expected_epochs);
+}
+
+std::int64_t EpochStatistics::epochIndex(double t) const { return gridIndex(grid_, t, "EpochStatistics"); }
+
+void EpochStatistics::add(const EpochRecord& r) {
+  const std::int64_t k = epochIndex(r.t);
+  order_.check(r.trial, k, "EpochStatistics::add");
+  if (static_cast<std::size_t>(k) >= sums_.size()) sums_.resize(static_cast<std::size_t>(k) + 1);
+  EpochSums& s = sums_[static_cast<std::size_t>(k)];
+  ++s.records;
+  if (r.in_outage) ++s.records_in_outage;
+  const std::array<double, kChannels> err = r.channelErrors();
+  const std::array<double, kChannels> sig = r.channelSigmas();
+  for (std::size_t c = 0; c < kChannels; ++c) {
+    addMoment(s.error[c], err[c]);
+    if (sig[c] >= 0.0) addMoment(s.sigma[c], sig[c]);
+  }
+  for (std::size_t g = 0; g < kNeesGroups; ++g) addChiSquare(s.nees[g], r.nees[g]);
+  addChiSquare(s.nis, r.nis);
+}
+
+EpochStatisticsSummary EpochStatistics::summary() const {
+  EpochStatisticsSummary out;
+  out.t0 = grid_.t0;
+  out.dt = grid_.dt;
+  out.confidence = confidence_;
+  out.trials = order_.trials();
+  out.epochs.resize(sums_.size());
+  BoundsCache cache(confidence_);
+  for (std::size_t k = 0; k < sums_.size(); ++k) {
+    const EpochSums& s = sums_[k];
+    EpochSummary& e = out.epochs[k];
+    e.index = static_cast<std::int64_t>(k);
+    e.t = epochTime(grid_, e.index);
+    e.records = s.records;
+    e.records_in_outage = s.records_in_outage;
+    for (std::size_t c = 0; c < kChannels; ++c) {
+      ChannelStats& cs = e.channels[c];
+      cs.count = s.error[c].n;
+      if (cs.count > 0) {
+        const double n = static_cast<double>(cs.count);
+        cs.mean = s.error[c].sum / n;
+        cs.rms = std::sqrt(s.error[c].sum_sq / n);
+      }
+      cs.sigma_count = s.sigma[c].n;
+      if (cs.sigma_count > 0) {
+        const double n = static_cast<double>(cs.sigma_count);
+        cs.sigma_mean = s.sigma[c].sum / n;
+        cs.sigma_rms = std::sqrt(s.sigma[c].sum_sq / n);
+      }
+    }
+    for (std::size_t g = 0; g < kNeesGroups; ++g) {
+      e.nees[g] = chiSquareStats(s.nees[g], cache);
+      tally(out.anees[g], e.nees[g], e);
+    }
+    e.nis = chiSquareStats(s.nis, cache);
+    tally(out.anis, e.nis, e);
+  }
+  for (InsideFractions& f : out.anees) finish(f);
+  finish(out.anis);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+double percentile(std::span<const double> values, double p) {
+  if (!(p >= 0.0 && p <= 1.0)) fail("percentile: p must be in [0, 1], got " + std::to_string(p));
+  std::vector<double> x;
+  x.reserve(values.size());
+  for (double v : values)
+    if (std::isfinite(v)) x.push_back(v);
+  if (x.empty()) return kNaN;
+  std::sort(x.begin(), x.end());
+  const double h = static_cast<double>(x.size() - 1) * p;
+  const double lo = std::floor(h);
+  const std::size_t i = static_cast<std::size_t>(lo);
+  if (i + 1 >= x.size()) return x.back();
+  return x[i] + (h - lo) * (x[i + 1] - x[i]);
+}
+
+OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid grid, std::vector<double> checkpoint_offsets)
+    : grid_(grid) {
+  checkGrid(grid_);
+  for (std::size_t j = 0; j < checkpoint_offsets.size(); ++j)
+    if (!(checkpoint_offsets[j] > 0.0 && std::isfinite(checkpoint_offsets[j])))
+      fail("OutageStatistics: checkpoint offset [" + std::to_string(j) + "] must be > 0, got " +
+           std::to_string(checkpoint_offsets[j]));
+  constexpr double kEps = 1e-6;  // in epochs: start and end times that sit on the grid are on it
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const OutageSpan& w = windows[i];
+    const std::string name = "OutageStatistics: outages[" + std::to_string(i) + "]";
+    if (!std::isfinite(w.start)) fail(name + ".start must be finite");
+    if (!(w.duration >= 0.0 && std::isfinite(w.duration))) fail(name + ".duration must be >= 0");
+    if (i > 0 && w.start < windows[i - 1].start + windows[i - 1].duration)
+      fail(name + ".start = " + std::to_string(w.start) + " s: outages must be in time order and not overlap");
+
+    Window win;
+    win.span = w;
+    const auto firstAtOrAfter = [&](double t) {
+      return std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil((t - grid_.t0) / grid_.dt - kEps)));
+    };
+    win.first_epoch = firstAtOrAfter(w.start);
+    win.end_epoch = std::max(win.first_epoch, firstAtOrAfter(w.start + w.duration));
+    if (win.end_epoch > win.first_epoch) {
+      for (double offset : checkpoint_offsets) {
+        if (offset > w.duration + kEps * grid_.dt) continue;  // the outage is not that long
+        std::int64_t k = static_cast<std::int64_t>(std::floor((w.start + offset - grid_.t0) / grid_.dt + kEps));
+        k = std::min(k, win.end_epoch - 1);
+        if (k < win.first_epoch) continue;
+        win.checkpoints.push_back({offset, k, {}, {}});
+      }
+      win.checkpoints.push_back({kNaN, win.end_epoch - 1, {}, {}});
+    }
+    windows_.push_back(std::move(win));
+  }
+  for (std::size_t w = 0; w < windows_.size(); ++w)
+    for (std::size_t c = 0; c < windows_[w].checkpoints.size(); ++c) slots_.push_back({windows_[w].checkpoints[c].epoch, w, c});
+  std::stable_sort(slots_.begin(), slots_.end(), [](const Slot& a, const Slot& b) { return a.epoch < b.epoch; });
+}
+
+void OutageStatistics::add(const EpochRecord& r) {
+  const std::int64_t k = gridIndex(grid_, r.t, "OutageStatistics::add");
+  order_.check(r.trial, k, "OutageStatistics::add");
+  const auto [lo, hi] = std::equal_range(slots_.begin(), slots_.end(), Slot{k, 0, 0},
+                                         [](const Slot& a, const Slot& b) { return a.epoch < b.epoch; });
+  if (lo == hi) return;
+  const double horizontal = r.horizontalError();
+  const double vertical = std::abs(r.verticalError());
+  for (auto it = lo; it != hi; ++it) {
+    Checkpoint& c = windows_[it->window].checkpoints[it->checkpoint];
+    if (std::isfinite(horizontal)) c.horizontal.push_back(horizontal);
+    if (std::isfinite(vertical)) c.vertical.push_back(vertical);
+  }
+}
+
+std::size_t OutageStatistics::storageBytes() const {
+  std::size_t bytes = sizeof(*this) + windows_.capacity() * sizeof(Window) + slots_.capacity() * sizeof(Slot);
+  for (const Window& w : windows_) {
+    bytes += w.checkpoints.capacity() * sizeof(Checkpoint);
+    for (const Checkpoint& c : w.checkpoints) bytes += (c.horizontal.capacity() + c.vertical.capacity()) * sizeof(double);
+  }
+  return bytes;
+}
+
+OutageSummary OutageStatistics::summary(const EpochStatistics& epochs, int hold_epochs) const {
+  if (epochs.grid().t0 != grid_.t0 || epochs.grid().dt != grid_.dt)
+    fail("OutageStatistics::summary: the EpochStatistics use a different epoch grid");
+  if (hold_epochs < 1) fail("OutageStatistics::summary: hold_epochs must be >= 1, got " + std::to_string(hold_epochs));
+  const std::span<const EpochSums> sums = epochs.sums();
+  const auto n_epochs = static_cast<std::int64_t>(sums.size());
+  BoundsCache cache(epochs.confidence());
+  const auto inside = [&](std::int64_t k, std::size_t g) {
+    return chiSquareStats(sums[static_cast<std::size_t>(k)].nees[g], cache).inside();
+  };
+
+  OutageSummary out;
+  out.hold_epochs = hold_epochs;
+  for (std::size_t w = 0; w < windows_.size(); ++w) {
+    const Window& win = windows_[w];
+    OutageWindowSummary ws;
+    ws.start = win.span.start;
+    ws.duration = win.span.duration;
+    ws.first_epoch = win.first_epoch;
+    ws.end_epoch = win.end_epoch;
+    for (const Checkpoint& c : win.checkpoints) {
+      CheckpointSummary cs;
+      cs.nominal_offset = c.nominal_offset;
+      cs.epoch = c.epoch;
+      cs.offset = epochTime(grid_, c.epoch) - win.span.start;
+      cs.horizontal = percentileStats(c.horizontal);
+      cs.vertical = percentileStats(c.vertical);
+      ws.checkpoints.push_back(cs);
+    }
+
+    const std::int64_t in_end = std::min(win.end_epoch, n_epochs);
+    const std::int64_t search_end = w + 1 < windows_.size() ? std::min(windows_[w + 1].first_epoch, n_epochs) : n_epochs;
+    const double t_return = win.span.start + win.span.duration;
+    for (std::size_t g = 0; g < kNeesGroups; ++g) {
+      std::int64_t n = 0, dof = 0;
+      double sum = 0.0;
+      for (std::int64_t k = win.first_epoch; k < in_end; ++k) {
+        const ChiSquareSums& s = sums[static_cast<std::size_t>(k)].nees[g];
+        n += s.n;
+        dof += s.dof;
+        sum += s.sum;
+      }
+      MeanNees& m = ws.mean_nees[g];
+      m.count = n;
+      if (n > 0) {
+        m.mean = sum / static_cast<double>(n);
+        m.mean_dof = static_cast<double>(dof) / static_cast<double>(n);
+      }
+
+      std::int64_t run = 0;
+      for (std::int64_t k = win.end_epoch; k < search_end; ++k) {
+        run = inside(k, g) ? run + 1 : 0;
+        if (run == hold_epochs) {
+          const std::int64_t k0 = k - hold_epochs + 1;
+          ws.recovery[g] = {std::max(0.0, epochTime(grid_, k0) - t_return), k0};
+          break;
+        }
+      }
+    }
+    out.windows.push_back(std::move(ws));
+  }
+  return out;
+}
+
+}  // namespace analysis

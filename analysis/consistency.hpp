@@ -1,0 +1,381 @@
+// Streaming Monte Carlo statistics of navigation errors and filter consistency (NEES / NIS).
+//
+// Model: N seeded trials of one scenario; in each trial every estimator produces one EpochRecord per
+// output epoch (a fixed time grid t_k = t0 + k dt, 1 Hz in the engine). Errors are "estimate minus
+// truth" (nav/error_state.hpp), resolved in l = east, north, up; position and velocity errors in
+// m and m/s, attitude errors (the misalignment eps of error_state.hpp) in degrees, because these
+// records are what the report shows.
+//
+// Consistency (Bar-Shalom, Li, Kirubarajan 2001, sec. 5.4; ../shared/references.md): for a
+// consistent filter NEES = e' P^-1 e of one run is chi-square with n dof, so N * ANEES over N
+// independent runs is chi-square with N n dof. When the runs at an epoch carry different dof (a
+// NIS of a 6-row and of a 3-row GPS update), the sum of the NIS is chi-square with the summed dof,
+// and that sum is what the bounds here use.
+//
+// Determinism and memory: one accumulator per estimator. Records must be added trial by trial in
+// increasing trial index and, within a trial, in increasing time (the engine runs a block of
+// trials in parallel and folds their records in trial order); add() enforces that order, so the
+// floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 752 bytes; 3600 epochs = 2.7 MB)
+// and nothing per trial. OutageStatistics must keep the values for exact percentiles: two doubles
+// (horizontal, vertical) per trial per checkpoint per outage window, 16 bytes each (10 windows x 4
+// checkpoints x 10,000 trials = 6.4 MB).
+//
+// The result views (EpochStatisticsSummary, OutageSummary) are plain structs of 8-byte fields and
+// std::vectors, with name helpers, for a JSON writer; nothing here depends on a JSON library.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+namespace analysis {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------------------------------------
+// Chi-square bounds and NEES.
+
+struct ChiSquareInterval {
+  double lower = kNaN;
+  double upper = kNaN;
+  bool contains(double x) const { return lower <= x && x <= upper; }
+};
+
+// Two-sided `confidence` interval for the average of `runs` independent chi-square(dof_per_run)
+// variables: [chi2inv((1 - c) / 2, runs dof), chi2inv((1 + c) / 2, runs dof)] / runs
+// (Bar-Shalom et al. 2001, sec. 5.4). Throws std::runtime_error unless dof_per_run > 0, runs >= 1
+// and 0 < confidence < 1.
+ChiSquareInterval chiSquareBounds(double dof_per_run, int runs, double confidence = 0.95);
+
+// The same for runs whose dof differ: the sum of the runs' dof is total_dof.
+ChiSquareInterval chiSquareBoundsTotalDof(double total_dof, std::int64_t runs, double confidence = 0.95);
+
+enum class NeesStatus {
+  kOk,
+  kBadInput,             // a non-finite entry, or a diagonal entry of the covariance <= 0
+  kNotPositiveDefinite,  // the LDLT factor has a non-positive pivot
+  kIllConditioned,       // reciprocal condition number of the equilibrated covariance < 1e-12
+};
+const char* toString(NeesStatus s);
+
+struct NeesResult {
+  NeesStatus status = NeesStatus::kBadInput;
+  double value = kNaN;  // NaN unless status == kOk
+  bool ok() const { return status == NeesStatus::kOk; }
+};
+
+// e' P^-1 e by a pivoted LDLT. Units: any consistent diagonal units work, including the filter's
+// native mix of rad (lat, lon), m, m/s, rad, rad/s, m/s^2. NEES is invariant to a diagonal rescaling
+// e -> D e, P -> D P D, and the solve uses exactly such a rescaling internally: P is equilibrated to
+// its correlation matrix (D = diag(P)^-1/2) before factorising. That is the best diagonal scaling
+// within a factor sqrt(n) (van der Sluis) and subsumes converting lat/lon to metres, so the caller
+// does not have to (errorStateToMetresScale below gives that conversion for the record fields).
+// The condition check is made on the equilibrated matrix, so it reflects correlation, not units.
+// Throws std::runtime_error if the sizes do not match (a programming error); numerical trouble is
+// reported in the status, never as a garbage value.
+NeesResult nees(const Eigen::Ref<const Eigen::VectorXd>& e, const Eigen::Ref<const Eigen::MatrixXd>& P);
+
+// Diagonal D (size n, n >= 3) that converts the error state of nav/error_state.hpp to metres in
+// its position block at geodetic latitude lat [rad] and height h [m]: D = [M + h, (N + h) cos(lat),
+// 1, ...], i.e. dlat -> north [m], dlon -> east [m]; every other entry is 1.
+Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
+
+// ---------------------------------------------------------------------------------------------
+// Per-epoch records.
+
+// The NEES / NIS groups.
+enum class NeesGroup : int { kState = 0, kPosition, kVelocity, kAttitude };
+inline constexpr std::size_t kNeesGroups = 4;
+const char* toString(NeesGroup g);  // "state", "position", "velocity", "attitude"
+
+// A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).
+struct ChiSquareValue {
+  double value = kNaN;
+  int dof = 0;
+  bool present() const { return dof > 0; }
+};
+
+// Scalar error channels. PosU is the vertical error (signed); the norms are Euclidean.
+enum class Channel : int {
+  kPosE = 0, kPosN, kPosU, kPosHorizontal,
+  kVelE, kVelN, kVelU, kVelNorm,
+  kAttE, kAttN, kAttU, kAttNorm,
+};
+inline constexpr std::size_t kChannels = 12;
+const char* toString(Channel c);  // JSON-friendly, with the unit: "pos_e_m", ..., "att_norm_deg"
+constexpr std::size_t index(Channel c) { return static_cast<std::size_t>(c); }
+constexpr std::size_t index(NeesGroup g) { return static_cast<std::size_t>(g); }
+
+// One trial, one estimator, one output epoch. Fields an estimator cannot provide stay NaN (errors,
+// sigmas) or absent (dof 0): ins_only and gps_only have no covariance, gps_only has no attitude.
+struct EpochRecord {
+  std::int64_t trial = 0;  // Monte Carlo trial index (the order key, see the file comment)
+  double t = kNaN;         // output epoch [s], on the accumulator's grid
+  bool in_outage = false;  // the epoch is inside a GPS outage window
+
+  // Estimate minus truth, l-frame components E, N, U.
+  std::array<double, 3> pos_err_enu_m{kNaN, kNaN, kNaN};
+  std::array<double, 3> vel_err_enu_mps{kNaN, kNaN, kNaN};
+  std::array<double, 3> att_err_enu_deg{kNaN, kNaN, kNaN};
+  // The filter's 1-sigma for the same components (square roots of the covariance diagonal).
+  std::array<double, 3> pos_sigma_enu_m{kNaN, kNaN, kNaN};
+  std::array<double, 3> vel_sigma_enu_mps{kNaN, kNaN, kNaN};
+  std::array<double, 3> att_sigma_enu_deg{kNaN, kNaN, kNaN};
+
+  // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude blocks
+  // (dof 3 each), indexed by NeesGroup. A failed solve: dof > 0 with value NaN (counted as failed).
+  std::array<ChiSquareValue, kNeesGroups> nees{};
+  // NIS of the GPS update at this epoch, if one was attempted (dof 6 or 3). Include gated-out
+  // innovations too: leaving them out would bias the ANIS low.
+  ChiSquareValue nis{};
+
+  double horizontalError() const;  // hypot(E, N) [m]
+  double verticalError() const { return pos_err_enu_m[2]; }
+  // All channels, errors and sigmas. The sigma of a norm is the root of the summed variances
+  // (the RMS a consistent filter predicts for that norm).
+  std::array<double, kChannels> channelErrors() const;
+  std::array<double, kChannels> channelSigmas() const;
+};
+
+// Fills the error fields of r from the error state e (estimate minus truth, nav/error_state.hpp
+// order, size >= 9) at geodetic lat [rad], h [m]. Sigmas and NEES are left absent.
+void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h);
+// The same, plus sigmas from diag(P) and the NEES of the whole state and the three 3-blocks.
+void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,
+                        const Eigen::Ref<const Eigen::MatrixXd>& P, double lat, double h);
+
+// ---------------------------------------------------------------------------------------------
+// Accumulators.
+
+// The output time grid t_k = t0 + k dt. A record's time must lie within 1e-3 dt of a grid point
+// with k >= 0 (k < 1e8).
+struct EpochGrid {
+  double t0 = 0.0;  // [s]
+  double dt = 1.0;  // [s]
+};
+
+// Sums of a scalar over the records of one epoch that had a finite value.
+struct MomentSums {
+  std::int64_t n = 0;
+  double sum = 0.0;
+  double sum_sq = 0.0;
+};
+
+struct ChiSquareSums {
+  std::int64_t n = 0;       // runs with a valid value
+  std::int64_t dof = 0;     // their summed dof
+  std::int64_t failed = 0;  // runs with dof > 0 but no valid value (failed solve)
+  double sum = 0.0;
+};
+
+// The whole state kept for one epoch: 8-byte fields only, no padding (memcmp-able).
+struct EpochSums {
+  std::int64_t records = 0;
+  std::int64_t records_in_outage = 0;
+  std::array<MomentSums, kChannels> error{};
+  std::array<MomentSums, kChannels> sigma{};
+  std::array<ChiSquareSums, kNeesGroups> nees{};
+  ChiSquareSums nis{};
+};
+
+// Enforces the add() order contract: trials in increasing index, each trial's records contiguous
+// and in increasing epoch index.
+class TrialOrder {
+ public:
+  // Throws std::runtime_error if (trial, epoch) does not come after the previous record.
+  void check(std::int64_t trial, std::int64_t epoch, const char* who);
+  std::int64_t trials() const { return trials_; }
+
+ private:
+  std::int64_t trial_ = -1;
+  std::int64_t epoch_ = -1;
+  std::int64_t trials_ = 0;
+};
+
+// Result view of EpochStatistics.
+struct ChannelStats {
+  std::int64_t count = 0;  // records with a finite error
+  double mean = kNaN;
+  double rms = kNaN;
+  std::int64_t sigma_count = 0;  // records with a finite sigma
+  double sigma_mean = kNaN;      // mean of the filter's sigma
+  double sigma_rms = kNaN;       // root of the mean filter variance: compare with rms
+};
+
+struct ChiSquareStats {
+  std::int64_t count = 0;   // runs that contributed
+  std::int64_t dof = 0;     // their summed dof
+  std::int64_t failed = 0;  // runs whose NEES solve failed (excluded)
+  double average = kNaN;    // ANEES / ANIS
+  double lower = kNaN;      // chiSquareBoundsTotalDof(dof, count, confidence)
+  double upper = kNaN;
+  bool present() const { return count > 0; }
+  bool inside() const { return count > 0 && lower <= average && average <= upper; }
+};
+
+struct EpochSummary {
+  std::int64_t index = 0;
+  double t = kNaN;  // [s]
+  std::int64_t records = 0;
+  std::int64_t records_in_outage = 0;
+  std::array<ChannelStats, kChannels> channels{};
+  std::array<ChiSquareStats, kNeesGroups> nees{};
+  ChiSquareStats nis{};
+  // An epoch is "in outage" only if every record there says so, "GPS available" only if none
+  // does; epochs with mixed flags (randomised outages) count in neither subset.
+  bool inOutage() const { return records > 0 && records_in_outage == records; }
+  bool gpsAvailable() const { return records > 0 && records_in_outage == 0; }
+};
+
+// Epochs whose ANEES (ANIS) is present, and how many of them lie inside the bounds.
+struct InsideFraction {
+  std::int64_t epochs = 0;
+  std::int64_t inside = 0;
+  double fraction = kNaN;
+};
+
+struct InsideFractions {
+  InsideFraction all, in_outage, gps_available;
+};
+
+struct EpochStatisticsSummary {
+  double t0 = 0.0, dt = 1.0, confidence = 0.95;
+  std::int64_t trials = 0;
+  std::vector<EpochSummary> epochs;  // index 0 .. last epoch seen
+  std::array<InsideFractions, kNeesGroups> anees{};
+  InsideFractions anis{};
+};
+
+class EpochStatistics {
+ public:
+  // expected_epochs only reserves storage. Throws unless dt > 0, 0 < confidence < 1.
+  explicit EpochStatistics(EpochGrid grid = {}, double confidence = 0.95, std::size_t expected_epochs = 0);
+
+  // One record; see the order contract in the file comment. Throws std::runtime_error on an
+  // off-grid or non-finite time or an out-of-order record.
+  void add(const EpochRecord& r);
+
+  EpochStatisticsSummary summary() const;
+
+  // Grid index of time t (throws if off the grid).
+  std::int64_t epochIndex(double t) const;
+
+  const EpochGrid& grid() const { return grid_; }
+  double confidence() const { return confidence_; }
+  std::int64_t trials() const { return order_.trials(); }
+  std::span<const EpochSums> sums() const { return sums_; }
+  // Bytes held: the object plus its per-epoch storage (independent of the number of trials).
+  std::size_t storageBytes() const { return sizeof(*this) + sums_.capacity() * sizeof(EpochSums); }
+
+ private:
+  EpochGrid grid_;
+  double confidence_;
+  TrialOrder order_;
+  std::vector<EpochSums> sums_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Outages.
+
+// GPS is absent on [start, start + duration) [s], in the time base of EpochRecord::t.
+struct OutageSpan {
+  double start = 0.0;
+  double duration = 0.0;
+};
+
+// Type-7 percentile (linear interpolation between order statistics; R's default, numpy's
+// "linear"): with the n values sorted x_0 <= ... <= x_{n-1} and h = (n - 1) p,
+// P(p) = x_floor(h) + (h - floor(h)) (x_floor(h)+1 - x_floor(h)). p in [0, 1]; NaN for no values.
+double percentile(std::span<const double> values, double p);
+
+struct PercentileStats {
+  std::int64_t count = 0;  // trials with a value
+  double p50 = kNaN, p95 = kNaN, max = kNaN;
+};
+
+struct CheckpointSummary {
+  double nominal_offset = kNaN;  // requested offset into the outage [s]; NaN for the end
+  double offset = kNaN;          // offset of the epoch actually used, t_k - start [s]
+  std::int64_t epoch = -1;       // grid index of that epoch
+  PercentileStats horizontal;    // hypot(E, N) [m]
+  PercentileStats vertical;      // |U| [m]
+};
+
+struct RecoveryStats {
+  // Seconds from GPS return (start + duration) to the first epoch that starts a run of
+  // hold_epochs consecutive epochs whose ANEES is inside its bounds; NaN if that does not happen
+  // before the next outage starts or the data end.
+  double time = kNaN;
+  std::int64_t epoch = -1;
+};
+
+struct MeanNees {
+  std::int64_t count = 0;  // NEES values (trials x epochs) in the outage
+  double mean = kNaN;      // their mean (pooled over epochs and trials)
+  double mean_dof = kNaN;  // the mean dof: a consistent filter has mean ~ mean_dof
+};
+
+struct OutageWindowSummary {
+  double start = 0.0, duration = 0.0;
+  std::int64_t first_epoch = 0;  // first grid epoch in the outage
+  std::int64_t end_epoch = 0;    // first grid epoch at or after GPS returns (one past the outage)
+  std::vector<CheckpointSummary> checkpoints;  // the requested offsets that fit, then the end
+  std::array<MeanNees, kNeesGroups> mean_nees{};
+  std::array<RecoveryStats, kNeesGroups> recovery{};
+};
+
+struct OutageSummary {
+  std::int64_t hold_epochs = 1;
+  std::vector<OutageWindowSummary> windows;
+};
+
+// Per outage window and trial, the horizontal and vertical error at each checkpoint: the epoch at
+// `offset` seconds into the outage (the latest grid epoch at or before start + offset) for each
+// requested offset <= duration, and the end (the last grid epoch before start + duration). Both
+// are clipped to the last epoch inside the outage, so a 60 s checkpoint of a 60 s outage at 1 Hz is
+// the epoch 59 s in, the last one without GPS: the epoch at start + duration already has the fix.
+// The windows fix the checkpoint epochs; EpochRecord::in_outage is not consulted here.
+class OutageStatistics {
+ public:
+  // Throws unless the windows are finite, duration >= 0, sorted and non-overlapping, and the
+  // offsets positive.
+  OutageStatistics(std::vector<OutageSpan> windows, EpochGrid grid,
+                   std::vector<double> checkpoint_offsets = {10.0, 30.0, 60.0});
+
+  void add(const EpochRecord& r);  // same order contract as EpochStatistics::add
+
+  // Percentiles across trials, plus the mean NEES and the recovery time read from `epochs`
+  // (which must use the same grid). hold_epochs >= 1.
+  OutageSummary summary(const EpochStatistics& epochs, int hold_epochs = 1) const;
+
+  struct Checkpoint {
+    double nominal_offset;  // NaN for the end
+    std::int64_t epoch;
+    std::vector<double> horizontal, vertical;  // one per trial that had a finite value, trial order
+  };
+  struct Window {
+    OutageSpan span;
+    std::int64_t first_epoch, end_epoch;
+    std::vector<Checkpoint> checkpoints;
+  };
+  const std::vector<Window>& windows() const { return windows_; }
+  std::size_t storageBytes() const;
+
+ private:
+  EpochGrid grid_;
+  TrialOrder order_;
+  std::vector<Window> windows_;
+  // (epoch, window, checkpoint) sorted by epoch, for the lookup in add().
+  struct Slot {
+    std::int64_t epoch;
+    std::size_t window, checkpoint;
+  };
+  std::vector<Slot> slots_;
+};
+
+}  // namespace analysis

@@ -1,0 +1,630 @@
+// Monte Carlo statistics (analysis/consistency): chi-square bounds, NEES, the per-epoch and the
+// outage accumulators. Thresholds are statistical bounds (binomial at 99.9 % two-sided, or 5 sigma
+// of a sample mean), published table values at their printed precision, or exact arithmetic on
+// hand-checked examples. Seeds are fixed.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <boost/math/distributions/binomial.hpp>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "analysis/consistency.hpp"
+
+namespace {
+
+using analysis::Channel;
+using analysis::EpochRecord;
+using analysis::NeesGroup;
+using analysis::index;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kLat = 30.093283 * kDeg, kH = 101.4;  // the paper's start point (references.md)
+
+// ---------------------------------------------------------------------------------------------
+// Chi-square bounds.
+
+TEST(ChiSquareBounds, GivenOneRunOfThreeDof_ThenMatchesTheTableValues) {
+  // chi2inv(0.025, 3) = 0.2158, chi2inv(0.975, 3) = 9.3484 (standard tables, 4 decimals).
+  const auto b = analysis::chiSquareBounds(3.0, 1);
+  EXPECT_NEAR(b.lower, 0.2158, 5e-5);
+  EXPECT_NEAR(b.upper, 9.3484, 5e-5);
+}
+
+TEST(ChiSquareBounds, GivenFiftyRunsOfTwoDof_ThenIsTheTableIntervalOfOneHundredDofOverFifty) {
+  // chi2inv(0.025, 100) = 74.222, chi2inv(0.975, 100) = 129.561 (tables, 3 decimals); the
+  // Bar-Shalom et al. sec. 5.4 example of N = 50 runs of a 2-state filter.
+  const auto b = analysis::chiSquareBounds(2.0, 50);
+  EXPECT_NEAR(b.lower, 74.222 / 50.0, 5e-4 / 50.0);
+  EXPECT_NEAR(b.upper, 129.561 / 50.0, 5e-4 / 50.0);
+}
+
+TEST(ChiSquareBounds, GivenHundredRunsOfFifteenDof_ThenAgreesWithWilsonHilferty) {
+  // Wilson-Hilferty: chi2inv(p, k) ~ k (1 - 2/(9k) + z_p sqrt(2/(9k)))^3. Against the tables at
+  // k = 100 its error at the 2.5 % points is 8e-5 (lower) and 2.3e-5 (upper) relative, and it
+  // shrinks as k grows, so 1e-4 relative is a safe bound at k = 1500.
+  const double k = 1500.0, a = 2.0 / (9.0 * k);
+  const double z = 1.959963984540054;  // standard normal 97.5 % point
+  const double lo = k * std::pow(1.0 - a - z * std::sqrt(a), 3) / 100.0;
+  const double hi = k * std::pow(1.0 - a + z * std::sqrt(a), 3) / 100.0;
+  const auto b = analysis::chiSquareBounds(15.0, 100);
+  EXPECT_NEAR(b.lower / lo, 1.0, 1e-4);
+  EXPECT_NEAR(b.upper / hi, 1.0, 1e-4);
+  // And the other confidence levels go the right way.
+  const auto b99 = analysis::chiSquareBounds(15.0, 100, 0.99);
+  EXPECT_LT(b99.lower, b.lower);
+  EXPECT_GT(b99.upper, b.upper);
+}
+
+TEST(ChiSquareBounds, GivenMixedDof_ThenTheTotalDofFormMatchesTheEqualDofForm) {
+  const auto a = analysis::chiSquareBounds(6.0, 40);
+  const auto b = analysis::chiSquareBoundsTotalDof(240.0, 40);
+  EXPECT_DOUBLE_EQ(a.lower, b.lower);
+  EXPECT_DOUBLE_EQ(a.upper, b.upper);
+}
+
+TEST(ChiSquareBounds, GivenInvalidArguments_ThenThrows) {
+  EXPECT_THROW(analysis::chiSquareBounds(0.0, 10), std::runtime_error);
+  EXPECT_THROW(analysis::chiSquareBounds(3.0, 0), std::runtime_error);
+  EXPECT_THROW(analysis::chiSquareBounds(3.0, 10, 1.0), std::runtime_error);
+  EXPECT_THROW(analysis::chiSquareBounds(3.0, 10, 0.0), std::runtime_error);
+}
+
+// ---------------------------------------------------------------------------------------------
+// NEES.
+
+TEST(Nees, GivenDiagonalCovariance_ThenIsTheSumOfSquaredNormalisedErrors) {
+  Eigen::Vector2d e(1.0, 2.0);
+  Eigen::Matrix2d P = Eigen::Vector2d(4.0, 1.0).asDiagonal();
+  const auto r = analysis::nees(e, P);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r.value, 0.25 + 4.0, 1e-14);
+}
+
+TEST(Nees, GivenCorrelatedCovariance_ThenMatchesTheHandInverse) {
+  // P = [2 1; 1 2], P^-1 = [2 -1; -1 2] / 3, e = (1, 1): e' P^-1 e = 2/3.
+  Eigen::Vector2d e(1.0, 1.0);
+  Eigen::Matrix2d P;
+  P << 2.0, 1.0, 1.0, 2.0;
+  const auto r = analysis::nees(e, P);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r.value, 2.0 / 3.0, 1e-15);
+}
+
+// A 15-state covariance in the filter's native units (rad, m, m/s, rad, rad/s, m/s^2) with
+// strong correlations, as P = L L' with L = S Lc (S: the sigmas, Lc: a Cholesky factor of a
+// random correlation matrix).
+Eigen::MatrixXd filterLikeCholesky(std::mt19937_64& rng) {
+  Eigen::VectorXd s(15);
+  s << 1e-6, 1.2e-6, 3.0, 0.1, 0.1, 0.2, 5e-3, 5e-3, 2e-2, 1e-4, 1e-4, 1e-4, 1e-2, 1e-2, 2e-2;
+  std::normal_distribution<double> gauss;
+  Eigen::MatrixXd A(15, 15);
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j < 15; ++j) A(i, j) = gauss(rng);
+  Eigen::MatrixXd C = A * A.transpose() + 0.5 * Eigen::MatrixXd::Identity(15, 15);
+  const Eigen::VectorXd d = C.diagonal().cwiseSqrt().cwiseInverse();
+  C = d.asDiagonal() * C * d.asDiagonal();
+  const Eigen::MatrixXd Lc = C.llt().matrixL();
+  return s.asDiagonal() * Lc;
+}
+
+TEST(Nees, GivenErrorLwAndCovarianceLLt_ThenIsTheSquaredNormOfW) {
+  // e = L w, P = L L'  =>  e' P^-1 e = w' w exactly, whatever the units of the rows of L.
+  std::mt19937_64 rng(11);
+  const Eigen::MatrixXd L = filterLikeCholesky(rng);
+  Eigen::VectorXd w(15);
+  std::normal_distribution<double> gauss;
+  for (int i = 0; i < 15; ++i) w(i) = gauss(rng);
+  const Eigen::VectorXd e = L * w;
+  const Eigen::MatrixXd P = L * L.transpose();
+  const auto r = analysis::nees(e, P);
+  ASSERT_TRUE(r.ok()) << analysis::toString(r.status);
+  EXPECT_NEAR(r.value / w.squaredNorm(), 1.0, 1e-9);
+
+  // Converting lat/lon to metres changes nothing (NEES is invariant to D e, D P D).
+  const Eigen::VectorXd D = analysis::errorStateToMetresScale(15, kLat, kH);
+  const auto rm = analysis::nees(D.cwiseProduct(e), D.asDiagonal() * P * D.asDiagonal());
+  ASSERT_TRUE(rm.ok());
+  EXPECT_NEAR(rm.value / r.value, 1.0, 1e-12);
+}
+
+TEST(Nees, GivenBadCovariances_ThenReportsFailureNotAValue) {
+  const Eigen::Vector2d e(1.0, -1.0);
+  Eigen::Matrix2d singular;
+  singular << 1.0, 1.0, 1.0, 1.0;
+  const auto rs = analysis::nees(e, singular);
+  EXPECT_FALSE(rs.ok());
+  EXPECT_TRUE(std::isnan(rs.value));
+
+  Eigen::Matrix2d indefinite;
+  indefinite << 1.0, 2.0, 2.0, 1.0;
+  EXPECT_EQ(analysis::nees(e, indefinite).status, analysis::NeesStatus::kNotPositiveDefinite);
+
+  Eigen::Matrix2d zero_var;
+  zero_var << 1.0, 0.0, 0.0, 0.0;
+  EXPECT_EQ(analysis::nees(e, zero_var).status, analysis::NeesStatus::kBadInput);
+
+  Eigen::Matrix2d nan_cov = Eigen::Matrix2d::Identity();
+  nan_cov(1, 0) = std::nan("");
+  EXPECT_EQ(analysis::nees(e, nan_cov).status, analysis::NeesStatus::kBadInput);
+
+  // Correlation 1 - 1e-14: condition number ~ 2e14, rejected.
+  Eigen::Matrix2d near_singular;
+  near_singular << 1.0, 1.0 - 1e-14, 1.0 - 1e-14, 1.0;
+  EXPECT_FALSE(analysis::nees(e, near_singular).ok());
+
+  // Correlation 0.999999 is still well enough conditioned (cond ~ 2e6): e' P^-1 e by hand:
+  // with P = [1 r; r 1], e = (1, -1): 2 / (1 - r).
+  Eigen::Matrix2d strong;
+  strong << 1.0, 0.999999, 0.999999, 1.0;
+  const auto r = analysis::nees(e, strong);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r.value / (2.0 / (1.0 - 0.999999)), 1.0, 1e-8);
+
+  EXPECT_THROW(analysis::nees(Eigen::Vector3d::Ones(), Eigen::Matrix2d::Identity()), std::runtime_error);
+}
+
+TEST(SetErrorsFromState, GivenALatitudeError_ThenTheNorthErrorIsItTimesTheMeridianRadius) {
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(9);
+  e(0) = 1e-6;              // dlat [rad]
+  e(2) = -2.0;              // dh [m]
+  e(3) = 0.5;               // dvE
+  e(8) = 0.01;              // eps_U [rad]
+  EpochRecord r;
+  analysis::setErrorsFromState(r, e, kLat, kH);
+  // The WGS-84 meridian radius lies between 6335 km (equator) and 6400 km (pole).
+  EXPECT_GT(r.pos_err_enu_m[1], 6.335);
+  EXPECT_LT(r.pos_err_enu_m[1], 6.400);
+  EXPECT_EQ(r.pos_err_enu_m[0], 0.0);
+  EXPECT_EQ(r.pos_err_enu_m[2], -2.0);
+  EXPECT_EQ(r.vel_err_enu_mps[0], 0.5);
+  EXPECT_NEAR(r.att_err_enu_deg[2], 0.01 / kDeg, 1e-12);
+  EXPECT_FALSE(r.nees[0].present());
+  EXPECT_TRUE(std::isnan(r.pos_sigma_enu_m[0]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// EpochStatistics on hand-checked data.
+
+EpochRecord blank(std::int64_t trial, double t) {
+  EpochRecord r;
+  r.trial = trial;
+  r.t = t;
+  return r;
+}
+
+TEST(EpochStatistics, GivenThreeTrials_ThenMeanRmsSigmaAndAneesAreTheHandValues) {
+  analysis::EpochStatistics stats;
+  const std::array<std::array<double, 3>, 3> pos = {{{3, 4, -1}, {0, 0, 2}, {6, 8, 2}}};
+  const double nees3[3] = {1.0, 2.0, 6.0};
+  for (int i = 0; i < 3; ++i) {
+    EpochRecord r = blank(i, 0.0);
+    r.pos_err_enu_m = pos[i];
+    r.pos_sigma_enu_m = {3.0, 4.0, 1.0};
+    r.nees[index(NeesGroup::kPosition)] = {nees3[i], 3};
+    r.nees[index(NeesGroup::kState)] = {i == 2 ? analysis::kNaN : 10.0, 15};  // trial 2: failed solve
+    if (i == 0) r.nis = {4.0, 6};
+    if (i == 1) r.nis = {2.0, 3};
+    stats.add(r);
+  }
+  const auto s = stats.summary();
+  ASSERT_EQ(s.epochs.size(), 1u);
+  const auto& e = s.epochs[0];
+  EXPECT_EQ(e.records, 3);
+  const auto& h = e.channels[index(Channel::kPosHorizontal)];  // 5, 0, 10
+  EXPECT_EQ(h.count, 3);
+  EXPECT_DOUBLE_EQ(h.mean, 5.0);
+  EXPECT_DOUBLE_EQ(h.rms, std::sqrt(125.0 / 3.0));
+  EXPECT_DOUBLE_EQ(h.sigma_mean, 5.0);  // hypot(3, 4)
+  const auto& u = e.channels[index(Channel::kPosU)];  // -1, 2, 2
+  EXPECT_DOUBLE_EQ(u.mean, 1.0);
+  EXPECT_DOUBLE_EQ(u.rms, std::sqrt(3.0));
+  EXPECT_EQ(e.channels[index(Channel::kVelNorm)].count, 0);  // never given
+  EXPECT_TRUE(std::isnan(e.channels[index(Channel::kVelNorm)].mean));
+
+  const auto& p = e.nees[index(NeesGroup::kPosition)];
+  EXPECT_EQ(p.count, 3);
+  EXPECT_EQ(p.dof, 9);
+  EXPECT_DOUBLE_EQ(p.average, 3.0);
+  const auto b = analysis::chiSquareBounds(3.0, 3);
+  EXPECT_EQ(p.lower, b.lower);
+  EXPECT_EQ(p.upper, b.upper);
+  EXPECT_TRUE(p.inside());
+
+  const auto& st = e.nees[index(NeesGroup::kState)];
+  EXPECT_EQ(st.count, 2);
+  EXPECT_EQ(st.failed, 1);
+  EXPECT_DOUBLE_EQ(st.average, 10.0);
+
+  // NIS of a 6-row and a 3-row update: (4 + 2) / 2, bounds of chi-square(9) / 2.
+  EXPECT_EQ(e.nis.count, 2);
+  EXPECT_EQ(e.nis.dof, 9);
+  EXPECT_DOUBLE_EQ(e.nis.average, 3.0);
+  EXPECT_EQ(e.nis.lower, analysis::chiSquareBoundsTotalDof(9.0, 2).lower);
+  EXPECT_EQ(s.anees[index(NeesGroup::kPosition)].all.epochs, 1);
+  EXPECT_EQ(s.anees[index(NeesGroup::kPosition)].all.inside, 1);
+  EXPECT_EQ(s.anees[index(NeesGroup::kVelocity)].all.epochs, 0);
+}
+
+TEST(EpochStatistics, GivenTrialsOfDifferentLengths_ThenEachEpochUsesItsOwnCountAndBounds) {
+  // trial 0: epochs 0-4; trial 1: epochs 0-2 (stopped); trial 2: epochs 1-4 (missed epoch 0).
+  analysis::EpochStatistics stats({0.0, 1.0});
+  const std::vector<std::vector<int>> epochs = {{0, 1, 2, 3, 4}, {0, 1, 2}, {1, 2, 3, 4}};
+  for (int i = 0; i < 3; ++i)
+    for (int k : epochs[i]) {
+      EpochRecord r = blank(i, k);
+      r.nees[index(NeesGroup::kPosition)] = {3.0, 3};
+      r.in_outage = k >= 3;
+      stats.add(r);
+    }
+  const auto s = stats.summary();
+  ASSERT_EQ(s.epochs.size(), 5u);
+  const std::int64_t expected[5] = {2, 3, 3, 2, 2};
+  for (std::size_t k = 0; k < 5; ++k) {
+    const auto& p = s.epochs[k].nees[index(NeesGroup::kPosition)];
+    EXPECT_EQ(p.count, expected[k]);
+    EXPECT_EQ(p.lower, analysis::chiSquareBounds(3.0, static_cast<int>(expected[k])).lower);
+  }
+  EXPECT_EQ(s.trials, 3);
+  const auto& f = s.anees[index(NeesGroup::kPosition)];
+  EXPECT_EQ(f.all.epochs, 5);
+  EXPECT_EQ(f.in_outage.epochs, 2);
+  EXPECT_EQ(f.gps_available.epochs, 3);
+}
+
+TEST(EpochStatistics, GivenRecordsOutOfOrderOrOffTheGrid_ThenThrows) {
+  analysis::EpochStatistics stats({0.0, 1.0});
+  stats.add(blank(1, 0.0));
+  stats.add(blank(1, 1.0));
+  EXPECT_THROW(stats.add(blank(1, 1.0)), std::runtime_error);  // same epoch twice
+  EXPECT_THROW(stats.add(blank(0, 2.0)), std::runtime_error);  // an earlier trial
+  EXPECT_THROW(stats.add(blank(2, 0.5)), std::runtime_error);  // between grid points
+  EXPECT_THROW(stats.add(blank(2, -1.0)), std::runtime_error); // before t0
+  EXPECT_THROW(stats.add(blank(2, analysis::kNaN)), std::runtime_error);
+  stats.add(blank(2, 0.0));
+  stats.add(blank(3, 0.0));
+  EXPECT_THROW(stats.add(blank(2, 1.0)), std::runtime_error);  // epoch-major order breaks the contract
+}
+
+// ---------------------------------------------------------------------------------------------
+// EpochStatistics on a consistent (and an overconfident) Gaussian model.
+
+struct GaussianModel {
+  int trials = 200, epochs = 600;
+  int outage_first = 200, outage_end = 260;  // in-outage epochs [first, end)
+  double inflation = 1.0;                    // true errors = inflation x what P says
+};
+
+// One record per trial and epoch: e ~ N(0, inflation^2 P_k) with P_k = c_k P0, and at GPS epochs an
+// innovation ~ N(0, inflation^2 S) of 6 rows, or of 3 (position only) for one trial-epoch in five.
+analysis::EpochStatisticsSummary runGaussian(const GaussianModel& m) {
+  std::mt19937_64 rng(20240611);
+  const Eigen::MatrixXd L0 = filterLikeCholesky(rng);
+  Eigen::MatrixXd S(6, 6);
+  {
+    Eigen::VectorXd s(6);
+    s << 3.0, 3.0, 5.0, 0.1, 0.1, 0.2;
+    Eigen::MatrixXd A = Eigen::MatrixXd::NullaryExpr(6, 6, [&]() { return std::normal_distribution<double>()(rng); });
+    Eigen::MatrixXd C = A * A.transpose() + Eigen::MatrixXd::Identity(6, 6);
+    const Eigen::VectorXd d = C.diagonal().cwiseSqrt().cwiseInverse();
+    S = s.asDiagonal() * (d.asDiagonal() * C * d.asDiagonal()) * s.asDiagonal();
+  }
+  const Eigen::MatrixXd LS6 = S.llt().matrixL();
+  const Eigen::MatrixXd S3 = S.topLeftCorner(3, 3);
+  const Eigen::MatrixXd LS3 = S3.llt().matrixL();
+
+  analysis::EpochStatistics stats({0.0, 1.0}, 0.95, static_cast<std::size_t>(m.epochs));
+  std::normal_distribution<double> gauss;
+  Eigen::VectorXd z(15), z6(6);
+  for (int i = 0; i < m.trials; ++i) {
+    for (int k = 0; k < m.epochs; ++k) {
+      const double c = 1.0 + k / 600.0;
+      const Eigen::MatrixXd P = c * (L0 * L0.transpose());
+      for (int j = 0; j < 15; ++j) z(j) = gauss(rng);
+      const Eigen::VectorXd e = m.inflation * std::sqrt(c) * (L0 * z);
+      EpochRecord r;
+      r.trial = i;
+      r.t = k;
+      r.in_outage = k >= m.outage_first && k < m.outage_end;
+      analysis::setErrorsFromState(r, e, P, kLat, kH);
+      if (!r.in_outage) {
+        for (int j = 0; j < 6; ++j) z6(j) = gauss(rng);
+        if ((i + k) % 5 == 0) {
+          const Eigen::VectorXd v = m.inflation * (LS3 * z6.head(3));
+          r.nis = {analysis::nees(v, S3).value, 3};
+        } else {
+          const Eigen::VectorXd v = m.inflation * (LS6 * z6);
+          r.nis = {analysis::nees(v, S).value, 6};
+        }
+      }
+      stats.add(r);
+    }
+  }
+  return stats.summary();
+}
+
+// Two-sided 99.9 % range of the number of epochs inside a 95 % interval.
+std::pair<double, double> binomialRange(std::int64_t epochs, double p = 0.95) {
+  const boost::math::binomial_distribution<double> d(static_cast<double>(epochs), p);
+  return {boost::math::quantile(d, 0.0005), boost::math::quantile(boost::math::complement(d, 0.0005))};
+}
+
+TEST(EpochStatistics, GivenAConsistentGaussianModel_ThenAneesIsInsideOnAboutNinetyFivePercentOfEpochs) {
+  const GaussianModel m;
+  const auto s = runGaussian(m);
+  ASSERT_EQ(s.epochs.size(), 600u);
+  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+    SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
+    const auto& f = s.anees[g];
+    ASSERT_EQ(f.all.epochs, 600);
+    const auto [lo, hi] = binomialRange(f.all.epochs);
+    EXPECT_GE(static_cast<double>(f.all.inside), lo);
+    EXPECT_LE(static_cast<double>(f.all.inside), hi);
+    EXPECT_GE(f.all.fraction, 0.90);  // the requirement's form of the same check
+    ASSERT_EQ(f.in_outage.epochs, 60);
+    const auto [lo_o, hi_o] = binomialRange(f.in_outage.epochs);
+    EXPECT_GE(static_cast<double>(f.in_outage.inside), lo_o);
+    EXPECT_LE(static_cast<double>(f.in_outage.inside), hi_o);
+    EXPECT_EQ(f.gps_available.epochs, 540);
+  }
+  ASSERT_EQ(s.anis.all.epochs, 540);  // no NIS in the outage
+  EXPECT_EQ(s.anis.in_outage.epochs, 0);
+  const auto [lo, hi] = binomialRange(s.anis.all.epochs);
+  EXPECT_GE(static_cast<double>(s.anis.all.inside), lo);
+  EXPECT_LE(static_cast<double>(s.anis.all.inside), hi);
+
+  // ANEES averages to the dof: each epoch's ANEES has variance 2 n / N; 5 sigma of the mean over
+  // 600 epochs. The per-epoch mixed NIS dof average to 0.2 x 3 + 0.8 x 6 = 5.4.
+  double sum_state = 0.0, sum_nis_ratio = 0.0, sum_ratio = 0.0;
+  for (const auto& e : s.epochs) {
+    sum_state += e.nees[index(NeesGroup::kState)].average;
+    EXPECT_EQ(e.nees[index(NeesGroup::kState)].dof, 15 * 200);
+    if (e.nis.present()) sum_nis_ratio += e.nis.average * static_cast<double>(e.nis.count) / static_cast<double>(e.nis.dof);
+    const auto& c = e.channels[index(Channel::kPosE)];
+    sum_ratio += (c.rms * c.rms) / (c.sigma_rms * c.sigma_rms);
+  }
+  EXPECT_NEAR(sum_state / 600.0, 15.0, 5.0 * std::sqrt(2.0 * 15.0 / 200.0 / 600.0));
+  EXPECT_NEAR(sum_nis_ratio / 540.0, 1.0, 5.0 * std::sqrt(2.0 / (5.4 * 200.0) / 540.0));
+  // The east error (dlon converted to metres) has the sigma the converted covariance says:
+  // rms^2 / sigma^2 is chi-square(200) / 200 per epoch (variance 2 / 200).
+  EXPECT_NEAR(sum_ratio / 600.0, 1.0, 5.0 * std::sqrt(2.0 / 200.0 / 600.0));
+}
+
+TEST(EpochStatistics, GivenErrorsOneAndAHalfTimesLargerThanTheFilterSays_ThenAneesIsRarelyInside) {
+  GaussianModel m;
+  m.inflation = 1.5;
+  const auto s = runGaussian(m);
+  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+    SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
+    EXPECT_LT(s.anees[g].all.fraction, 0.10);
+    EXPECT_LT(s.anees[g].in_outage.fraction, 0.10);
+  }
+  EXPECT_LT(s.anis.all.fraction, 0.10);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Percentiles and outages.
+
+TEST(Percentile, GivenSmallSamples_ThenMatchesTypeSevenByHand) {
+  const std::vector<double> x = {7, 3, 10, 1, 5, 2, 9, 4, 8, 6};  // 1..10 shuffled
+  EXPECT_DOUBLE_EQ(analysis::percentile(x, 0.5), 5.5);    // h = 4.5
+  EXPECT_DOUBLE_EQ(analysis::percentile(x, 0.95), 9.55);  // h = 8.55
+  EXPECT_DOUBLE_EQ(analysis::percentile(x, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(analysis::percentile(x, 1.0), 10.0);
+  EXPECT_DOUBLE_EQ(analysis::percentile(std::vector<double>{7.0}, 0.95), 7.0);
+  EXPECT_DOUBLE_EQ(analysis::percentile(std::vector<double>{1.0, 2.0}, 0.95), 1.95);
+  EXPECT_TRUE(std::isnan(analysis::percentile(std::vector<double>{}, 0.5)));
+  EXPECT_THROW(analysis::percentile(x, 1.5), std::runtime_error);
+}
+
+// Five trials on a 1 Hz grid over 0..399 s, outages [100, 160) and [300, 320). Trial i has north
+// error (i + 1) (t - 100) in the first outage, up error -(i + 1), and position NEES (3 dof) 30 in
+// the first outage, 3 elsewhere except at 160, 161, 163, 164 (still 30 after GPS returns; 162 is a
+// lone dip back inside). Trial 4 stops after t = 120.
+struct OutageFixture {
+  analysis::EpochStatistics epochs{{0.0, 1.0}};
+  analysis::OutageStatistics outages{{{100.0, 60.0}, {300.0, 20.0}}, {0.0, 1.0}};
+  OutageFixture() {
+    for (int i = 0; i < 5; ++i)
+      for (int k = 0; k < (i == 4 ? 121 : 400); ++k) {
+        EpochRecord r = blank(i, k);
+        const bool first = k >= 100 && k < 160;
+        r.in_outage = first || (k >= 300 && k < 320);
+        r.pos_err_enu_m = {0.0, first ? (i + 1) * (k - 100.0) : 0.5, -(i + 1.0)};
+        const bool high = first || k == 160 || k == 161 || k == 163 || k == 164;
+        r.nees[index(NeesGroup::kPosition)] = {high ? 30.0 : 3.0, 3};
+        epochs.add(r);
+        outages.add(r);
+      }
+  }
+};
+
+TEST(OutageStatistics, GivenKnownErrors_ThenCheckpointPercentilesAreTheHandValues) {
+  const OutageFixture f;
+  const auto s = f.outages.summary(f.epochs);
+  ASSERT_EQ(s.windows.size(), 2u);
+  const auto& w = s.windows[0];
+  EXPECT_EQ(w.first_epoch, 100);
+  EXPECT_EQ(w.end_epoch, 160);
+  ASSERT_EQ(w.checkpoints.size(), 4u);  // 10, 30, 60 s and the end
+
+  const auto& c10 = w.checkpoints[0];  // 10, 20, 30, 40, 50
+  EXPECT_EQ(c10.epoch, 110);
+  EXPECT_EQ(c10.offset, 10.0);
+  EXPECT_EQ(c10.horizontal.count, 5);
+  EXPECT_DOUBLE_EQ(c10.horizontal.p50, 30.0);
+  EXPECT_DOUBLE_EQ(c10.horizontal.p95, 48.0);  // h = 3.8
+  EXPECT_DOUBLE_EQ(c10.horizontal.max, 50.0);
+  EXPECT_DOUBLE_EQ(c10.vertical.p50, 3.0);      // |U| = 1..5
+  EXPECT_DOUBLE_EQ(c10.vertical.p95, 4.8);
+
+  const auto& c30 = w.checkpoints[1];  // trial 4 has stopped: 30, 60, 90, 120
+  EXPECT_EQ(c30.horizontal.count, 4);
+  EXPECT_DOUBLE_EQ(c30.horizontal.p50, 75.0);    // h = 1.5
+  EXPECT_DOUBLE_EQ(c30.horizontal.p95, 115.5);   // h = 2.85
+  EXPECT_DOUBLE_EQ(c30.horizontal.max, 120.0);
+
+  // 60 s into a 60 s outage: the last epoch without GPS, 59 s in; the same epoch as the end.
+  const auto& c60 = w.checkpoints[2];
+  EXPECT_EQ(c60.nominal_offset, 60.0);
+  EXPECT_EQ(c60.offset, 59.0);
+  EXPECT_DOUBLE_EQ(c60.horizontal.max, 4.0 * 59.0);
+  const auto& end = w.checkpoints[3];
+  EXPECT_TRUE(std::isnan(end.nominal_offset));
+  EXPECT_EQ(end.epoch, 159);
+  EXPECT_DOUBLE_EQ(end.horizontal.p50, 2.5 * 59.0);  // 59 x (1, 2, 3, 4): h = 1.5
+
+  // The 20 s outage has the 10 s checkpoint and the end only.
+  ASSERT_EQ(s.windows[1].checkpoints.size(), 2u);
+  EXPECT_EQ(s.windows[1].checkpoints[0].epoch, 310);
+  EXPECT_EQ(s.windows[1].checkpoints[1].epoch, 319);
+  EXPECT_DOUBLE_EQ(s.windows[1].checkpoints[1].horizontal.max, 0.5);
+}
+
+TEST(OutageStatistics, GivenKnownNees_ThenMeanNeesAndRecoveryTimeAreTheHandValues) {
+  const OutageFixture f;
+  const std::size_t pos = index(NeesGroup::kPosition);
+  // In the first outage: 4 trials x 60 epochs + trial 4's 21 epochs (100..120), all 30.
+  const auto s1 = f.outages.summary(f.epochs, 1);
+  const auto& m = s1.windows[0].mean_nees[pos];
+  EXPECT_EQ(m.count, 4 * 60 + 21);
+  EXPECT_DOUBLE_EQ(m.mean, 30.0);
+  EXPECT_DOUBLE_EQ(m.mean_dof, 3.0);
+  // The ANEES of 4 runs at 3.0 is inside [chi2inv(.025, 12), chi2inv(.975, 12)] / 4 = [1.10, 5.83],
+  // at 30 it is not. GPS returns at 160: inside first at 162 (hold 1), for 3 epochs from 165.
+  EXPECT_EQ(s1.windows[0].recovery[pos].epoch, 162);
+  EXPECT_DOUBLE_EQ(s1.windows[0].recovery[pos].time, 2.0);
+  const auto s3 = f.outages.summary(f.epochs, 3);
+  EXPECT_EQ(s3.windows[0].recovery[pos].epoch, 165);
+  EXPECT_DOUBLE_EQ(s3.windows[0].recovery[pos].time, 5.0);
+  // Second outage: consistent throughout, so recovered at once.
+  EXPECT_DOUBLE_EQ(s3.windows[1].mean_nees[pos].mean, 3.0);
+  EXPECT_DOUBLE_EQ(s3.windows[1].recovery[pos].time, 0.0);
+  // No velocity NEES at all: nothing to recover.
+  EXPECT_TRUE(std::isnan(s3.windows[0].recovery[index(NeesGroup::kVelocity)].time));
+  EXPECT_EQ(s3.windows[0].mean_nees[index(NeesGroup::kVelocity)].count, 0);
+}
+
+TEST(OutageStatistics, GivenOverlappingWindows_ThenThrows) {
+  EXPECT_THROW(analysis::OutageStatistics({{100.0, 60.0}, {150.0, 10.0}}, {0.0, 1.0}), std::runtime_error);
+  EXPECT_THROW(analysis::OutageStatistics({{100.0, -1.0}}, {0.0, 1.0}), std::runtime_error);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Determinism and memory.
+
+// The engine's pattern: a block of trials generated in parallel (each trial seeded by its index),
+// then folded into the accumulators in trial order.
+struct Folded {
+  std::vector<analysis::EpochSums> sums;
+  analysis::EpochStatisticsSummary epochs;
+  analysis::OutageSummary outages;
+  std::vector<std::vector<double>> values;  // every checkpoint's stored values
+};
+
+Folded foldWithThreads(int threads) {
+  constexpr int kTrials = 96, kEpochs = 300, kBlock = 16;
+  analysis::EpochStatistics stats({0.0, 1.0});
+  analysis::OutageStatistics outages({{100.0, 60.0}}, {0.0, 1.0});
+  std::mt19937_64 setup(5);
+  const Eigen::MatrixXd L = filterLikeCholesky(setup);
+  const Eigen::MatrixXd P = L * L.transpose();
+  omp_set_num_threads(threads);
+  for (int b0 = 0; b0 < kTrials; b0 += kBlock) {
+    std::vector<std::vector<EpochRecord>> block(kBlock);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int j = 0; j < kBlock; ++j) {
+      const int trial = b0 + j;
+      std::mt19937_64 rng(1000 + static_cast<std::uint64_t>(trial));
+      std::normal_distribution<double> gauss;
+      const int n_epochs = kEpochs - (trial % 7) * 20;  // trials of different lengths
+      for (int k = 0; k < n_epochs; ++k) {
+        Eigen::VectorXd z(15);
+        for (int i = 0; i < 15; ++i) z(i) = gauss(rng);
+        EpochRecord r;
+        r.trial = trial;
+        r.t = k;
+        r.in_outage = k >= 100 && k < 160;
+        analysis::setErrorsFromState(r, L * z, P, kLat, kH);
+        if (!r.in_outage) r.nis = {gauss(rng) * gauss(rng) + 6.0, 6};
+        block[static_cast<std::size_t>(j)].push_back(r);
+      }
+    }
+    for (const auto& trial_records : block)
+      for (const EpochRecord& r : trial_records) {
+        stats.add(r);
+        outages.add(r);
+      }
+  }
+  Folded f;
+  f.sums.assign(stats.sums().begin(), stats.sums().end());
+  f.epochs = stats.summary();
+  f.outages = outages.summary(stats, 2);
+  for (const auto& w : outages.windows())
+    for (const auto& c : w.checkpoints) {
+      f.values.push_back(c.horizontal);
+      f.values.push_back(c.vertical);
+    }
+  return f;
+}
+
+template <class T>
+bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+TEST(Determinism, GivenTheSameTrialsOnOneOrTwoThreads_ThenEveryResultIsBitIdentical) {
+  // The result structs are 8-byte fields only, so their bytes are their value.
+  static_assert(sizeof(analysis::ChannelStats) == 6 * 8 && sizeof(analysis::ChiSquareStats) == 6 * 8);
+  static_assert(sizeof(analysis::EpochSummary) ==
+                4 * 8 + analysis::kChannels * sizeof(analysis::ChannelStats) + 5 * sizeof(analysis::ChiSquareStats));
+  static_assert(sizeof(analysis::PercentileStats) == 4 * 8);
+  const Folded a = foldWithThreads(1);
+  const Folded b = foldWithThreads(2);
+  ASSERT_EQ(a.sums.size(), 300u);
+  EXPECT_TRUE(sameBytes(a.sums, b.sums));
+  EXPECT_TRUE(sameBytes(a.epochs.epochs, b.epochs.epochs));
+  EXPECT_EQ(std::memcmp(a.epochs.anees.data(), b.epochs.anees.data(), sizeof(a.epochs.anees)), 0);
+  ASSERT_EQ(a.values.size(), b.values.size());
+  for (std::size_t i = 0; i < a.values.size(); ++i) EXPECT_TRUE(sameBytes(a.values[i], b.values[i]));
+  ASSERT_EQ(a.outages.windows.size(), 1u);
+  const auto& wa = a.outages.windows[0];
+  const auto& wb = b.outages.windows[0];
+  ASSERT_EQ(wa.checkpoints.size(), wb.checkpoints.size());
+  EXPECT_TRUE(sameBytes(wa.checkpoints, wb.checkpoints));
+  EXPECT_EQ(std::memcmp(wa.mean_nees.data(), wb.mean_nees.data(), sizeof(wa.mean_nees)), 0);
+  EXPECT_EQ(std::memcmp(wa.recovery.data(), wb.recovery.data(), sizeof(wa.recovery)), 0);
+  // Something was actually computed (a vacuous comparison would pass too).
+  EXPECT_EQ(a.epochs.trials, 96);
+  EXPECT_GT(wa.checkpoints[0].horizontal.count, 0);
+  EXPECT_TRUE(std::isfinite(a.epochs.epochs[150].nees[0].average));
+}
+
+TEST(Memory, GivenTenOrTenThousandTrials_ThenEpochStatisticsHoldsTheSameStorage) {
+  const auto fill = [](int trials) {
+    analysis::EpochStatistics stats({0.0, 1.0});
+    for (int i = 0; i < trials; ++i)
+      for (int k = 0; k < 60; ++k) {
+        EpochRecord r = blank(i, k);
+        r.pos_err_enu_m = {1.0, 2.0, 3.0};
+        r.nees[0] = {9.0, 9};
+        stats.add(r);
+      }
+    return std::make_pair(stats.storageBytes(), stats.summary().epochs[59].records);
+  };
+  const auto [bytes10, n10] = fill(10);
+  const auto [bytes10k, n10k] = fill(10000);
+  EXPECT_EQ(n10, 10);
+  EXPECT_EQ(n10k, 10000);
+  EXPECT_EQ(bytes10, bytes10k);
+  EXPECT_LE(bytes10, sizeof(analysis::EpochStatistics) + 64 * sizeof(analysis::EpochSums));
+}
+
+}  // namespace
