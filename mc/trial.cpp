@@ -91,10 +91,13 @@ struct AlignedStart {
 // Initial covariance that describes the alignment's real error (see the header): position and
 // velocity from the fix's reported sigmas; tilt from levelling, which is the horizontal
 // accelerometer bias seen as gravity, eps = -(1/g) e_U x (R_lb b_a), so it is correlated with the
-// accelerometer-bias state; plus the averaged accelerometer noise; azimuth from the GPS course.
+// accelerometer-bias state; plus the averaged accelerometer noise; azimuth from the GPS course;
+// and the attitude the gyros integrated between levelling and the start (wait_s), which carries
+// the gyro drift times that time, eps = R_lb b_g wait_s, correlated with the gyro-drift state.
 Eigen::Matrix<double, 15, 15> alignmentCovariance(const nav::FilterConfig& cfg, const nav::NavState& s,
                                                   const Eigen::Matrix3d& R_lb_at_levelling, const nav::GpsFix& fix,
-                                                  double tilt_noise_sigma, double azimuth_sigma) {
+                                                  double tilt_noise_sigma, double azimuth_sigma, double wait_s,
+                                                  bool azimuth_from_velocity) {
   using namespace nav;
   const earth::Radii r = earth::radii(s.lat);
   Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Zero();
@@ -111,11 +114,39 @@ Eigen::Matrix<double, 15, 15> alignmentCovariance(const nav::FilterConfig& cfg, 
   Patt(0, 0) += tilt_noise_sigma * tilt_noise_sigma;
   Patt(1, 1) += tilt_noise_sigma * tilt_noise_sigma;
   Patt(2, 2) += azimuth_sigma * azimuth_sigma;
+  // d(eps)/d(b_g): only the tilt; the azimuth is taken from the course at the end of the wait,
+  // which absorbs any rotation the gyros integrated about the vertical.
+  Eigen::Matrix3d Jg = s.q_lb.toRotationMatrix() * wait_s;
+  if (azimuth_from_velocity) Jg.row(2).setZero();
+  Patt += Jg * Pg * Jg.transpose();
+  Patt += (cfg.imu.gyro_arw.cwiseProduct(cfg.imu.gyro_arw) * wait_s).asDiagonal();
   P.block<3, 3>(6, 6) = Patt;
   P.block<3, 3>(9, 9) = Pg;
   P.block<3, 3>(12, 12) = Pa;
   P.block<3, 3>(6, 12) = J * Pa;
   P.block<3, 3>(12, 6) = (J * Pa).transpose();
+  P.block<3, 3>(6, 9) = Jg * Pg;
+  P.block<3, 3>(9, 6) = (Jg * Pg).transpose();
+  if (azimuth_from_velocity) {
+    // The course and the initial velocity come from the same GPS velocity, so their errors are one:
+    // A = atan2(vE, vN) gives dA = (vN dvE - vE dvN) / |v|^2, and eps_U = -dA.
+    const double vE = fix.v_l.x(), vN = fix.v_l.y(), s2 = vE * vE + vN * vN;
+    const Eigen::RowVector3d d_epsU_dv(-vN / s2, vE / s2, 0.0);
+    const Eigen::Matrix3d Pv = P.block<3, 3>(3, 3);
+    P(8, 8) += (d_epsU_dv * Pv * d_epsU_dv.transpose())(0, 0) - azimuth_sigma * azimuth_sigma;
+    P.block<1, 3>(8, 3) = d_epsU_dv * Pv;
+    P.block<3, 1>(3, 8) = (d_epsU_dv * Pv).transpose();
+  }
+  // The correlations above make the attitude block nearly determined by the velocity and sensor
+  // errors; what the linear model leaves out must be added so that it is not falsely certain: the
+  // Earth rate the gyros integrate during the wait (the levelled frame is not yet tied to l), the
+  // tilt rotated by the azimuth error (sigma_A sigma_tilt), and the second-order term of the course
+  // atan2(vE, vN) at the low alignment speed, of the order (sigma_v / speed)^2 = sigma_A^2.
+  const double tilt_sigma = std::sqrt(0.5 * (Patt(0, 0) + Patt(1, 1)));
+  const double earth2 = std::pow(earth::kOmegaIe * wait_s, 2);
+  P(6, 6) += earth2 + std::pow(azimuth_sigma * tilt_sigma, 2);
+  P(7, 7) += earth2 + std::pow(azimuth_sigma * tilt_sigma, 2);
+  P(8, 8) += earth2 + std::pow(azimuth_sigma * azimuth_sigma, 2);
   return P;
 }
 
@@ -161,6 +192,7 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
   nav::EulerAngles tilt{};
   Eigen::Quaterniond q_b0b = Eigen::Quaterniond::Identity();  // body rotation since levelling
   double tilt_noise_sigma = 0.0;
+  double t_level = 0.0;
   sim::RandomStream az_noise(sc.seed, trial, sim::NoiseSource::FilterInitialAttitude);
 
   auto start = [&](const nav::GpsFix& fix, double t, double azimuth_sigma, const Eigen::Matrix3d& R_lb_level,
@@ -175,7 +207,8 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
     s.lon = fix.lon - d(1);
     s.h = fix.h - d(2);
     s.v_l = fix.has_velocity ? fix.v_l : Eigen::Vector3d::Zero();
-    const Eigen::Matrix<double, 15, 15> P0 = alignmentCovariance(cfg_full, s, R_lb_level, fix, tilt_noise_sigma, azimuth_sigma);
+    const Eigen::Matrix<double, 15, 15> P0 =
+        alignmentCovariance(cfg_full, s, R_lb_level, fix, tilt_noise_sigma, azimuth_sigma, t - t_level, !sc.filter.azimuth_given);
     for (Runner& rn : runners) {
       switch (rn.spec.kind) {
         case EstimatorKind::kInsOnly:
@@ -222,6 +255,7 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
         if (leveller.level(0.0, tilt) != nav::Status::kOk)
           throw std::runtime_error(sc.source_path + ": levelling failed (the vehicle is not at rest at the end of the alignment)");
         levelled = true;
+        t_level = t;
         tilt_noise_sigma = leveller.tiltSigma(0.0, accel_vrw);
       }
     } else if (started) {

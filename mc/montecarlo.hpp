@@ -1,0 +1,73 @@
+// The Monte Carlo engine: N seeded trials of one scenario on OpenMP, streamed into statistics.
+//
+// Trials run in blocks: a block of trials runs in parallel (dynamic schedule), each trial keeping
+// its own output-epoch records; then the block's records are folded into the accumulators in trial
+// order. The fold order is fixed, so every sum and every statistic is bit-identical for any
+// thread count, and memory is bounded by the block, not by N (analysis/consistency.hpp).
+//
+// Trial k draws every random number from streams keyed by (seed, k, source) (sim/random.hpp), so
+// its data is the same whatever else runs, and `insmc trial --trial K` reproduces it alone.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "analysis/consistency.hpp"
+#include "mc/trial.hpp"
+#include "sim/scenario.hpp"
+#include "sim/truth.hpp"
+
+namespace mc {
+
+struct RunOptions {
+  int trials = 100;
+  int threads = 1;
+  TrialOptions trial;
+  int block = 0;  // trials per parallel block; 0: 4 per thread
+  // Called after each folded block with the number of trials done (from the calling thread).
+  std::function<void(int done, int total)> progress;
+};
+
+// One trial's row of trials.csv, per estimator.
+struct TrialEstimatorRow {
+  double end_h_err_m = analysis::kNaN;   // horizontal error at the last output epoch
+  double end_v_err_m = analysis::kNaN;   // vertical error (signed) at the last output epoch
+  double rms_h_err_m = analysis::kNaN;   // RMS of the horizontal error over the output epochs
+  double mean_nees = analysis::kNaN;     // mean whole-state NEES over the output epochs
+  std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
+  nav::NavState end_estimate;            // for the paper's Table 1
+};
+
+struct TrialRow {
+  int trial = 0;
+  std::uint64_t seed = 0;
+  std::vector<TrialEstimatorRow> estimators;
+};
+
+struct EstimatorResult {
+  EstimatorSpec spec;
+  analysis::EpochStatistics epochs;
+  analysis::OutageStatistics outages;
+};
+
+struct MonteCarloResult {
+  std::vector<EstimatorResult> estimators;
+  int trials = 0;
+  int threads = 0;
+  std::uint64_t seed = 0;
+  std::size_t imu_epochs = 0;  // IMU epochs run, summed over trials
+  double wall_s = 0.0;         // wall time of the trials [s]
+  double cpu_s = 0.0;          // thread time summed over trials [s]
+  nav::NavState truth_start, truth_end;
+};
+
+// The analysis records of one trial epoch (errors, sigmas, NEES, NIS).
+analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial);
+
+// Runs the trials. `on_trial` receives each trial's row in trial order (for trials.csv).
+MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& truth, const RunOptions& opt,
+                               const std::function<void(const TrialRow&)>& on_trial);
+
+}  // namespace mc
