@@ -1,0 +1,138 @@
+// The Monte Carlo engine: results independent of the thread count, a trial alone equal to the
+// same trial inside a run, and an initial filter error consistent with the filter's P0.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "analysis/consistency.hpp"
+#include "mc/montecarlo.hpp"
+#include "sim/scenario_io.hpp"
+#include "sim/truth.hpp"
+
+namespace {
+
+// A short matched drive: truth errors are the ones the filter models (white noise, first-order
+// Gauss-Markov biases, white GPS noise), so the filter must be consistent.
+const char* kScenario = R"(name: mc_short
+alignment_s: 20
+segments:
+  - accelerate: {speed_mps: 10, accel_mps2: 1}
+  - cruise: {duration_s: 10}
+  - turn: {angle_deg: 90, radius_m: 30}
+  - cruise: {duration_s: 10}
+imu:
+  profile: mpu6050
+  gyro_turn_on_dps: 0
+  accel_turn_on_mg: 0
+  gyro_gm_sigma_dph: 30
+  gyro_gm_tau_s: 3600
+  accel_gm_sigma_mg: 1
+  accel_gm_tau_s: 3600
+  gyro_scale_factor_ppm: 0
+  accel_scale_factor_ppm: 0
+  gyro_misalignment_mrad: 0
+  accel_misalignment_mrad: 0
+  gyro_g_sensitivity_dps_per_g: 0
+  gyro_full_scale_dps: 0
+  accel_full_scale_g: 0
+gps:
+  pos_sigma_h_m: 2
+  pos_sigma_v_m: 4
+  vel_sigma_mps: 0.1
+  gm_sigma_h_m: 0
+  gm_sigma_v_m: 0
+  outages:
+    - {start_s: 40, duration_s: 8}
+trials: 8
+seed: 11
+filter:
+  estimators: [ekf15_full, ekf9_paper, ins_only, gps_only]
+)";
+
+struct McRun {
+  mc::MonteCarloResult result;
+  std::vector<mc::TrialRow> rows;
+};
+
+McRun runMc(const sim::Scenario& sc, const sim::Trajectory& truth, int trials, int threads) {
+  McRun r;
+  mc::RunOptions opt;
+  opt.trials = trials;
+  opt.threads = threads;
+  opt.block = 3;  // blocks smaller than the run, so the fold crosses block boundaries
+  r.result = mc::runMonteCarlo(sc, truth, opt, [&](const mc::TrialRow& row) { r.rows.push_back(row); });
+  return r;
+}
+
+bool sameBytes(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+// Given one scenario and seed, when run on one thread and on two, then every accumulated sum and
+// every stored outage value is bit-identical, and the trial rows arrive in trial order.
+TEST(MonteCarlo, OneAndTwoThreadsGiveBitIdenticalStatistics) {
+  const sim::Scenario sc = sim::loadScenarioFromString(kScenario, "mc_short.yaml");
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const McRun a = runMc(sc, truth, 8, 1), b = runMc(sc, truth, 8, 2);
+  ASSERT_EQ(a.result.estimators.size(), b.result.estimators.size());
+  for (std::size_t i = 0; i < a.result.estimators.size(); ++i) {
+    const auto sa = a.result.estimators[i].epochs.sums(), sb = b.result.estimators[i].epochs.sums();
+    ASSERT_EQ(sa.size(), sb.size());
+    EXPECT_EQ(std::memcmp(sa.data(), sb.data(), sa.size_bytes()), 0) << a.result.estimators[i].spec.name;
+    const auto& wa = a.result.estimators[i].outages.windows();
+    const auto& wb = b.result.estimators[i].outages.windows();
+    ASSERT_EQ(wa.size(), wb.size());
+    for (std::size_t w = 0; w < wa.size(); ++w)
+      for (std::size_t c = 0; c < wa[w].checkpoints.size(); ++c) {
+        EXPECT_TRUE(sameBytes(wa[w].checkpoints[c].horizontal, wb[w].checkpoints[c].horizontal));
+        EXPECT_TRUE(sameBytes(wa[w].checkpoints[c].vertical, wb[w].checkpoints[c].vertical));
+      }
+  }
+  ASSERT_EQ(a.rows.size(), 8u);
+  for (std::size_t k = 0; k < a.rows.size(); ++k) {
+    EXPECT_EQ(a.rows[k].trial, static_cast<int>(k));
+    EXPECT_EQ(std::memcmp(&a.rows[k].estimators[0].end_h_err_m, &b.rows[k].estimators[0].end_h_err_m, sizeof(double)), 0);
+  }
+  EXPECT_EQ(a.result.imu_epochs, b.result.imu_epochs);
+}
+
+// Given trial 5 of a run, when it is run alone, then its records are the ones the run folded.
+TEST(MonteCarlo, ATrialAloneEqualsTheSameTrialInsideARun) {
+  const sim::Scenario sc = sim::loadScenarioFromString(kScenario, "mc_short.yaml");
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const auto specs = mc::estimatorsOf(sc);
+  const McRun all = runMc(sc, truth, 6, 2);
+  double end_h = 0.0;
+  mc::runTrial(sc, truth, specs, 5, mc::TrialOptions{}, [&](const mc::TrialEpoch& ep) {
+    if (ep.estimator == 0) end_h = mc::toRecord(ep, 5).horizontalError();
+  });
+  EXPECT_EQ(std::memcmp(&end_h, &all.rows[5].estimators[0].end_h_err_m, sizeof(double)), 0);
+}
+
+// Given 200 trials of a matched filter, when the filter starts from the alignment, then the
+// whole-state ANEES at its first epoch lies inside the two-sided 95 % chi-square bounds for 200
+// runs: the initial error is consistent with P0 (Bar-Shalom et al. 2001, sec. 5.4).
+TEST(MonteCarlo, InitialErrorIsConsistentWithP0) {
+  sim::Scenario sc = sim::loadScenarioFromString(kScenario, "mc_short.yaml");
+  sc.filter.estimators = {"ekf15_full"};
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const auto specs = mc::estimatorsOf(sc);
+  analysis::EpochStatistics stats;
+  for (int k = 0; k < 200; ++k) {
+    bool first = true;
+    mc::runTrial(sc, truth, specs, static_cast<std::uint32_t>(k), mc::TrialOptions{}, [&](const mc::TrialEpoch& ep) {
+      if (!first) return;
+      first = false;
+      analysis::EpochRecord r = mc::toRecord(ep, k);
+      r.t = 0.0;  // every trial's first epoch, whatever its time
+      stats.add(r);
+    });
+  }
+  const auto s = stats.summary();
+  ASSERT_EQ(s.epochs.size(), 1u);
+  const auto& a = s.epochs[0].nees[analysis::index(analysis::NeesGroup::kState)];
+  EXPECT_EQ(a.count, 200);
+  EXPECT_TRUE(a.inside()) << "ANEES " << a.average << " outside [" << a.lower << ", " << a.upper << "]";
+}
