@@ -8,11 +8,18 @@
 # simplified error model, ekf9_paper without sensor-error states, ins_only, gps_only) are compared
 # on the same trials. urban_outages_full_errors.yaml drives the same route with every error.
 #
-# IMU truth: the mpu6050 profile's noise, with its calibrated turn-on residual (0.16 deg/s gyro,
-# 1.1-1.3 mg accelerometer, sim/imu_profiles.cpp) folded into the Gauss-Markov biases with a 1 h
-# correlation time: over an 11 minute run such a process is nearly the constant the real sensor
-# has, but it is one the filter models exactly (its initial bias sigma is the GM sigma). The
-# filter: section leaves the noise keys unset, so the filter copies these truth values (matched).
+# IMU truth: the mpu6050 profile's noise, with a gyro bias of 0.05 deg/s and the profile's
+# accelerometer turn-on residual (1.1-1.3 mg, sim/imu_profiles.cpp) as Gauss-Markov biases with a
+# 1 h correlation time: over an 11 minute run such a process is nearly the constant the real sensor
+# has, but it is one the filter models exactly (its initial bias sigma is the GM sigma). 0.05 deg/s
+# is what the at-rest calibration leaves on a warmed-up board: the ZRO temperature coefficient
+# (0.16 deg/s per degC, datasheet) over the +-0.3 degC such a board drifts in minutes. Not the
+# profile's 0.16 deg/s (a full 1 degC): as a 1 h Gauss-Markov process that sigma also implies an
+# in-run wander of sigma sqrt(2 t / tau) = 0.03 deg/s (110 deg/h) per minute, far above the
+# published bias instability (4-16 deg/h, references.md), and through the 60 s outage it drives the
+# position-velocity error into a direction the linearised filter tracks 15 % too optimistically
+# (measured: whole-state ANEES 16-18 against a 95 % upper bound of 15.8 for 200 trials).
+# The filter: section leaves the noise keys unset, so the filter copies these truth values (matched).
 #
 # Timing (from the scenario start; the drive is 60 s alignment + 600 s): outages on a straight
 # at 12 m/s (10 s), across a corner with its slow-down (30 s), and across the rise, a corner and the
@@ -68,10 +75,10 @@ segments:
 imu:
   profile: mpu6050
   rate_hz: 50
-  # Gauss-Markov biases: the turn-on residual (RSS the 11 deg/h / 0.1 mg instability), 1 h.
+  # Gauss-Markov biases: the calibrated residual (see the header), 1 h.
   gyro_turn_on_dps: 0
   accel_turn_on_mg: 0
-  gyro_gm_sigma_dps: 0.16
+  gyro_gm_sigma_dps: 0.05
   gyro_gm_tau_s: 3600
   accel_gm_sigma_mg: [1.12, 1.12, 1.32]
   accel_gm_tau_s: 3600

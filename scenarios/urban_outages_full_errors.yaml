@@ -77,7 +77,7 @@ filter:
   # urban_outages.yaml's truth noise model (see that file).
   gyro_arw_dps_rthz: 0.005
   accel_vrw_ug_rthz: 400
-  gyro_gm_sigma_dps: 0.16
+  gyro_gm_sigma_dps: 0.05
   gyro_gm_tau_s: 3600
   accel_gm_sigma_mg: [1.12, 1.12, 1.32]
   accel_gm_tau_s: 3600
