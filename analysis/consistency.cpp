@@ -134,14 +134,30 @@ void finish(InsideFractions& f) {
   finish(f.gps_available);
 }
 
-PercentileStats percentileStats(std::vector<double> x) {
+PercentileStats percentileStats(const QuantileSketch& x) {
   PercentileStats out;
-  out.count = static_cast<std::int64_t>(x.size());
-  if (x.empty()) return out;
-  out.p50 = percentile(x, 0.50);
-  out.p95 = percentile(x, 0.95);
-  out.max = *std::max_element(x.begin(), x.end());
+  out.count = x.count();
+  if (out.count == 0) return out;
+  out.p50 = x.percentile(0.50);
+  out.p95 = x.percentile(0.95);
+  out.max = x.max();
   return out;
+}
+
+// The regular bin edges e_0 .. e_kBins, computed once. Binning by search in this table (rather than
+// by a logarithm) puts every value in the bin whose stored edges bracket it, so the resolution
+// bound holds exactly and the bin of a value is the same on every thread and rank.
+const std::vector<double>& sketchEdges() {
+  static const std::vector<double> edges = [] {
+    constexpr std::size_t kB = QuantileSketch::kBins;
+    std::vector<double> e(kB + 1);
+    for (std::size_t b = 0; b <= kB; ++b)
+      e[b] = QuantileSketch::kLow * std::pow(QuantileSketch::kRatio, static_cast<double>(b));
+    if (!(e[kB - 1] < QuantileSketch::kHigh && e[kB] >= QuantileSketch::kHigh))
+      fail("QuantileSketch: kBins does not match kLow, kHigh and kRatio");
+    return e;
+  }();
+  return edges;
 }
 
 std::array<double, kChannels> channels(const std::array<double, 3>& p, const std::array<double, 3>& v,
@@ -378,6 +394,72 @@ double percentile(std::span<const double> values, double p) {
   return x[i] + (h - lo) * (x[i + 1] - x[i]);
 }
 
+QuantileSketch::QuantileSketch()
+    : min_(std::numeric_limits<double>::infinity()),
+      max_(-std::numeric_limits<double>::infinity()),
+      counts_(kBins + 2, 0) {}
+
+double QuantileSketch::lowerEdge(std::size_t i) {
+  if (i > kBins + 1) fail("QuantileSketch::lowerEdge: index " + std::to_string(i) + " > " + std::to_string(kBins + 1));
+  return i == 0 ? 0.0 : sketchEdges()[i - 1];
+}
+
+void QuantileSketch::add(double x) {
+  if (!(std::isfinite(x) && x >= 0.0)) fail("QuantileSketch::add: value must be finite and >= 0, got " + std::to_string(x));
+  const std::vector<double>& e = sketchEdges();
+  // Entries below e_0 go to 0 (underflow), [e_b, e_b+1) to b + 1, at or above e_kBins to kBins + 1.
+  const auto i = static_cast<std::size_t>(std::upper_bound(e.begin(), e.end(), x) - e.begin());
+  ++counts_[i];
+  ++n_;
+  min_ = std::min(min_, x);
+  max_ = std::max(max_, x);
+  sum_ += x;
+}
+
+void QuantileSketch::merge(const QuantileSketch& other) {
+  for (std::size_t i = 0; i < counts_.size(); ++i) counts_[i] += other.counts_[i];
+  n_ += other.n_;
+  min_ = std::min(min_, other.min_);
+  max_ = std::max(max_, other.max_);
+  sum_ += other.sum_;
+}
+
+double QuantileSketch::min() const { return n_ > 0 ? min_ : kNaN; }
+double QuantileSketch::max() const { return n_ > 0 ? max_ : kNaN; }
+
+double QuantileSketch::percentile(double p) const {
+  if (!(p >= 0.0 && p <= 1.0)) fail("QuantileSketch::percentile: p must be in [0, 1], got " + std::to_string(p));
+  if (n_ == 0) return kNaN;
+  const std::vector<double>& e = sketchEdges();
+  const auto representative = [&](std::size_t i) {
+    double v;
+    if (i == 0)
+      v = 0.5 * (min_ + kLow);
+    else if (i == kBins + 1)
+      v = std::sqrt(e[kBins] * max_);
+    else
+      v = std::sqrt(e[i - 1] * e[i]);
+    return std::clamp(v, min_, max_);
+  };
+  // Estimate of the order statistic of rank k (0-based): the extremes are exact.
+  const auto orderStatistic = [&](std::int64_t k) {
+    if (k <= 0) return min_;
+    if (k >= n_ - 1) return max_;
+    std::int64_t below = 0;
+    for (std::size_t i = 0; i < counts_.size(); ++i) {
+      below += counts_[i];
+      if (below > k) return representative(i);
+    }
+    return max_;  // not reached: the counts sum to n_
+  };
+  const double h = static_cast<double>(n_ - 1) * p;
+  const double lo = std::floor(h);
+  const auto k = static_cast<std::int64_t>(lo);
+  const double x0 = orderStatistic(k);
+  if (k + 1 >= n_) return x0;
+  return x0 + (h - lo) * (orderStatistic(k + 1) - x0);
+}
+
 OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid grid, std::vector<double> checkpoint_offsets)
     : grid_(grid) {
   checkGrid(grid_);
@@ -428,8 +510,8 @@ void OutageStatistics::add(const EpochRecord& r) {
   const double vertical = std::abs(r.verticalError());
   for (auto it = lo; it != hi; ++it) {
     Checkpoint& c = windows_[it->window].checkpoints[it->checkpoint];
-    if (std::isfinite(horizontal)) c.horizontal.push_back(horizontal);
-    if (std::isfinite(vertical)) c.vertical.push_back(vertical);
+    if (std::isfinite(horizontal)) c.horizontal.add(horizontal);
+    if (std::isfinite(vertical)) c.vertical.add(vertical);
   }
 }
 
@@ -437,7 +519,8 @@ std::size_t OutageStatistics::storageBytes() const {
   std::size_t bytes = sizeof(*this) + windows_.capacity() * sizeof(Window) + slots_.capacity() * sizeof(Slot);
   for (const Window& w : windows_) {
     bytes += w.checkpoints.capacity() * sizeof(Checkpoint);
-    for (const Checkpoint& c : w.checkpoints) bytes += (c.horizontal.capacity() + c.vertical.capacity()) * sizeof(double);
+    for (const Checkpoint& c : w.checkpoints)
+      bytes += c.horizontal.storageBytes() + c.vertical.storageBytes() - 2 * sizeof(QuantileSketch);  // inline part counted above
   }
   return bytes;
 }

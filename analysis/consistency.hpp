@@ -17,9 +17,11 @@
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
 // holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 752 bytes; 3600 epochs = 2.7 MB)
-// and nothing per trial. OutageStatistics must keep the values for exact percentiles: two doubles
-// (horizontal, vertical) per trial per checkpoint per outage window, 16 bytes each (10 windows x 4
-// checkpoints x 10,000 trials = 6.4 MB).
+// and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
+// two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
+// the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
+// bookkeeping, whatever the number of trials (10 windows x 4 checkpoints = 3.3 MB); percentiles
+// are resolved to 0.25 % (see QuantileSketch).
 //
 // The result views (EpochStatisticsSummary, OutageSummary) are plain structs of 8-byte fields and
 // std::vectors, with name helpers, for a JSON writer; nothing here depends on a JSON library.
@@ -293,6 +295,61 @@ struct OutageSpan {
 // P(p) = x_floor(h) + (h - floor(h)) (x_floor(h)+1 - x_floor(h)). p in [0, 1]; NaN for no values.
 double percentile(std::span<const double> values, double p);
 
+// Fixed-size, deterministic quantile sketch of non-negative magnitudes [m]: a histogram of integer
+// counts over logarithmically spaced bins, bin b covering [e_b, e_b+1) with e_b = kLow kRatio^b,
+// from kLow = 1e-4 m up to e_kBins >= kHigh = 1e7 m, plus an underflow bin [0, kLow) (zeros land
+// there) and an overflow bin [e_kBins, inf); the exact count, min, max and sum are kept alongside.
+// Why: the Monte Carlo engine must hold memory independent of the number of trials.
+//
+// percentile(p) follows the type-7 convention of analysis::percentile(): with h = (n - 1) p it
+// interpolates linearly between order statistics floor(h) and floor(h) + 1, each estimated by a
+// value of the bin holding that rank: the geometric centre sqrt(e_b e_b+1) of a regular bin, the
+// midpoint of [min, kLow] for the underflow bin and sqrt(e_kBins max) for the overflow bin, all
+// clamped to [min, max]; rank 0 is min and rank n - 1 is max exactly. Resolution: each estimated
+// order statistic, and so their convex combination P(p), is within a factor sqrt(kRatio) of the
+// exact type-7 value (relative error <= sqrt(1.005) - 1 = 0.25 %) when the two order statistics
+// lie in [kLow, e_kBins); in the underflow bin the error is <= kLow / 2 absolute; in the overflow
+// bin the estimate only lies in [e_kBins, max]. max() and min() are exact.
+//
+// Determinism: the counts are integers, so they (and min, max, percentiles) do not depend on the
+// order of add() or merge(); sum is a floating-point sum and is bit-identical only for the same
+// order (OutageStatistics keeps the trial-order contract, so it is).
+class QuantileSketch {
+ public:
+  static constexpr double kLow = 1e-4;     // [m] lower edge of the first regular bin
+  static constexpr double kHigh = 1e7;     // [m] the regular bins reach at least this far
+  static constexpr double kRatio = 1.005;  // e_b+1 / e_b: relative bin width 0.5 %
+  static constexpr std::size_t kBins = 5079;  // the smallest B with kLow kRatio^B >= kHigh
+
+  QuantileSketch();  // allocates all kBins + 2 counts once
+
+  // Throws std::runtime_error unless x is finite and >= 0.
+  void add(double x);
+  // Adds another sketch's counts (e.g. another MPI rank's); the counts, min, max and percentiles
+  // are the same as if its values had been added here.
+  void merge(const QuantileSketch& other);
+
+  std::int64_t count() const { return n_; }
+  double min() const;  // NaN when empty
+  double max() const;  // NaN when empty
+  double sum() const { return sum_; }
+  double percentile(double p) const;  // p in [0, 1] (throws otherwise); NaN when empty
+
+  // Lower edge of counts() entry i: 0 for the underflow bin, e_(i-1) for the others.
+  static double lowerEdge(std::size_t i);
+  // Index 0: underflow, 1 .. kBins: regular bins, kBins + 1: overflow.
+  const std::vector<std::int64_t>& counts() const { return counts_; }
+  std::size_t storageBytes() const { return sizeof(*this) + counts_.capacity() * sizeof(std::int64_t); }
+
+  bool operator==(const QuantileSketch&) const = default;
+
+ private:
+  std::int64_t n_ = 0;
+  double min_, max_;  // +inf / -inf while empty
+  double sum_ = 0.0;
+  std::vector<std::int64_t> counts_;
+};
+
 struct PercentileStats {
   std::int64_t count = 0;  // trials with a value
   double p50 = kNaN, p95 = kNaN, max = kNaN;
@@ -349,14 +406,14 @@ class OutageStatistics {
 
   void add(const EpochRecord& r);  // same order contract as EpochStatistics::add
 
-  // Percentiles across trials, plus the mean NEES and the recovery time read from `epochs`
+  // Percentiles across trials (to the QuantileSketch resolution; max exact), plus the mean NEES and the recovery time read from `epochs`
   // (which must use the same grid). hold_epochs >= 1.
   OutageSummary summary(const EpochStatistics& epochs, int hold_epochs = 1) const;
 
   struct Checkpoint {
     double nominal_offset;  // NaN for the end
     std::int64_t epoch;
-    std::vector<double> horizontal, vertical;  // one per trial that had a finite value, trial order
+    QuantileSketch horizontal, vertical;  // the trials that had a finite value
   };
   struct Window {
     OutageSpan span;
@@ -364,6 +421,7 @@ class OutageStatistics {
     std::vector<Checkpoint> checkpoints;
   };
   const std::vector<Window>& windows() const { return windows_; }
+  // Bytes held: a fixed function of the windows and checkpoints, independent of the trials.
   std::size_t storageBytes() const;
 
  private:

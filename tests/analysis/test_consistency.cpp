@@ -11,6 +11,7 @@
 #include <boost/math/distributions/binomial.hpp>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -455,37 +456,103 @@ TEST(OutageStatistics, GivenKnownErrors_ThenCheckpointPercentilesAreTheHandValue
   EXPECT_EQ(w.end_epoch, 160);
   ASSERT_EQ(w.checkpoints.size(), 4u);  // 10, 30, 60 s and the end
 
+  // The percentiles come from the QuantileSketch: within its stated relative resolution
+  // sqrt(kRatio) - 1 of the exact type-7 values; max is exact.
+  const double tol = std::sqrt(analysis::QuantileSketch::kRatio) - 1.0;
   const auto& c10 = w.checkpoints[0];  // 10, 20, 30, 40, 50
   EXPECT_EQ(c10.epoch, 110);
   EXPECT_EQ(c10.offset, 10.0);
   EXPECT_EQ(c10.horizontal.count, 5);
-  EXPECT_DOUBLE_EQ(c10.horizontal.p50, 30.0);
-  EXPECT_DOUBLE_EQ(c10.horizontal.p95, 48.0);  // h = 3.8
-  EXPECT_DOUBLE_EQ(c10.horizontal.max, 50.0);
-  EXPECT_DOUBLE_EQ(c10.vertical.p50, 3.0);      // |U| = 1..5
-  EXPECT_DOUBLE_EQ(c10.vertical.p95, 4.8);
+  EXPECT_NEAR(c10.horizontal.p50, 30.0, 30.0 * tol);
+  EXPECT_NEAR(c10.horizontal.p95, 48.0, 48.0 * tol);  // h = 3.8
+  EXPECT_EQ(c10.horizontal.max, 50.0);
+  EXPECT_NEAR(c10.vertical.p50, 3.0, 3.0 * tol);  // |U| = 1..5
+  EXPECT_NEAR(c10.vertical.p95, 4.8, 4.8 * tol);
+  EXPECT_EQ(c10.vertical.max, 5.0);
 
   const auto& c30 = w.checkpoints[1];  // trial 4 has stopped: 30, 60, 90, 120
   EXPECT_EQ(c30.horizontal.count, 4);
-  EXPECT_DOUBLE_EQ(c30.horizontal.p50, 75.0);    // h = 1.5
-  EXPECT_DOUBLE_EQ(c30.horizontal.p95, 115.5);   // h = 2.85
-  EXPECT_DOUBLE_EQ(c30.horizontal.max, 120.0);
+  EXPECT_NEAR(c30.horizontal.p50, 75.0, 75.0 * tol);    // h = 1.5
+  EXPECT_NEAR(c30.horizontal.p95, 115.5, 115.5 * tol);  // h = 2.85
+  EXPECT_EQ(c30.horizontal.max, 120.0);
 
   // 60 s into a 60 s outage: the last epoch without GPS, 59 s in; the same epoch as the end.
   const auto& c60 = w.checkpoints[2];
   EXPECT_EQ(c60.nominal_offset, 60.0);
   EXPECT_EQ(c60.offset, 59.0);
-  EXPECT_DOUBLE_EQ(c60.horizontal.max, 4.0 * 59.0);
+  EXPECT_EQ(c60.horizontal.max, 4.0 * 59.0);
   const auto& end = w.checkpoints[3];
   EXPECT_TRUE(std::isnan(end.nominal_offset));
   EXPECT_EQ(end.epoch, 159);
-  EXPECT_DOUBLE_EQ(end.horizontal.p50, 2.5 * 59.0);  // 59 x (1, 2, 3, 4): h = 1.5
+  EXPECT_NEAR(end.horizontal.p50, 2.5 * 59.0, 2.5 * 59.0 * tol);  // 59 x (1, 2, 3, 4): h = 1.5
 
-  // The 20 s outage has the 10 s checkpoint and the end only.
+  // The 20 s outage has the 10 s checkpoint and the end only; all trials at 0.5 m: exact.
   ASSERT_EQ(s.windows[1].checkpoints.size(), 2u);
   EXPECT_EQ(s.windows[1].checkpoints[0].epoch, 310);
   EXPECT_EQ(s.windows[1].checkpoints[1].epoch, 319);
-  EXPECT_DOUBLE_EQ(s.windows[1].checkpoints[1].horizontal.max, 0.5);
+  EXPECT_EQ(s.windows[1].checkpoints[1].horizontal.max, 0.5);
+  EXPECT_EQ(s.windows[1].checkpoints[1].horizontal.p50, 0.5);
+}
+
+// ---------------------------------------------------------------------------------------------
+// QuantileSketch.
+
+TEST(QuantileSketch, GivenLognormalSamples_ThenPercentilesAreWithinTheStatedResolutionOfType7) {
+  // Spread over 1e-3 .. 1e5 m: many bins, the regime of outage drift errors.
+  std::mt19937_64 rng(11);
+  std::lognormal_distribution<double> draw(std::log(10.0), 3.0);
+  const double tol = std::sqrt(analysis::QuantileSketch::kRatio) - 1.0;
+  for (int n : {2, 3, 17, 1000}) {
+    analysis::QuantileSketch q;
+    std::vector<double> x;
+    for (int i = 0; i < n; ++i) {
+      x.push_back(std::clamp(draw(rng), 2e-4, 5e6));  // inside the regular bins
+      q.add(x.back());
+    }
+    EXPECT_EQ(q.count(), n);
+    EXPECT_EQ(q.max(), *std::max_element(x.begin(), x.end()));
+    EXPECT_EQ(q.min(), *std::min_element(x.begin(), x.end()));
+    for (double p : {0.0, 0.1, 0.5, 0.9, 0.95, 0.99, 1.0}) {
+      const double exact = analysis::percentile(x, p);
+      EXPECT_NEAR(q.percentile(p), exact, exact * tol * (1.0 + 1e-12)) << "n = " << n << ", p = " << p;
+    }
+  }
+}
+
+TEST(QuantileSketch, GivenZerosAndTinyValues_ThenTheUnderflowBinIsResolvedToHalfItsWidth) {
+  analysis::QuantileSketch q;
+  const std::vector<double> x{0.0, 0.0, 2e-5, 6e-5, 1.0};
+  for (double v : x) q.add(v);
+  for (double p : {0.25, 0.5, 0.6})
+    EXPECT_NEAR(q.percentile(p), analysis::percentile(x, p), 0.5 * analysis::QuantileSketch::kLow);
+  EXPECT_EQ(q.percentile(0.0), 0.0);
+  EXPECT_EQ(q.percentile(1.0), 1.0);
+  EXPECT_EQ(q.counts().front(), 4);  // 0 and < kLow share the underflow bin
+  analysis::QuantileSketch zeros;
+  for (int i = 0; i < 3; ++i) zeros.add(0.0);
+  EXPECT_EQ(zeros.percentile(0.95), 0.0);
+  EXPECT_TRUE(std::isnan(analysis::QuantileSketch().percentile(0.5)));
+  EXPECT_THROW(q.add(-1.0), std::runtime_error);
+  EXPECT_THROW(q.add(std::numeric_limits<double>::infinity()), std::runtime_error);
+  EXPECT_THROW(q.percentile(1.5), std::runtime_error);
+}
+
+TEST(QuantileSketch, GivenValuesSplitInTwoAndMerged_ThenCountsAndPercentilesEqualOneSketch) {
+  std::mt19937_64 rng(12);
+  std::exponential_distribution<double> draw(0.01);
+  analysis::QuantileSketch all, a, b;
+  for (int i = 0; i < 500; ++i) {
+    const double v = draw(rng);
+    all.add(v);
+    (i % 3 == 0 ? a : b).add(v);  // an interleaved split, as across ranks
+  }
+  b.merge(a);
+  EXPECT_EQ(b.counts(), all.counts());
+  EXPECT_EQ(b.count(), all.count());
+  EXPECT_EQ(b.min(), all.min());
+  EXPECT_EQ(b.max(), all.max());
+  for (double p : {0.5, 0.95}) EXPECT_EQ(b.percentile(p), all.percentile(p));
+  EXPECT_NEAR(b.sum(), all.sum(), 1e-12 * all.sum());  // a float sum: order-dependent in the last bits
 }
 
 TEST(OutageStatistics, GivenKnownNees_ThenMeanNeesAndRecoveryTimeAreTheHandValues) {
@@ -526,7 +593,7 @@ struct Folded {
   std::vector<analysis::EpochSums> sums;
   analysis::EpochStatisticsSummary epochs;
   analysis::OutageSummary outages;
-  std::vector<std::vector<double>> values;  // every checkpoint's stored values
+  std::vector<analysis::QuantileSketch> sketches;  // every checkpoint's sketches
 };
 
 Folded foldWithThreads(int threads) {
@@ -569,8 +636,8 @@ Folded foldWithThreads(int threads) {
   f.outages = outages.summary(stats, 2);
   for (const auto& w : outages.windows())
     for (const auto& c : w.checkpoints) {
-      f.values.push_back(c.horizontal);
-      f.values.push_back(c.vertical);
+      f.sketches.push_back(c.horizontal);
+      f.sketches.push_back(c.vertical);
     }
   return f;
 }
@@ -592,8 +659,11 @@ TEST(Determinism, GivenTheSameTrialsOnOneOrTwoThreads_ThenEveryResultIsBitIdenti
   EXPECT_TRUE(sameBytes(a.sums, b.sums));
   EXPECT_TRUE(sameBytes(a.epochs.epochs, b.epochs.epochs));
   EXPECT_EQ(std::memcmp(a.epochs.anees.data(), b.epochs.anees.data(), sizeof(a.epochs.anees)), 0);
-  ASSERT_EQ(a.values.size(), b.values.size());
-  for (std::size_t i = 0; i < a.values.size(); ++i) EXPECT_TRUE(sameBytes(a.values[i], b.values[i]));
+  ASSERT_EQ(a.sketches.size(), b.sketches.size());
+  for (std::size_t i = 0; i < a.sketches.size(); ++i) {
+    EXPECT_TRUE(a.sketches[i] == b.sketches[i]);
+    EXPECT_EQ(std::memcmp(&a.sketches[i], &b.sketches[i], 4 * 8), 0);  // n, min, max, sum to the bit
+  }
   ASSERT_EQ(a.outages.windows.size(), 1u);
   const auto& wa = a.outages.windows[0];
   const auto& wb = b.outages.windows[0];
@@ -625,6 +695,30 @@ TEST(Memory, GivenTenOrTenThousandTrials_ThenEpochStatisticsHoldsTheSameStorage)
   EXPECT_EQ(n10k, 10000);
   EXPECT_EQ(bytes10, bytes10k);
   EXPECT_LE(bytes10, sizeof(analysis::EpochStatistics) + 64 * sizeof(analysis::EpochSums));
+}
+
+TEST(Memory, GivenTenOrTenThousandTrials_ThenOutageStatisticsHoldsTheSameStorage) {
+  const auto fill = [](int trials) {
+    analysis::OutageStatistics outages({{10.0, 60.0}, {100.0, 20.0}}, {0.0, 1.0});
+    std::mt19937_64 rng(13);
+    std::exponential_distribution<double> draw(0.1);
+    for (int i = 0; i < trials; ++i)
+      for (int k = 0; k < 130; ++k) {
+        EpochRecord r = blank(i, k);
+        r.pos_err_enu_m = {draw(rng), draw(rng), -draw(rng)};
+        outages.add(r);
+      }
+    return std::make_pair(outages.storageBytes(), outages.summary(analysis::EpochStatistics({0.0, 1.0})));
+  };
+  const auto [bytes10, s10] = fill(10);
+  const auto [bytes10k, s10k] = fill(10000);
+  EXPECT_EQ(s10.windows[0].checkpoints[0].horizontal.count, 10);
+  EXPECT_EQ(s10k.windows[0].checkpoints[0].horizontal.count, 10000);
+  EXPECT_EQ(bytes10, bytes10k);
+  // 4 + 2 checkpoints, each two sketches of kBins + 2 counts; the rest is small bookkeeping.
+  const std::size_t sketch = sizeof(analysis::QuantileSketch) + (analysis::QuantileSketch::kBins + 2) * 8;
+  EXPECT_GE(bytes10, 6 * 2 * sketch);
+  EXPECT_LE(bytes10, 6 * 2 * sketch + 4096);
 }
 
 }  // namespace

@@ -64,10 +64,6 @@ McRun runMc(const sim::Scenario& sc, const sim::Trajectory& truth, int trials, i
   return r;
 }
 
-bool sameBytes(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
-
 }  // namespace
 
 // Given one scenario and seed, when run on one thread and on two, then every accumulated sum and
@@ -86,8 +82,11 @@ TEST(MonteCarlo, OneAndTwoThreadsGiveBitIdenticalStatistics) {
     ASSERT_EQ(wa.size(), wb.size());
     for (std::size_t w = 0; w < wa.size(); ++w)
       for (std::size_t c = 0; c < wa[w].checkpoints.size(); ++c) {
-        EXPECT_TRUE(sameBytes(wa[w].checkpoints[c].horizontal, wb[w].checkpoints[c].horizontal));
-        EXPECT_TRUE(sameBytes(wa[w].checkpoints[c].vertical, wb[w].checkpoints[c].vertical));
+        const auto &ha = wa[w].checkpoints[c].horizontal, &hb = wb[w].checkpoints[c].horizontal;
+        EXPECT_TRUE(ha == hb);
+        EXPECT_TRUE(wa[w].checkpoints[c].vertical == wb[w].checkpoints[c].vertical);
+        const double sa_sum = ha.sum(), sb_sum = hb.sum();
+        EXPECT_EQ(std::memcmp(&sa_sum, &sb_sum, sizeof(double)), 0);
       }
   }
   ASSERT_EQ(a.rows.size(), 8u);
