@@ -110,28 +110,36 @@ TEST(MonteCarlo, ATrialAloneEqualsTheSameTrialInsideARun) {
   EXPECT_EQ(std::memcmp(&end_h, &all.rows[5].estimators[0].end_h_err_m, sizeof(double)), 0);
 }
 
-// Given 200 trials of a matched filter, when the filter starts from the alignment, then the
-// whole-state ANEES at its first epoch lies inside the two-sided 95 % chi-square bounds for 200
-// runs: the initial error is consistent with P0 (Bar-Shalom et al. 2001, sec. 5.4).
+// Given 200 trials of a matched filter, when the filter starts from the alignment, then at its
+// first epoch the ANEES of each block of the error state (position, velocity, attitude, gyro drift,
+// accelerometer bias) lies inside its two-sided chi-square bounds for 200 runs (Bar-Shalom et al.
+// 2001, sec. 5.4), at 99 % each so that the five checks together hold at 95 % (Bonferroni): the
+// initial error is what P0 says, block by block.
 TEST(MonteCarlo, InitialErrorIsConsistentWithP0) {
   sim::Scenario sc = sim::loadScenarioFromString(kScenario, "mc_short.yaml");
   sc.filter.estimators = {"ekf15_full"};
   const sim::Trajectory truth = sim::generateTruth(sc);
   const auto specs = mc::estimatorsOf(sc);
-  analysis::EpochStatistics stats;
-  for (int k = 0; k < 200; ++k) {
+  constexpr int kTrials = 200;
+  const char* names[] = {"position", "velocity", "attitude", "gyro drift", "accel bias"};
+  double sum[5] = {0, 0, 0, 0, 0};
+  for (int k = 0; k < kTrials; ++k) {
     bool first = true;
     mc::runTrial(sc, truth, specs, static_cast<std::uint32_t>(k), mc::TrialOptions{}, [&](const mc::TrialEpoch& ep) {
       if (!first) return;
       first = false;
-      analysis::EpochRecord r = mc::toRecord(ep, k);
-      r.t = 0.0;  // every trial's first epoch, whatever its time
-      stats.add(r);
+      for (int b = 0; b < 5; ++b) {
+        const auto e = ep.error.segment<3>(3 * b);
+        const auto res = analysis::nees(e, ep.P.block<3, 3>(3 * b, 3 * b));
+        ASSERT_TRUE(res.ok());
+        sum[b] += res.value;
+      }
     });
   }
-  const auto s = stats.summary();
-  ASSERT_EQ(s.epochs.size(), 1u);
-  const auto& a = s.epochs[0].nees[analysis::index(analysis::NeesGroup::kState)];
-  EXPECT_EQ(a.count, 200);
-  EXPECT_TRUE(a.inside()) << "ANEES " << a.average << " outside [" << a.lower << ", " << a.upper << "]";
+  for (int b = 0; b < 5; ++b) {
+    const auto bounds = analysis::chiSquareBounds(3.0, kTrials, 0.99);
+    const double anees = sum[b] / kTrials;
+    EXPECT_TRUE(bounds.contains(anees)) << names[b] << ": ANEES " << anees << " outside [" << bounds.lower << ", "
+                                        << bounds.upper << "]";
+  }
 }
