@@ -346,18 +346,16 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
         ep.P(2, 2) = std::pow(f.pos_std_enu.z(), 2);
         ep.P.block<3, 3>(3, 3) = f.vel_std_enu.cwiseProduct(f.vel_std_enu).asDiagonal();
       } else if (rn.ekf15) {
-        rn.ekf15->flushCovariance();
         ep.estimate = rn.ekf15->state();
         ep.gyro_drift_est = rn.ekf15->gyroDrift();
         ep.accel_bias_est = rn.ekf15->accelBias();
-        ep.P = rn.ekf15->covariance();
+        ep.P = rn.ekf15->currentCovariance();
         ep.states = 15;
       } else {
-        rn.ekf9->flushCovariance();
         ep.estimate = rn.ekf9->state();
         ep.gyro_drift_est = rn.ekf9->gyroDrift();
         ep.accel_bias_est = rn.ekf9->accelBias();
-        ep.P.topLeftCorner<9, 9>() = rn.ekf9->covariance();
+        ep.P.topLeftCorner<9, 9>() = rn.ekf9->currentCovariance();
         ep.states = 9;
       }
       const nav::NavState& E = ep.estimate;

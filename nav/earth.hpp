@@ -36,19 +36,46 @@ struct Radii {
   double dN_dlat;  // [m/rad]
 };
 
-inline Radii radii(double lat) {
-  const double s = std::sin(lat);
-  const double c = std::cos(lat);
+// Sine and cosine of a latitude. The per-epoch quantities below (radii, gravity, Earth and
+// transport rate) all need them; computing them once per latitude and sharing them is what keeps
+// the mechanization and the error model cheap (each libm call costs as much as the rest of a radii
+// evaluation).
+struct LatTrig {
+  double s;  // sin(lat)
+  double c;  // cos(lat)
+};
+
+inline LatTrig latTrig(double lat) { return {std::sin(lat), std::cos(lat)}; }
+
+// sin and cos of lat + d from those of lat. Within one IMU interval the latitude moves by well
+// under 1e-3 rad; there the truncated series of cos d (to d^4) and sin d (to d^5) err by less
+// than d^6 / 720 < 2e-21, far under the rounding of the angle sum itself (~1e-16); larger steps
+// take libm.
+inline LatTrig latTrigNear(const LatTrig& t, double lat, double d) {
+  if (!(std::abs(d) < 1e-3)) return latTrig(lat + d);
+  const double d2 = d * d;
+  const double cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0));
+  const double sd = d * (1.0 - d2 * ((1.0 / 6.0) - d2 * (1.0 / 120.0)));
+  return {t.s * cd + t.c * sd, t.c * cd - t.s * sd};
+}
+
+inline Radii radii(const LatTrig& t) {
+  const double s = t.s;
+  const double c = t.c;
   const double w2 = 1.0 - kE2 * s * s;
-  const double w = std::sqrt(w2);
-  const double N = kA / w;
-  const double M = kA * (1.0 - kE2) / (w2 * w);
+  // One division for both radii (and their derivatives): 1/w, then powers of it.
+  const double inv_w = 1.0 / std::sqrt(w2);
+  const double inv_w2 = inv_w * inv_w;
+  const double N = kA * inv_w;
+  const double M = kA * (1.0 - kE2) * inv_w2 * inv_w;
   // d(w2)/dlat = -2 e2 s c
   const double dw2 = -2.0 * kE2 * s * c;
-  const double dN = -0.5 * kA * dw2 / (w2 * w);
-  const double dM = -1.5 * kA * (1.0 - kE2) * dw2 / (w2 * w2 * w);
+  const double dN = -0.5 * kA * dw2 * inv_w2 * inv_w;
+  const double dM = -1.5 * kA * (1.0 - kE2) * dw2 * inv_w2 * inv_w2 * inv_w;
   return {M, N, dM, dN};
 }
+
+inline Radii radii(double lat) { return radii(latTrig(lat)); }
 
 // Normal gravity magnitude [m/s^2] at lat [rad], h [m], with its partial derivatives.
 struct Gravity {
@@ -57,9 +84,9 @@ struct Gravity {
   double dg_dh;    // [1/s^2]
 };
 
-inline Gravity normalGravity(double lat, double h) {
-  const double s2 = std::sin(lat) * std::sin(lat);
-  const double ds2 = 2.0 * std::sin(lat) * std::cos(lat);
+inline Gravity normalGravity(const LatTrig& t, double h) {
+  const double s2 = t.s * t.s;
+  const double ds2 = 2.0 * t.s * t.c;
   const double den = std::sqrt(1.0 - kE2 * s2);
   const double g0 = kGammaE * (1.0 + kSomiglianaK * s2) / den;
   const double dg0 = kGammaE * (kSomiglianaK * ds2 / den + (1.0 + kSomiglianaK * s2) * 0.5 * kE2 * ds2 / (den * den * den));
@@ -71,15 +98,21 @@ inline Gravity normalGravity(double lat, double h) {
   return {g0 * hf, dg0 * hf + g0 * dhf_dlat, g0 * (-c1 + 2.0 * c2 * h)};
 }
 
+inline Gravity normalGravity(double lat, double h) { return normalGravity(latTrig(lat), h); }
+
 // Earth rate resolved in l: omega_ie_l = [0, w cos(lat), w sin(lat)] [rad/s].
-inline Eigen::Vector3d omegaIeL(double lat) {
-  return {0.0, kOmegaIe * std::cos(lat), kOmegaIe * std::sin(lat)};
-}
+inline Eigen::Vector3d omegaIeL(const LatTrig& t) { return {0.0, kOmegaIe * t.c, kOmegaIe * t.s}; }
+inline Eigen::Vector3d omegaIeL(double lat) { return omegaIeL(latTrig(lat)); }
 
 // Transport rate resolved in l: rotation of l with respect to the Earth caused by moving over
 // the curved ellipsoid, omega_el_l = [-vN/(M+h), vE/(N+h), vE tan(lat)/(N+h)] [rad/s].
 inline Eigen::Vector3d omegaElL(double lat, double h, const Radii& r, const Eigen::Vector3d& v_l) {
   return {-v_l.y() / (r.M + h), v_l.x() / (r.N + h), v_l.x() * std::tan(lat) / (r.N + h)};
+}
+// The same with tan(lat) = sin / cos from shared trigonometry.
+inline Eigen::Vector3d omegaElL(const LatTrig& t, double h, const Radii& r, const Eigen::Vector3d& v_l) {
+  const double inv_Nh = 1.0 / (r.N + h);
+  return {-v_l.y() / (r.M + h), v_l.x() * inv_Nh, v_l.x() * (t.s / t.c) * inv_Nh};
 }
 
 // Converts a small local east/north/up displacement [m] into geodetic increments

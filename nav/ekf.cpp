@@ -95,20 +95,27 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
 template <int N>
 void Ekf<N>::flushCovariance() {
   if (pending_samples_ == 0) return;
+  propagatePending(P_);
+  pending_dt_ = 0.0;
+  pending_dvel_l_.setZero();
+  pending_samples_ = 0;
+}
+
+template <int N>
+void Ekf<N>::propagatePending(Matrix& P) const {
   const NavState& s = mech_.state();
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
   const Matrix15d F15 = continuousF(cfg_.model, s, f_l, cfg_.imu);
   const Matrix15d Q15 = continuousQ(cfg_, s.q_lb.toRotationMatrix());
-  Matrix Phi, Qd;
-  discretise<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, Phi, Qd);
-  Matrix PhiP;
-  PhiP.noalias() = Phi * P_;
-  P_.noalias() = PhiP * Phi.transpose();
-  P_ += Qd;
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
-  pending_dt_ = 0.0;
-  pending_dvel_l_.setZero();
-  pending_samples_ = 0;
+  // Phi P Phi^T + Qd with the third-order Phi and Qd of discretise(), block by block.
+  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P);
+}
+
+template <int N>
+typename Ekf<N>::Matrix Ekf<N>::currentCovariance() const {
+  Matrix P = P_;
+  if (pending_samples_ > 0) propagatePending(P);
+  return P;
 }
 
 template <int N>
@@ -132,14 +139,18 @@ template <int N>
 template <int M>
 void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
                           const Eigen::Matrix<double, M, M>& R) {
-  Matrix IKH = Matrix::Identity();
-  IKH.noalias() -= K * H;
-  Matrix tmp;
-  tmp.noalias() = IKH * P_;
-  P_.noalias() = tmp * IKH.transpose();
-  Eigen::Matrix<double, N, M> KR;
-  KR.noalias() = K * R;
-  P_.noalias() += KR * K.transpose();
+  // The Joseph form (I - K H) P (I - K H)^T + K R K^T, evaluated through M-column products instead
+  // of two N x N x N ones: T = P - K (H P), then P = T - (T H^T - K R) K^T. lazyProduct: at these
+  // sizes Eigen's coefficient-based product beats its blocked GEMM, whose packing dominates.
+  Eigen::Matrix<double, M, N> HP;
+  HP.noalias() = H.lazyProduct(P_);
+  Matrix T = P_;
+  T.noalias() -= K.lazyProduct(HP);
+  Eigen::Matrix<double, N, M> W;  // T H^T - K R
+  W.noalias() = T.lazyProduct(H.transpose());
+  W.noalias() -= K.lazyProduct(R);
+  P_ = T;
+  P_.noalias() -= W.lazyProduct(K.transpose());
   P_ = 0.5 * (P_ + P_.transpose()).eval();
 }
 

@@ -76,9 +76,13 @@ class Ekf {
   // Brings P up to the current time (needed only with covariance_decimation > 1).
   void flushCovariance();
 
+  // P at the current time without changing the filter: the propagation pending since the last
+  // flush applied to a copy. For output, so that what is logged never changes what is computed.
+  Matrix currentCovariance() const;
+
   bool initialised() const { return initialised_; }
   const NavState& state() const { return mech_.state(); }
-  const Matrix& covariance() const { return P_; }
+  const Matrix& covariance() const { return P_; }  // as of the last propagation (see currentCovariance)
   const Eigen::Vector3d& gyroDrift() const { return gyro_drift_b_; }  // estimate [rad/s]
   const Eigen::Vector3d& accelBias() const { return accel_bias_b_; }  // estimate [m/s^2]
   const FilterConfig& config() const { return cfg_; }
@@ -95,6 +99,8 @@ class Ekf {
                     const Eigen::Matrix<double, M, M>& R);
 
  private:
+  void propagatePending(Matrix& P) const;
+
   FilterConfig cfg_;
   Strapdown mech_;
   Matrix P_ = Matrix::Identity();

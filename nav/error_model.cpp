@@ -16,12 +16,13 @@ constexpr int B = state::kAccelBias.index;
 }  // namespace
 
 Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l, const ImuNoiseModel& imu) {
-  const earth::Radii r = earth::radii(s.lat);
+  const earth::LatTrig tr = earth::latTrig(s.lat);
+  const earth::Radii r = earth::radii(tr);
   const double Mh = r.M + s.h;
   const double Nh = r.N + s.h;
-  const double c = std::cos(s.lat);
-  const double sn = std::sin(s.lat);
-  const double tn = std::tan(s.lat);
+  const double c = tr.c;
+  const double sn = tr.s;
+  const double tn = sn / c;
   const double vE = s.v_l.x(), vN = s.v_l.y();
   const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
 
@@ -49,9 +50,9 @@ Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d
   if (model == ErrorModel::kPaper) return F;
 
   // Full model: the remaining terms of the exact linearisation.
-  const Eigen::Vector3d w_ie = earth::omegaIeL(s.lat);
-  const Eigen::Vector3d w_el = earth::omegaElL(s.lat, s.h, r, s.v_l);
-  const earth::Gravity g = earth::normalGravity(s.lat, s.h);
+  const Eigen::Vector3d w_ie = earth::omegaIeL(tr);
+  const Eigen::Vector3d w_el = earth::omegaElL(tr, s.h, r, s.v_l);
+  const earth::Gravity g = earth::normalGravity(tr, s.h);
   // Position rates wrt position: radii change with latitude and height.
   const double D = Nh * c;
   const double dD_dlat = r.dN_dlat * c - Nh * sn;
@@ -96,5 +97,191 @@ Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb) {
   }
   return Q;
 }
+
+namespace {
+
+using Mat9 = Eigen::Matrix<double, 9, 9>;
+using Mat9r = Eigen::Matrix<double, 9, 9, Eigen::RowMajor>;
+using Mat96 = Eigen::Matrix<double, 9, 6>;
+using Mat96r = Eigen::Matrix<double, 9, 6, Eigen::RowMajor>;
+using Mat93 = Eigen::Matrix<double, 9, 3>;
+using Mat915r = Eigen::Matrix<double, 9, 15, Eigen::RowMajor>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+// The blocks of Phi and Qd that are not structurally zero (error_model.hpp); the sensor members
+// are unused for the nine-state filter.
+//
+// Layout: the left factor of every 9 x k product is row-major and the right one column-major, so
+// Eigen's coefficient-based product (lazyProduct; its blocked GEMM costs more than it saves at
+// these sizes) runs contiguous dot products. At the odd sizes 9 and 15, without AVX, that is about
+// twice as fast as the column-major default.
+struct DiscreteBlocks {
+  Mat915r Phi_n;  // navigation rows of Phi: [Phi_nn Phi_ns]
+  Vec6 phi_s;     // diagonal of Phi_ss
+  Mat9 Qd_nn;
+  Mat96 Qd_ns;
+  Vec6 qd_s;      // diagonal of Qd_ss
+};
+
+template <int N>
+void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
+                    DiscreteBlocks& b) {
+  const Mat9 An = F.template topLeftCorner<9, 9>() * dt;
+  const Mat9r An_r = An;
+  Mat9r An2;
+  An2.noalias() = An_r.lazyProduct(An);
+  Mat9r An3;
+  An3.noalias() = An2.lazyProduct(An);
+  auto Phi_nn = b.Phi_n.leftCols<9>();
+  Phi_nn = An + 0.5 * An2 + (1.0 / 6.0) * An3;
+  Phi_nn.diagonal().array() += 1.0;
+
+  // Qn = blockdiag(0, Qvv, Qaa): C = Ann Qn and C2 = Ann^2 Qn have a zero position column block,
+  // so only their velocity and attitude columns (C6, C26) are formed.
+  const Eigen::Matrix3d Qvv = Qc.template block<3, 3>(V, V);
+  const Eigen::Matrix3d Qaa = Qc.template block<3, 3>(A, A);
+  Mat96r C6;
+  C6.leftCols<3>().noalias() = An.middleCols<3>(V) * Qvv;
+  C6.rightCols<3>().noalias() = An.middleCols<3>(A) * Qaa;
+  Mat96 C26;
+  C26.leftCols<3>().noalias() = An2.middleCols<3>(V) * Qvv;
+  C26.rightCols<3>().noalias() = An2.middleCols<3>(A) * Qaa;
+  // (A Qc A^T)_nn = Ann Qn Ann^T + Ans Qs Ans^T; the first term is C6 times the last six rows of
+  // Ann^T.
+  Mat9 E;
+  E.noalias() = C6.lazyProduct(An_r.rightCols<6>().transpose());
+
+  if constexpr (N == state::kFull) {
+    // Ans: gyro drift into attitude (rows a, columns g) and accelerometer bias into velocity
+    // (rows v, columns b); D and Qs are diagonal, so each sensor column is handled on its own.
+    const Eigen::Matrix3d Aag = F.template block<3, 3>(A, G) * dt;
+    const Eigen::Matrix3d Avb = F.template block<3, 3>(V, B) * dt;
+    const Vec6 d = F.diagonal().template tail<6>() * dt;
+    const Vec6 q = Qc.diagonal().template tail<6>();
+    Mat93 X1g, X2g, X1b, X2b;  // Ann Ans and Ann^2 Ans, per sensor triad
+    X1g.noalias() = An.middleCols<3>(A) * Aag;
+    X2g.noalias() = An2.middleCols<3>(A) * Aag;
+    X1b.noalias() = An.middleCols<3>(V) * Avb;
+    X2b.noalias() = An2.middleCols<3>(V) * Avb;
+    for (int j = 0; j < 3; ++j) {
+      const double dg = d(j), db = d(3 + j), qg = q(j), qb = q(3 + j);
+      auto phi_g = b.Phi_n.col(9 + j);
+      auto phi_b = b.Phi_n.col(12 + j);
+      phi_g = X1g.col(j) * (0.5 + dg / 6.0) + X2g.col(j) / 6.0;
+      phi_g.segment<3>(A) += Aag.col(j) * (1.0 + dg * (0.5 + dg / 6.0));
+      phi_b = X1b.col(j) * (0.5 + db / 6.0) + X2b.col(j) / 6.0;
+      phi_b.segment<3>(V) += Avb.col(j) * (1.0 + db * (0.5 + db / 6.0));
+      b.Qd_ns.col(j) = X1g.col(j) * (qg * dt / 6.0);
+      b.Qd_ns.col(j).segment<3>(A) += Aag.col(j) * (qg * (0.5 + 0.5 * dg) * dt);
+      b.Qd_ns.col(3 + j) = X1b.col(j) * (qb * dt / 6.0);
+      b.Qd_ns.col(3 + j).segment<3>(V) += Avb.col(j) * (qb * (0.5 + 0.5 * db) * dt);
+    }
+    b.phi_s = Vec6::Ones() + d + 0.5 * d.cwiseProduct(d) + (1.0 / 6.0) * d.cwiseProduct(d).cwiseProduct(d);
+    b.qd_s = (q + d.cwiseProduct(q) + (2.0 / 3.0) * d.cwiseProduct(d).cwiseProduct(q)) * dt;
+    E.block<3, 3>(V, V).noalias() += Avb * q.tail<3>().asDiagonal() * Avb.transpose();
+    E.block<3, 3>(A, A).noalias() += Aag * q.head<3>().asDiagonal() * Aag.transpose();
+  }
+  // Qd = [Qc + K + K^T + (A Qc A^T) / 3] dt with K = (A Qc) / 2 + (A^2 Qc) / 6: the dense formula
+  // regrouped; K's position columns are zero.
+  const Mat96 K6 = 0.5 * C6 + (1.0 / 6.0) * C26;
+  b.Qd_nn = Qc.template topLeftCorner<9, 9>() + (1.0 / 3.0) * E;
+  b.Qd_nn.rightCols<6>() += K6;
+  b.Qd_nn.bottomRows<6>() += K6.transpose();
+  b.Qd_nn *= dt;
+}
+
+// The sum of |x| over the entries that must be zero: 0 exactly when they all are (NaN and inf
+// propagate, so such an F takes the dense path and shows its NaN there).
+template <class Block>
+double offStructure(const Block& blk) {
+  return blk.cwiseAbs().sum();
+}
+
+template <class Block>
+double offDiagonal(const Block& blk) {
+  auto m = blk.eval();
+  m.diagonal().setZero();
+  return m.cwiseAbs().sum();
+}
+
+}  // namespace
+
+template <int N>
+bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc) {
+  // F: position rows see only position and velocity; Q: no position noise, no v-a coupling.
+  double off = offStructure(F.template block<3, 3>(P, A)) + offStructure(Qc.template block<3, N>(P, 0)) +
+               offStructure(Qc.template block<N, 3>(0, P)) + offStructure(Qc.template block<3, 3>(V, A)) +
+               offStructure(Qc.template block<3, 3>(A, V));
+  if constexpr (N == state::kFull) {
+    off += offStructure(F.template block<3, 6>(P, G)) + offStructure(F.template block<3, 3>(V, G)) +
+           offStructure(F.template block<3, 3>(A, B)) + offStructure(F.template block<6, 9>(G, 0)) +
+           offDiagonal(F.template block<6, 6>(G, G)) + offStructure(Qc.template block<9, 6>(0, G)) +
+           offStructure(Qc.template block<6, 9>(G, 0)) + offDiagonal(Qc.template block<6, 6>(G, G));
+  }
+  return off == 0.0;
+}
+
+template <int N>
+void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
+                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd) {
+  if (!hasFilterStructure<N>(F, Qc)) {
+    discretise<N>(F, Qc, dt, Phi, Qd);
+    return;
+  }
+  DiscreteBlocks b;
+  discreteBlocks<N>(F, Qc, dt, b);
+  Phi.setZero();
+  Qd.setZero();
+  Phi.template topRows<9>() = b.Phi_n.template leftCols<N>();
+  Qd.template topLeftCorner<9, 9>() = b.Qd_nn;
+  if constexpr (N == state::kFull) {
+    Phi.template bottomRightCorner<6, 6>().diagonal() = b.phi_s;
+    Qd.template topRightCorner<9, 6>() = b.Qd_ns;
+    Qd.template bottomLeftCorner<6, 9>() = b.Qd_ns.transpose();
+    Qd.template bottomRightCorner<6, 6>().diagonal() = b.qd_s;
+  }
+}
+
+template <int N>
+void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
+                         Eigen::Matrix<double, N, N>& P) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  if (!hasFilterStructure<N>(F, Qc)) {
+    Mat Phi, Qd, PhiP;
+    discretise<N>(F, Qc, dt, Phi, Qd);
+    PhiP.noalias() = Phi * P;
+    P.noalias() = PhiP * Phi.transpose();
+    P += Qd;
+    P = 0.5 * (P + P.transpose()).eval();
+    return;
+  }
+  DiscreteBlocks b;
+  discreteBlocks<N>(F, Qc, dt, b);
+  // Only the navigation rows of Phi P are needed: (Phi P Phi^T)_nn = [Phi P]_n Phi_n^T,
+  // (Phi P Phi^T)_ns = [Phi P]_ns Phi_ss, (Phi P Phi^T)_ss = Phi_ss P_ss Phi_ss.
+  const auto Phi_n = b.Phi_n.template leftCols<N>();
+  Eigen::Matrix<double, 9, N, Eigen::RowMajor> M;
+  M.noalias() = Phi_n.lazyProduct(P);
+  Mat9 Pnn = b.Qd_nn;
+  Pnn.noalias() += M.lazyProduct(Phi_n.transpose());
+  if constexpr (N == state::kFull) {
+    const Mat96 Pns = M.template rightCols<6>() * b.phi_s.asDiagonal() + b.Qd_ns;
+    Eigen::Matrix<double, 6, 6> Pss = b.phi_s.asDiagonal() * P.template bottomRightCorner<6, 6>() * b.phi_s.asDiagonal();
+    Pss.diagonal() += b.qd_s;
+    P.template topRightCorner<9, 6>() = Pns;
+    P.template bottomLeftCorner<6, 9>() = Pns.transpose();
+    P.template bottomRightCorner<6, 6>() = 0.5 * (Pss + Pss.transpose());
+  }
+  P.template topLeftCorner<9, 9>() = 0.5 * (Pnn + Pnn.transpose());
+}
+
+template bool hasFilterStructure<15>(const Matrix15d&, const Matrix15d&);
+template bool hasFilterStructure<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&);
+template void discretiseStructured<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, Matrix15d&);
+template void discretiseStructured<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
+                                      Eigen::Matrix<double, 9, 9>&, Eigen::Matrix<double, 9, 9>&);
+template void propagateCovariance<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&);
+template void propagateCovariance<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
+                                     Eigen::Matrix<double, 9, 9>&);
 
 }  // namespace nav

@@ -20,6 +20,26 @@
 // The third-order Qd term matters: the common trapezoid (Phi Qc Phi^T + Qc) dt / 2 overstates the
 // noise that reaches position through velocity, and velocity through tilt, by 50 %, which would
 // make a filter propagated over decimated intervals inconsistent with one propagated every sample.
+//
+// Fast path (discretiseStructured, propagateCovariance): the same Phi, Qd and Phi P Phi^T + Qd,
+// evaluated block by block. continuousF has this 3 x 3 block pattern (p position, v velocity,
+// a attitude, g gyro drift, b accelerometer bias; X may be non-zero, D is diagonal):
+//          p  v  a  g  b
+//     p  [ X  X  0  0  0 ]
+//     v  [ X  X  X  0  X ]        and continuousQ = blockdiag(0, Qvv, Qaa, diag, diag).
+//     a  [ X  X  X  X  0 ]
+//     g  [ 0  0  0  D  0 ]
+//     b  [ 0  0  0  0  D ]
+// With n the nine navigation states and s the six sensor states, A = F dt = [Ann Ans; 0 D], so every
+// power of A has a zero sn block and a diagonal ss block, and the series above become
+//   Phi_nn = I + Ann + Ann^2/2 + Ann^3/6,     Phi_ss = I + D + D^2/2 + D^3/6,
+//   Phi_ns = Ans (I + D/2 + D^2/6) + Ann Ans (I/2 + D/6) + Ann^2 Ans / 6,
+//   Qd_nn  = [Qn + (C + C^T)/2 + (C2 + C2^T + 2 Ann Qn Ann^T + 2 Ans Qs Ans^T)/6] dt,  C = Ann Qn, C2 = Ann^2 Qn,
+//   Qd_ns  = [Ans Qs (I + D)/2 + Ann Ans Qs / 6] dt,   Qd_ss = Qs (I + D + 2 D^2/3) dt,
+// where Ans has only two non-zero 3 x 3 blocks (R_lb dt at v-b and a-g). Phi P Phi^T needs only the
+// nine navigation rows of Phi P; the sensor blocks are diagonal scalings. These are the dense
+// formulas with the structural zeros left out, so they agree with discretise() to round-off (a
+// test compares them); about a quarter of the dense operation count.
 #pragma once
 
 #include <Eigen/Core>
@@ -57,5 +77,22 @@ void discretise(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double
   Qd = Qc + 0.5 * (AQ + AQ.transpose()) + (1.0 / 6.0) * (AAQ + AAQ.transpose() + 2.0 * AQAt);
   Qd *= dt;
 }
+
+// True if F and Qc (the top-left N x N of the 15-state matrices, N = 15 or 9) have the block
+// pattern of continuousF / continuousQ documented above: every entry outside it exactly zero.
+template <int N>
+bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc);
+
+// Phi and Qd of discretise(), evaluated block by block; discretise() itself when F or Qc lack the
+// structure. N = 15 or 9.
+template <int N>
+void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
+                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd);
+
+// P <- Phi P Phi^T + Qd with the Phi and Qd of discretise() over dt, then symmetrised; block by block
+// when F and Qc have the structure, dense otherwise. N = 15 or 9. No heap, no exceptions.
+template <int N>
+void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
+                         Eigen::Matrix<double, N, N>& P);
 
 }  // namespace nav

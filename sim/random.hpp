@@ -6,19 +6,23 @@
 // the same whatever the thread count, whatever other trials run and in whatever order, and a source
 // that is switched off (its sigma is zero, so it draws nothing) leaves every other source unchanged.
 //
-// One Philox4x64 call gives four 64-bit words. Normal deviates use r123::boxmuller on the two word
-// pairs (four deviates per block); uniform deviates use r123::u01 on each word (four per block).
-// Normals and uniforms live in two separate counter spaces (counter word 1 = 0 or 1), so normal
-// draw i and uniform draw j are each pure functions of their own index. Dimensionless.
+// One Philox4x64 call gives four 64-bit words. Uniform deviates use r123::u01 on each word (four
+// per block). Normal deviates use the ziggurat of Boost.Random (boost::random::normal_distribution:
+// 128 layers, exact rejection in the wedges and the tail), which is several times cheaper than a
+// Box-Muller transform's log, sqrt and sincos: normal draw i takes word i mod 4 of block i / 4, and
+// in the ~1.2 % of draws the ziggurat rejects, its further words come from a counter space of its
+// own, {i, 2, j, 0} for j = 0, 1, ..., so no draw's retries move any other draw. Counter word 1
+// separates the spaces (0 normals, 1 uniforms, 2 normal retries), so normal draw i and uniform draw
+// j are each pure functions of (seed, trial, source, index). Dimensionless.
 #pragma once
 
 #include <array>
 #include <cstdint>
 
 #include <Eigen/Core>
-#include <Random123/boxmuller.hpp>
 #include <Random123/philox.h>
 #include <Random123/uniform.hpp>
+#include <boost/random/normal_distribution.hpp>
 
 namespace sim {
 
@@ -106,12 +110,42 @@ class RandomStream {
   static constexpr std::uint64_t kNoBlock = ~std::uint64_t{0};
   static constexpr std::uint64_t kNormalSpace = 0;
   static constexpr std::uint64_t kUniformSpace = 1;
+  static constexpr std::uint64_t kNormalRetrySpace = 2;
+
+  // The 64-bit words one normal draw consumes, as a Boost uniform random number generator: first
+  // the draw's own word of its block, then (only after a rejection) words of its private space.
+  class DrawWords {
+   public:
+    using result_type = std::uint64_t;
+    static constexpr result_type min() { return 0; }
+    static constexpr result_type max() { return ~result_type{0}; }
+    DrawWords(const Rng& rng, const Rng::key_type& key, std::uint64_t draw, std::uint64_t first)
+        : rng_(rng), key_(key), draw_(draw), first_(first) {}
+    result_type operator()() {
+      if (used_ == 0) {
+        ++used_;
+        return first_;
+      }
+      const std::uint64_t j = used_++ - 1;
+      if ((j & 3u) == 0) retry_ = rng_(Rng::ctr_type{{draw_, kNormalRetrySpace, j >> 2, 0}}, key_);
+      return retry_.v[j & 3u];
+    }
+
+   private:
+    const Rng& rng_;
+    const Rng::key_type& key_;
+    std::uint64_t draw_, first_;
+    std::uint64_t used_ = 0;
+    Rng::ctr_type retry_{};
+  };
 
   void fillNormals(std::uint64_t block) {
     const Rng::ctr_type r = rng_(Rng::ctr_type{{block, kNormalSpace, 0, 0}}, key_);
-    const r123::double2 a = r123::boxmuller(r.v[0], r.v[1]);
-    const r123::double2 b = r123::boxmuller(r.v[2], r.v[3]);
-    normal_buf_ = {a.x, a.y, b.x, b.y};
+    boost::random::normal_distribution<double> unit;
+    for (std::uint64_t j = 0; j < 4; ++j) {
+      DrawWords words(rng_, key_, 4 * block + j, r.v[j]);
+      normal_buf_[j] = unit(words);
+    }
     normal_block_ = block;
   }
 

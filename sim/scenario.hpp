@@ -115,7 +115,10 @@ struct FilterSettings {
   std::optional<Eigen::Vector3d> p0_att;         // misalignment E, N, U [rad]
   std::optional<Eigen::Vector3d> p0_gyro_bias;   // body axes [rad/s]
   std::optional<Eigen::Vector3d> p0_accel_bias;  // body axes [m/s^2]
-  int covariance_decimation = 1;  // nav::FilterConfig::covariance_decimation: P propagated every n samples
+  // nav::FilterConfig::covariance_decimation: P propagated every n IMU samples with the averaged
+  // specific force (0.2 s at 50 Hz). tests/mc/test_decimation.cpp shows RMS errors and ANEES stay
+  // within 1 % of propagating at every sample.
+  int covariance_decimation = 10;
 };
 
 struct Scenario {

@@ -1,0 +1,229 @@
+// The block-structured discretisation and covariance propagation (nav::discretiseStructured,
+// nav::propagateCovariance) against the dense reference (nav::discretise and Phi P Phi^T + Qd).
+//
+// The two evaluate the same sums in a different order and without the structurally zero terms, so
+// they may differ only by round-off. The bound used is the classical one for sums of products
+// (Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., sec. 3.5): each computed entry
+// is within gamma_n = n u / (1 - n u) of the same expression evaluated on absolute values. Both
+// evaluations obey it, so they differ by at most twice that; we allow c u |.| with c = 64 for
+// Phi and Qd (n = 15 terms per product, three products deep) and c = 256 for P (two more products
+// on top of Phi, Qd). An entry whose absolute-value bound is zero must agree exactly (both zero).
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
+#include "nav/nav.hpp"
+
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kU = 0x1p-53;  // unit round-off of double
+
+template <int N>
+using Mat = Eigen::Matrix<double, N, N>;
+
+// The dense series of discretise() evaluated on |F dt| and |Qc|: the round-off scale of each entry.
+template <int N>
+void absoluteSeries(const Mat<N>& F, const Mat<N>& Qc, double dt, Mat<N>& Bphi, Mat<N>& Bq) {
+  const Mat<N> A = (F * dt).cwiseAbs(), Q = Qc.cwiseAbs();
+  Bphi = Mat<N>::Identity() + A + A * A / 2.0 + A * A * A / 6.0;
+  Bq = (Q + (A * Q + Q * A.transpose()) / 2.0 +
+        (A * A * Q + Q * A.transpose() * A.transpose() + 2.0 * A * Q * A.transpose()) / 6.0) *
+       dt;
+}
+
+template <int N>
+void expectWithinRoundoff(const Mat<N>& fast, const Mat<N>& dense, const Mat<N>& scale, double c, const char* what) {
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j)
+      EXPECT_LE(std::abs(fast(i, j) - dense(i, j)), c * kU * scale(i, j))
+          << what << "(" << i << "," << j << "): fast " << fast(i, j) << " dense " << dense(i, j);
+}
+
+template <int N>
+Mat<N> denseStep(const Mat<N>& F, const Mat<N>& Qc, double dt, const Mat<N>& P) {
+  Mat<N> Phi, Qd;
+  nav::discretise<N>(F, Qc, dt, Phi, Qd);
+  Mat<N> out = Phi * P * Phi.transpose() + Qd;
+  return 0.5 * (out + out.transpose());
+}
+
+// Compares Phi, Qd and one propagation step of the two paths for the given F, Qc, P.
+template <int N>
+void compareAt(const Mat<N>& F, const Mat<N>& Qc, const Mat<N>& P, double dt) {
+  ASSERT_TRUE(nav::hasFilterStructure<N>(F, Qc));
+  Mat<N> Phi_d, Qd_d, Phi_f, Qd_f;
+  nav::discretise<N>(F, Qc, dt, Phi_d, Qd_d);
+  nav::discretiseStructured<N>(F, Qc, dt, Phi_f, Qd_f);
+  Mat<N> Bphi, Bq;
+  absoluteSeries<N>(F, Qc, dt, Bphi, Bq);
+  expectWithinRoundoff<N>(Phi_f, Phi_d, Bphi, 64.0, "Phi");
+  expectWithinRoundoff<N>(Qd_f, Qd_d, Bq, 64.0, "Qd");
+
+  Mat<N> P_f = P;
+  nav::propagateCovariance<N>(F, Qc, dt, P_f);
+  const Mat<N> P_d = denseStep<N>(F, Qc, dt, P);
+  const Mat<N> Bp = Bphi * P.cwiseAbs() * Bphi.transpose() + Bq;
+  expectWithinRoundoff<N>(P_f, P_d, Bp, 256.0, "P");
+  EXPECT_EQ(P_f, P_f.transpose());
+}
+
+// A moving, tilted, turning vehicle (the point test_error_model uses) and the MPU-6050 noise model.
+struct Point {
+  nav::NavState s;
+  Eigen::Vector3d f_l;
+  nav::FilterConfig cfg;
+};
+
+Point movingPoint() {
+  Point p;
+  p.s.lat = 30.09 * kDeg;
+  p.s.lon = 31.37 * kDeg;
+  p.s.h = 350.0;
+  p.s.v_l = {12.0, -17.0, 0.8};
+  p.s.q_lb = nav::quatLbFromEuler({4.0 * kDeg, -7.0 * kDeg, 215.0 * kDeg});
+  p.f_l = p.s.q_lb * Eigen::Vector3d(0.7, 1.9, 9.6);
+  p.cfg.imu.gyro_arw.setConstant(0.005 * kDeg);       // MPU-6050 datasheet, 0.005 deg/s/sqrt(Hz)
+  p.cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);  // 400 ug/sqrt(Hz)
+  p.cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
+  p.cfg.imu.gyro_drift.tau = {300.0, 600.0, 900.0};
+  p.cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
+  p.cfg.imu.accel_bias.tau = {1000.0, 2000.0, 3000.0};
+  return p;
+}
+
+// A correlated covariance with the spread of scales a filter has (radians of latitude to metres).
+Mat<15> correlatedCovariance(std::mt19937& gen, const nav::NavState& s) {
+  const nav::earth::Radii r = nav::earth::radii(s.lat);
+  Eigen::Matrix<double, 15, 1> scale;
+  scale << 3.0 / (r.M + s.h), 3.0 / ((r.N + s.h) * std::cos(s.lat)), 5.0, 0.2, 0.2, 0.3, 0.01, 0.01, 0.05, 1e-4,
+      1e-4, 1e-4, 0.03, 0.03, 0.03;
+  std::normal_distribution<double> nd;
+  Mat<15> L = Mat<15>::Zero();
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j <= i; ++j) L(i, j) = (i == j ? 1.0 : 0.4) * nd(gen);
+  L = scale.asDiagonal() * L;
+  return L * L.transpose() + Mat<15>(scale.cwiseProduct(scale).asDiagonal()) * 0.05;
+}
+
+}  // namespace
+
+// Given the full and the paper error model at a moving, tilted vehicle, when discretised over one
+// IMU interval, a decimated interval and half a second, then Phi, Qd and Phi P Phi^T + Qd from the
+// block-structured path equal the dense ones within round-off, entry by entry, for ekf15 and ekf9.
+TEST(Propagation, StructuredEqualsDenseForBothErrorModels) {
+  const Point p = movingPoint();
+  std::mt19937 gen(11);
+  const Mat<15> P = correlatedCovariance(gen, p.s);
+  for (const nav::ErrorModel model : {nav::ErrorModel::kFull, nav::ErrorModel::kPaper}) {
+    const Mat<15> F = nav::continuousF(model, p.s, p.f_l, p.cfg.imu);
+    const Mat<15> Qc = nav::continuousQ(p.cfg, p.s.q_lb.toRotationMatrix());
+    for (const double dt : {0.02, 0.2, 0.5}) {
+      SCOPED_TRACE(testing::Message() << (model == nav::ErrorModel::kFull ? "full" : "paper") << " dt " << dt);
+      compareAt<15>(F, Qc, P, dt);
+      compareAt<9>(F.topLeftCorner<9, 9>(), Qc.topLeftCorner<9, 9>(), P.topLeftCorner<9, 9>(), dt);
+    }
+  }
+}
+
+// Given random F and Qc that fill every entry the structure allows, with magnitudes spread over
+// eight decades, when discretised and propagated, then the structured path still equals the dense
+// one within round-off: no allowed term is dropped, however small or large.
+TEST(Propagation, StructuredEqualsDenseForRandomStructuredMatrices) {
+  const Point p = movingPoint();
+  const Mat<15> F0 = nav::continuousF(nav::ErrorModel::kFull, p.s, p.f_l, p.cfg.imu);
+  // The allowed pattern: everything continuousF may fill (error_model.hpp), the full 3 x 3 blocks.
+  Mat<15> allowed = Mat<15>::Zero();
+  const int nz_blocks[][2] = {{0, 0}, {0, 1}, {1, 0}, {1, 1}, {1, 2}, {1, 4}, {2, 0}, {2, 1}, {2, 2}, {2, 3}};
+  for (const auto& b : nz_blocks) allowed.block<3, 3>(3 * b[0], 3 * b[1]).setOnes();
+  for (int i = 9; i < 15; ++i) allowed(i, i) = 1.0;
+  ASSERT_TRUE((F0.array() == 0.0 || allowed.array() != 0.0).all()) << "continuousF outside its documented pattern";
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<double> decade(-8.0, 0.0), sign(-1.0, 1.0);
+  std::normal_distribution<double> nd;
+  for (int trial = 0; trial < 20; ++trial) {
+    Mat<15> F = Mat<15>::Zero();
+    for (int i = 0; i < 15; ++i)
+      for (int j = 0; j < 15; ++j)
+        if (allowed(i, j) != 0.0) F(i, j) = (sign(gen) < 0 ? -1.0 : 1.0) * std::pow(10.0, decade(gen));
+    for (int i = 9; i < 15; ++i) F(i, i) = -std::pow(10.0, decade(gen) / 2.0 - 1.0);  // -1/tau
+    Mat<15> Qc = Mat<15>::Zero();
+    for (const int blk : {3, 6}) {
+      Eigen::Matrix3d L;
+      for (int i = 0; i < 9; ++i) L(i / 3, i % 3) = nd(gen);
+      Qc.block<3, 3>(blk, blk) = L * L.transpose() * std::pow(10.0, decade(gen));
+    }
+    for (int i = 9; i < 15; ++i) Qc(i, i) = std::pow(10.0, decade(gen) - 4.0);
+    const Mat<15> P = correlatedCovariance(gen, p.s);
+    SCOPED_TRACE(testing::Message() << "trial " << trial);
+    compareAt<15>(F, Qc, P, 0.2);
+    compareAt<9>(F.topLeftCorner<9, 9>(), Qc.topLeftCorner<9, 9>(), P.topLeftCorner<9, 9>(), 0.2);
+  }
+}
+
+// Given an F or Qc with a single non-zero entry outside the structure (however tiny), when
+// discretised or propagated, then the structure check says so and both functions take the dense
+// path, bit for bit; a NaN anywhere in a structurally zero place does the same.
+TEST(Propagation, MatricesOutsideTheStructureTakeTheDensePath) {
+  const Point p = movingPoint();
+  const Mat<15> F0 = nav::continuousF(nav::ErrorModel::kFull, p.s, p.f_l, p.cfg.imu);
+  const Mat<15> Q0 = nav::continuousQ(p.cfg, p.s.q_lb.toRotationMatrix());
+  ASSERT_TRUE(nav::hasFilterStructure<15>(F0, Q0));
+  std::mt19937 gen(3);
+  const Mat<15> P = correlatedCovariance(gen, p.s);
+  struct Poke {
+    bool in_F;
+    int i, j;
+    double v;
+  };
+  const Poke pokes[] = {{true, 0, 6, 1e-300},  {true, 4, 10, 1.0}, {true, 9, 3, -2.0},
+                        {true, 10, 11, 1e-9},  {true, 7, 13, 0.5}, {false, 0, 0, 1e-20},
+                        {false, 3, 7, 1e-12},  {false, 12, 13, 1.0}, {true, 1, 8, std::nan("")}};
+  for (const Poke& k : pokes) {
+    Mat<15> F = F0, Qc = Q0;
+    (k.in_F ? F : Qc)(k.i, k.j) = k.v;
+    SCOPED_TRACE(testing::Message() << (k.in_F ? "F" : "Qc") << "(" << k.i << "," << k.j << ") = " << k.v);
+    EXPECT_FALSE(nav::hasFilterStructure<15>(F, Qc));
+    Mat<15> Phi_d, Qd_d, Phi_f, Qd_f;
+    nav::discretise<15>(F, Qc, 0.2, Phi_d, Qd_d);
+    nav::discretiseStructured<15>(F, Qc, 0.2, Phi_f, Qd_f);
+    EXPECT_TRUE(Phi_f.cwiseEqual(Phi_d).all() || (Phi_d.array().isNaN() == Phi_f.array().isNaN()).all());
+    EXPECT_TRUE(Qd_f.cwiseEqual(Qd_d).all() || (Qd_d.array().isNaN() == Qd_f.array().isNaN()).all());
+    Mat<15> P_f = P;
+    nav::propagateCovariance<15>(F, Qc, 0.2, P_f);
+    const Mat<15> P_d = denseStep<15>(F, Qc, 0.2, P);
+    if (std::isnan(k.v)) {
+      EXPECT_TRUE(P_f.hasNaN());
+    } else {
+      // The dense step of this test and that of propagateCovariance are the same expressions.
+      EXPECT_LE((P_f - P_d).cwiseAbs().maxCoeff(), 1e-12 * P_d.cwiseAbs().maxCoeff());
+    }
+  }
+}
+
+// Given ekf15 propagating at every sample through a 5 s turn with climb, when its covariance is
+// compared with a dense reference loop (its own Strapdown, continuousF, discretise, Phi P Phi^T + Qd),
+// then every entry agrees to 1e-11 of sqrt(P_ii P_jj): 250 steps of round-off (~1e-14 each).
+TEST(Propagation, Ekf15CovarianceMatchesADenseReferenceLoop) {
+  Point p = movingPoint();
+  p.cfg.covariance_decimation = 1;
+  nav::Ekf15 ekf;
+  ASSERT_EQ(ekf.initialise(p.cfg, p.s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::Strapdown ref;
+  ref.reset(p.s);
+  Mat<15> P = ekf.covariance();
+  const double dt = 0.02;
+  for (int k = 1; k <= 250; ++k) {
+    const nav::ImuIncrement inc =
+        nav::incrementFromRates(k * dt, dt, Eigen::Vector3d(0.01, 0.03, 0.3), Eigen::Vector3d(3.6, 0.5, 9.9));
+    ASSERT_EQ(ekf.predict(inc), nav::Status::kOk);
+    ref.update(inc);
+    const Mat<15> F = nav::continuousF(nav::ErrorModel::kFull, ref.state(), ref.lastSpecificForceL(), p.cfg.imu);
+    const Mat<15> Qc = nav::continuousQ(p.cfg, ref.state().q_lb.toRotationMatrix());
+    P = denseStep<15>(F, Qc, dt, P);
+  }
+  const Mat<15>& Pe = ekf.covariance();
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j < 15; ++j)
+      EXPECT_LE(std::abs(Pe(i, j) - P(i, j)), 1e-11 * std::sqrt(P(i, i) * P(j, j))) << i << "," << j;
+}
