@@ -161,11 +161,16 @@ const std::vector<double>& sketchEdges() {
 }
 
 std::array<double, kChannels> channels(const std::array<double, 3>& p, const std::array<double, 3>& v,
-                                       const std::array<double, 3>& a) {
+                                       const std::array<double, 3>& a, const std::array<double, 3>& g,
+                                       const std::array<double, 3>& f) {
   return {p[0], p[1], p[2], std::hypot(p[0], p[1]),           //
           v[0], v[1], v[2], std::hypot(v[0], v[1], v[2]),     //
-          a[0], a[1], a[2], std::hypot(a[0], a[1], a[2])};
+          a[0], a[1], a[2], std::hypot(a[0], a[1], a[2]),     //
+          g[0], g[1], g[2], f[0], f[1], f[2]};
 }
+
+constexpr double kRadPerSecToDegPerHour = 180.0 / std::numbers::pi * 3600.0;
+constexpr double kMpsToMg = 1e3 / 9.80665;
 
 }  // namespace
 
@@ -244,7 +249,8 @@ const char* toString(Channel c) {
   static constexpr const char* kNames[kChannels] = {
       "pos_e_m",   "pos_n_m",   "pos_u_m",   "pos_horizontal_m",  //
       "vel_e_mps", "vel_n_mps", "vel_u_mps", "vel_norm_mps",      //
-      "att_e_deg", "att_n_deg", "att_u_deg", "att_norm_deg"};
+      "att_e_deg", "att_n_deg", "att_u_deg", "att_norm_deg",      //
+      "gyro_x_dph", "gyro_y_dph", "gyro_z_dph", "accel_x_mg", "accel_y_mg", "accel_z_mg"};
   const std::size_t i = index(c);
   return i < kChannels ? kNames[i] : "unknown";
 }
@@ -252,11 +258,11 @@ const char* toString(Channel c) {
 double EpochRecord::horizontalError() const { return std::hypot(pos_err_enu_m[0], pos_err_enu_m[1]); }
 
 std::array<double, kChannels> EpochRecord::channelErrors() const {
-  return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg);
+  return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg, gyro_err_b_dph, accel_err_b_mg);
 }
 
 std::array<double, kChannels> EpochRecord::channelSigmas() const {
-  return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg);
+  return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg, gyro_sigma_b_dph, accel_sigma_b_mg);
 }
 
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h) {
@@ -268,6 +274,15 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
   r.pos_err_enu_m = {s(p + 1) * e(p + 1), s(p) * e(p), e(p + 2)};  // state order is lat, lon, h
   r.vel_err_enu_mps = {e(v), e(v + 1), e(v + 2)};
   r.att_err_enu_deg = {kRadToDeg * e(a), kRadToDeg * e(a + 1), kRadToDeg * e(a + 2)};
+  if (e.size() >= nav::state::kFull) {
+    // The filter's sensor states are residuals (true minus estimate): the record holds estimate
+    // minus truth like every other channel.
+    const int g = nav::state::kGyroDrift.index, b = nav::state::kAccelBias.index;
+    for (int i = 0; i < 3; ++i) {
+      r.gyro_err_b_dph[i] = -kRadPerSecToDegPerHour * e(g + i);
+      r.accel_err_b_mg[i] = -kMpsToMg * e(b + i);
+    }
+  }
 }
 
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,
@@ -282,6 +297,13 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
   r.pos_sigma_enu_m = {sigma(p + 1), sigma(p), sigma(p + 2)};
   r.vel_sigma_enu_mps = {sigma(v), sigma(v + 1), sigma(v + 2)};
   r.att_sigma_enu_deg = {kRadToDeg * sigma(a), kRadToDeg * sigma(a + 1), kRadToDeg * sigma(a + 2)};
+  if (e.size() >= nav::state::kFull) {
+    const int g = nav::state::kGyroDrift.index, b = nav::state::kAccelBias.index;
+    for (int i = 0; i < 3; ++i) {
+      r.gyro_sigma_b_dph[i] = kRadPerSecToDegPerHour * sigma(g + i);
+      r.accel_sigma_b_mg[i] = kMpsToMg * sigma(b + i);
+    }
+  }
 
   const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
   const int n = static_cast<int>(e.size());

@@ -107,8 +107,10 @@ enum class Channel : int {
   kPosE = 0, kPosN, kPosU, kPosHorizontal,
   kVelE, kVelN, kVelU, kVelNorm,
   kAttE, kAttN, kAttU, kAttNorm,
+  kGyroX, kGyroY, kGyroZ,     // gyro drift estimate minus truth, body axes [deg/h]
+  kAccelX, kAccelY, kAccelZ,  // accelerometer bias estimate minus truth, body axes [mg]
 };
-inline constexpr std::size_t kChannels = 12;
+inline constexpr std::size_t kChannels = 18;
 const char* toString(Channel c);  // JSON-friendly, with the unit: "pos_e_m", ..., "att_norm_deg"
 constexpr std::size_t index(Channel c) { return static_cast<std::size_t>(c); }
 constexpr std::size_t index(NeesGroup g) { return static_cast<std::size_t>(g); }
@@ -128,6 +130,11 @@ struct EpochRecord {
   std::array<double, 3> pos_sigma_enu_m{kNaN, kNaN, kNaN};
   std::array<double, 3> vel_sigma_enu_mps{kNaN, kNaN, kNaN};
   std::array<double, 3> att_sigma_enu_deg{kNaN, kNaN, kNaN};
+  // Sensor-error states (ekf15 only): estimate minus truth in body axes, and the filter's sigma.
+  std::array<double, 3> gyro_err_b_dph{kNaN, kNaN, kNaN};
+  std::array<double, 3> accel_err_b_mg{kNaN, kNaN, kNaN};
+  std::array<double, 3> gyro_sigma_b_dph{kNaN, kNaN, kNaN};
+  std::array<double, 3> accel_sigma_b_mg{kNaN, kNaN, kNaN};
 
   // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude blocks
   // (dof 3 each), indexed by NeesGroup. A failed solve: dof > 0 with value NaN (counted as failed).

@@ -160,7 +160,11 @@ const std::vector<std::string>& epochsCsvColumns() {
       "anees_pos", "anees_pos_lo", "anees_pos_hi",
       "anees_vel", "anees_vel_lo", "anees_vel_hi",
       "anees_att", "anees_att_lo", "anees_att_hi",
-      "anis", "anis_dof", "anis_lo", "anis_hi"};
+      "anis", "anis_dof", "anis_lo", "anis_hi",
+      "mean_gyro_x_dph", "mean_gyro_y_dph", "mean_gyro_z_dph", "rms_gyro_x_dph", "rms_gyro_y_dph", "rms_gyro_z_dph",
+      "sigma_gyro_x_dph", "sigma_gyro_y_dph", "sigma_gyro_z_dph",
+      "mean_accel_x_mg", "mean_accel_y_mg", "mean_accel_z_mg", "rms_accel_x_mg", "rms_accel_y_mg", "rms_accel_z_mg",
+      "sigma_accel_x_mg", "sigma_accel_y_mg", "sigma_accel_z_mg"};
   return cols;
 }
 
@@ -194,7 +198,17 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
                       fmt(po.average), fmt(po.lower), fmt(po.upper),
                       fmt(ve.average), fmt(ve.lower), fmt(ve.upper),
                       fmt(at.average), fmt(at.lower), fmt(at.upper),
-                      fmt(e.nis.average), dofPerRun(e.nis), fmt(e.nis.lower), fmt(e.nis.upper)});
+                      fmt(e.nis.average), dofPerRun(e.nis), fmt(e.nis.lower), fmt(e.nis.upper),
+                      fmt(ch[index(Channel::kGyroX)].mean), fmt(ch[index(Channel::kGyroY)].mean),
+                      fmt(ch[index(Channel::kGyroZ)].mean), fmt(ch[index(Channel::kGyroX)].rms),
+                      fmt(ch[index(Channel::kGyroY)].rms), fmt(ch[index(Channel::kGyroZ)].rms),
+                      fmt(ch[index(Channel::kGyroX)].sigma_rms), fmt(ch[index(Channel::kGyroY)].sigma_rms),
+                      fmt(ch[index(Channel::kGyroZ)].sigma_rms),
+                      fmt(ch[index(Channel::kAccelX)].mean), fmt(ch[index(Channel::kAccelY)].mean),
+                      fmt(ch[index(Channel::kAccelZ)].mean), fmt(ch[index(Channel::kAccelX)].rms),
+                      fmt(ch[index(Channel::kAccelY)].rms), fmt(ch[index(Channel::kAccelZ)].rms),
+                      fmt(ch[index(Channel::kAccelX)].sigma_rms), fmt(ch[index(Channel::kAccelY)].sigma_rms),
+                      fmt(ch[index(Channel::kAccelZ)].sigma_rms)});
     }
   }
 }

@@ -2,6 +2,7 @@
 // same trial inside a run, and an initial filter error consistent with the filter's P0.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "analysis/consistency.hpp"
@@ -142,4 +143,27 @@ TEST(MonteCarlo, InitialErrorIsConsistentWithP0) {
     EXPECT_TRUE(bounds.contains(anees)) << names[b] << ": ANEES " << anees << " outside [" << bounds.lower << ", "
                                         << bounds.upper << "]";
   }
+}
+
+// Given a 15-state epoch whose gyro drift residual (true minus estimate) is +1e-5 rad/s on x and
+// whose accelerometer residual is -1e-3 m/s^2 on z, when it becomes a record, then the sensor
+// channels hold estimate minus truth in deg/h and mg, with the filter's sigmas beside them.
+TEST(MonteCarlo, SensorErrorChannelsAreEstimateMinusTruthInDegPerHourAndMg) {
+  mc::TrialEpoch ep;
+  ep.states = 15;
+  ep.truth.lat = 0.5;
+  ep.truth.h = 100.0;
+  ep.P.setIdentity();
+  ep.P *= 1e-6;
+  ep.error(9) = 1e-5;
+  ep.error(14) = -1e-3;
+  const analysis::EpochRecord r = mc::toRecord(ep, 0);
+  EXPECT_NEAR(r.gyro_err_b_dph[0], -1e-5 * 180.0 / 3.141592653589793 * 3600.0, 1e-9);
+  EXPECT_NEAR(r.accel_err_b_mg[2], 1e-3 / 9.80665 * 1e3, 1e-9);
+  EXPECT_NEAR(r.gyro_sigma_b_dph[1], 1e-3 * 180.0 / 3.141592653589793 * 3600.0, 1e-6);
+  const auto ch = r.channelErrors();
+  EXPECT_EQ(ch[analysis::index(analysis::Channel::kGyroX)], r.gyro_err_b_dph[0]);
+  mc::TrialEpoch ep9 = ep;
+  ep9.states = 9;
+  EXPECT_TRUE(std::isnan(mc::toRecord(ep9, 0).gyro_err_b_dph[0]));
 }
