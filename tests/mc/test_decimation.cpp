@@ -4,12 +4,15 @@
 // the RMS position, velocity and attitude errors and the ANEES agree within 1 %.
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "mc/montecarlo.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
+#include "tests/mc/modelled_errors_only.hpp"
 
 namespace {
-const char* kScenario = R"(name: decimation
+const std::string kScenario = std::string(R"(name: decimation
 alignment_s: 20
 segments:
   - accelerate: {speed_mps: 12, accel_mps2: 1.5}
@@ -20,20 +23,11 @@ segments:
   - brake: {accel_mps2: 2}
 imu:
   profile: mpu6050
-  gyro_turn_on_dps: 0
-  accel_turn_on_mg: 0
   gyro_gm_sigma_dps: 0.05
   gyro_gm_tau_s: 3600
   accel_gm_sigma_mg: 1.2
   accel_gm_tau_s: 3600
-  gyro_scale_factor_ppm: 0
-  accel_scale_factor_ppm: 0
-  gyro_misalignment_mrad: 0
-  accel_misalignment_mrad: 0
-  gyro_g_sensitivity_dps_per_g: 0
-  gyro_full_scale_dps: 0
-  accel_full_scale_g: 0
-gps:
+)") + testdata::kImuUnmodelledErrorsOff + R"(gps:
   pos_sigma_h_m: 2
   pos_sigma_v_m: 4
   gm_sigma_h_m: 0

@@ -2,6 +2,8 @@
 // same trial inside a run, and an initial filter error consistent with the filter's P0.
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <cmath>
 #include <cstring>
 
@@ -9,12 +11,13 @@
 #include "mc/montecarlo.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
+#include "tests/mc/modelled_errors_only.hpp"
 
 namespace {
 
 // A short matched drive: truth errors are the ones the filter models (white noise, first-order
 // Gauss-Markov biases, white GPS noise), so the filter must be consistent.
-const char* kScenario = R"(name: mc_short
+const std::string kScenario = std::string(R"(name: mc_short
 alignment_s: 20
 segments:
   - accelerate: {speed_mps: 10, accel_mps2: 1}
@@ -23,20 +26,11 @@ segments:
   - cruise: {duration_s: 10}
 imu:
   profile: mpu6050
-  gyro_turn_on_dps: 0
-  accel_turn_on_mg: 0
   gyro_gm_sigma_dph: 30
   gyro_gm_tau_s: 3600
   accel_gm_sigma_mg: 1
   accel_gm_tau_s: 3600
-  gyro_scale_factor_ppm: 0
-  accel_scale_factor_ppm: 0
-  gyro_misalignment_mrad: 0
-  accel_misalignment_mrad: 0
-  gyro_g_sensitivity_dps_per_g: 0
-  gyro_full_scale_dps: 0
-  accel_full_scale_g: 0
-gps:
+)") + testdata::kImuUnmodelledErrorsOff + R"(gps:
   pos_sigma_h_m: 2
   pos_sigma_v_m: 4
   vel_sigma_mps: 0.1
