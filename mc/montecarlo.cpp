@@ -102,8 +102,6 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         out.row.estimators.assign(specs.size(), {});
         std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
         std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
-        std::vector<std::size_t> next_outage(specs.size(), 0);
-        std::vector<double> last_h(specs.size(), analysis::kNaN);
         for (auto& r : out.row.estimators) r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
         out.imu_epochs = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), opt.trial, [&](const TrialEpoch& ep) {
           const auto i = static_cast<std::size_t>(ep.estimator);

@@ -156,9 +156,7 @@ struct Runner {
   std::unique_ptr<nav::Ekf15> ekf15;
   std::unique_ptr<nav::Ekf9> ekf9;
   bool updates = true;  // false for ins_only
-  // gps_only: the last fix
-  bool have_fix = false;
-  nav::GpsFix last_fix;
+  nav::GpsFix last_fix;  // gps_only: the last fix
   bool has_nis = false;
   nav::GpsUpdateReport last_report;
 };
@@ -229,7 +227,7 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
             throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
           break;
         }
-        case EstimatorKind::kGpsOnly: rn.have_fix = true; rn.last_fix = fix; break;
+        case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
       }
     }
     started = true;
@@ -237,8 +235,6 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
 
   sim::GpsMeasurement gm;
   bool have_gm = gps.next(gm);
-  nav::GpsFix latest_fix;
-  bool have_latest = false;
   const sim::ImuErrors& e = sc.imu.errors;
   const double accel_vrw = e.accel_vrw.maxCoeff();
   const double grid = opt.output_dt;
@@ -270,13 +266,10 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
     // GPS fixes delivered up to now (latency: a fix reaches the filter at t_arrival and is applied
     // then, as a flight filter without a state buffer would).
     while (have_gm && gm.t_arrival <= t + kOnGrid) {
-      latest_fix = gm.fix;
-      have_latest = true;
       if (started) {
         for (Runner& rn : runners) {
           if (rn.spec.kind == EstimatorKind::kGpsOnly) {
             rn.last_fix = gm.fix;
-            rn.have_fix = true;
             continue;
           }
           if (!rn.updates) continue;
@@ -284,35 +277,34 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
           rn.has_nis = rn.last_report.status == nav::Status::kOk || rn.last_report.status == nav::Status::kRejectedByGate;
         }
       } else if (levelled) {
-        const Eigen::Matrix3d R_tilt = nav::rotationLbFromEuler(tilt);
+        // The heading the body's forward axis has now: given (the truth's plus a draw of its stated
+        // error), or the GPS course once fast enough.
+        double azimuth = 0.0, azimuth_sigma = 0.0;
+        bool have_azimuth = false;
         if (sc.filter.azimuth_given) {
-          // At rest (or moving) with the azimuth given: the truth's plus a draw of its stated error.
-          const double sigma = sc.filter.azimuth_sigma;
-          const nav::EulerAngles te = nav::eulerFromRotationLb(truth[k].state.q_lb.toRotationMatrix());
-          const double az_level = te.azimuth;  // heading now; q_b0b carries the rotation since levelling
+          azimuth_sigma = sc.filter.azimuth_sigma;
+          azimuth = nav::eulerFromRotationLb(truth[k].state.q_lb.toRotationMatrix()).azimuth +
+                    azimuth_sigma * az_noise.normal();
+          have_azimuth = true;
+        } else if (gm.fix.has_velocity &&
+                   nav::azimuthFromVelocity(gm.fix.v_l, sc.filter.alignment_speed, azimuth) == nav::Status::kOk) {
+          const double speed = std::hypot(gm.fix.v_l.x(), gm.fix.v_l.y());
+          azimuth_sigma = nav::azimuthFromVelocitySigma(speed, std::max(gm.fix.vel_std_enu.x(), gm.fix.vel_std_enu.y()));
+          have_azimuth = true;
+        }
+        if (have_azimuth) {
+          // Levelled attitude times the rotation since levelling, turned about the vertical so that
+          // the forward axis points along `azimuth`.
+          const Eigen::Matrix3d R_tilt = nav::rotationLbFromEuler(tilt);
           const Eigen::Matrix3d R_now0 = R_tilt * q_b0b.toRotationMatrix();
           const Eigen::Vector3d fwd = R_now0.col(1);
-          const double a_fwd = std::atan2(fwd.x(), fwd.y());
-          const double A0 = az_level + sigma * az_noise.normal() - a_fwd;
+          const double A0 = azimuth - std::atan2(fwd.x(), fwd.y());
           const Eigen::Matrix3d Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-          start(gm.fix, t, sigma, Rz * R_tilt, Eigen::Quaterniond(Rz * R_now0).normalized());
-        } else {
-          double course = 0.0;
-          if (gm.fix.has_velocity && nav::azimuthFromVelocity(gm.fix.v_l, sc.filter.alignment_speed, course) == nav::Status::kOk) {
-            const Eigen::Matrix3d R_now0 = R_tilt * q_b0b.toRotationMatrix();
-            const Eigen::Vector3d fwd = R_now0.col(1);
-            const double A0 = course - std::atan2(fwd.x(), fwd.y());
-            const Eigen::Matrix3d Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-            const double speed = std::hypot(gm.fix.v_l.x(), gm.fix.v_l.y());
-            const double vel_sigma = std::max(gm.fix.vel_std_enu.x(), gm.fix.vel_std_enu.y());
-            start(gm.fix, t, nav::azimuthFromVelocitySigma(speed, vel_sigma), Rz * R_tilt,
-                  Eigen::Quaterniond(Rz * R_now0).normalized());
-          }
+          start(gm.fix, t, azimuth_sigma, Rz * R_tilt, Eigen::Quaterniond(Rz * R_now0).normalized());
         }
       }
       have_gm = gps.next(gm);
     }
-    (void)have_latest;
 
     if (!started) continue;
     const bool on_grid = grid <= 0.0 || std::abs(t / grid - std::round(t / grid)) * grid < kOnGrid;
