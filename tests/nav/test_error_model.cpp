@@ -9,30 +9,14 @@
 #include "nav/earth.hpp"
 #include "nav/error_model.hpp"
 #include "nav/mechanization.hpp"
+#include "tests/nav/moving_vehicle.hpp"
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 using Vec15 = Eigen::Matrix<double, 15, 1>;
 
-struct Point {
-  nav::NavState s;
-  Eigen::Vector3d omega_ib_b, f_ib_b;
-  nav::ImuNoiseModel imu;
-};
-
-Point movingPoint() {
-  Point p;
-  p.s.lat = 30.09 * kDeg;
-  p.s.lon = 31.37 * kDeg;
-  p.s.h = 350.0;
-  p.s.v_l = {12.0, -17.0, 0.8};
-  p.s.q_lb = nav::quatLbFromEuler({4.0 * kDeg, -7.0 * kDeg, 215.0 * kDeg});
-  p.omega_ib_b = {0.02, -0.05, 0.3};
-  p.f_ib_b = {0.7, 1.9, 9.6};
-  p.imu.gyro_drift.tau = {300.0, 600.0, 900.0};
-  p.imu.accel_bias.tau = {1000.0, 2000.0, 3000.0};
-  return p;
-}
+using Point = testdata::MovingVehicle;
+Point movingPoint() { return testdata::movingVehicle(); }
 
 // Time derivative of the error state when the truth is p and the computed solution and the
 // compensated sensors differ from it by dx (conventions of nav/error_state.hpp).

@@ -14,6 +14,7 @@
 #include <random>
 
 #include "nav/nav.hpp"
+#include "tests/nav/moving_vehicle.hpp"
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -76,19 +77,15 @@ struct Point {
 };
 
 Point movingPoint() {
+  const testdata::MovingVehicle v = testdata::movingVehicle();
   Point p;
-  p.s.lat = 30.09 * kDeg;
-  p.s.lon = 31.37 * kDeg;
-  p.s.h = 350.0;
-  p.s.v_l = {12.0, -17.0, 0.8};
-  p.s.q_lb = nav::quatLbFromEuler({4.0 * kDeg, -7.0 * kDeg, 215.0 * kDeg});
-  p.f_l = p.s.q_lb * Eigen::Vector3d(0.7, 1.9, 9.6);
+  p.s = v.s;
+  p.f_l = v.s.q_lb * v.f_ib_b;
+  p.cfg.imu = v.imu;
   p.cfg.imu.gyro_arw.setConstant(0.005 * kDeg);       // MPU-6050 datasheet, 0.005 deg/s/sqrt(Hz)
   p.cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);  // 400 ug/sqrt(Hz)
   p.cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
-  p.cfg.imu.gyro_drift.tau = {300.0, 600.0, 900.0};
   p.cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
-  p.cfg.imu.accel_bias.tau = {1000.0, 2000.0, 3000.0};
   return p;
 }
 
