@@ -2,9 +2,10 @@
 add_library(insmc_app STATIC
   results_io.cpp
   progress.cpp
+  run_cmd.cpp
 )
 target_include_directories(insmc_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(insmc_app PUBLIC mc sim analysis nav nlohmann_json::nlohmann_json)
+target_link_libraries(insmc_app PUBLIC mc sim analysis nav nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_definitions(insmc_app PRIVATE INSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(insmc_app PRIVATE ${INSMC_WARNINGS})
 

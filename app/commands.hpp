@@ -1,0 +1,20 @@
+// The subcommands of insmc. Each one registers its options on the root CLI::App and returns the
+// action main() runs when that subcommand was chosen; the action returns the process exit code.
+//
+// Exit codes shared by every command: 0 success, 1 any error, 2 a scenario or config file error
+// (the message names FILE:LINE and the key), 3 a check failed (insmc gate).
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace app {
+
+using CommandAction = std::function<int()>;
+
+CommandAction addRunCommand(CLI::App& root);     // app/run_cmd.cpp: insmc run
+CommandAction addTrialCommand(CLI::App& root);   // app/run_cmd.cpp: insmc trial
+// Further commands add their declaration here and one line in insmc.cpp.
+
+}  // namespace app
