@@ -30,6 +30,11 @@ enable_testing()
 
 # INSMC_BUILD_SIM=OFF builds the flight code and its tests alone (Eigen is then the only need).
 option(INSMC_BUILD_SIM "Build the simulation, analysis and the insmc command" ON)
+# INSMC_WITH_MPI=ON adds build/insmc-mpi: `mpirun -np R build/insmc-mpi run|sweep` spreads the work over ranks.
+option(INSMC_WITH_MPI "Build insmc with MPI (OpenMPI) to spread trials and sweep points over ranks" OFF)
+if(INSMC_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 
 add_subdirectory(nav)
 if(INSMC_BUILD_SIM)

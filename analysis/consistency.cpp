@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 #include <numbers>
 #include <source_location>
@@ -514,6 +515,7 @@ OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid gr
         win.checkpoints.push_back({offset, k, {}, {}});
       }
       win.checkpoints.push_back({kNaN, win.end_epoch - 1, {}, {}});
+      win.curve.resize(static_cast<std::size_t>(win.end_epoch - win.first_epoch));
     }
     windows_.push_back(std::move(win));
   }
@@ -525,11 +527,18 @@ OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid gr
 void OutageStatistics::add(const EpochRecord& r) {
   const std::int64_t k = gridIndex(grid_, r.t, "OutageStatistics::add");
   order_.check(r.trial, k, "OutageStatistics::add");
+  const double horizontal = r.horizontalError();
+  const double vertical = std::abs(r.verticalError());
+  // The windows are sorted and disjoint: only the last one starting at or before k can hold it.
+  const auto after = std::upper_bound(windows_.begin(), windows_.end(), k,
+                                      [](std::int64_t kk, const Window& w) { return kk < w.first_epoch; });
+  if (after != windows_.begin()) {
+    Window& w = *std::prev(after);
+    if (k < w.end_epoch && std::isfinite(horizontal)) w.curve[static_cast<std::size_t>(k - w.first_epoch)].add(horizontal);
+  }
   const auto [lo, hi] = std::equal_range(slots_.begin(), slots_.end(), Slot{k, 0, 0},
                                          [](const Slot& a, const Slot& b) { return a.epoch < b.epoch; });
   if (lo == hi) return;
-  const double horizontal = r.horizontalError();
-  const double vertical = std::abs(r.verticalError());
   for (auto it = lo; it != hi; ++it) {
     Checkpoint& c = windows_[it->window].checkpoints[it->checkpoint];
     if (std::isfinite(horizontal)) c.horizontal.add(horizontal);
@@ -543,6 +552,8 @@ std::size_t OutageStatistics::storageBytes() const {
     bytes += w.checkpoints.capacity() * sizeof(Checkpoint);
     for (const Checkpoint& c : w.checkpoints)
       bytes += c.horizontal.storageBytes() + c.vertical.storageBytes() - 2 * sizeof(QuantileSketch);  // inline part counted above
+    bytes += (w.curve.capacity() - w.curve.size()) * sizeof(QuantileSketch);
+    for (const QuantileSketch& q : w.curve) bytes += q.storageBytes();
   }
   return bytes;
 }
@@ -575,6 +586,13 @@ OutageSummary OutageStatistics::summary(const EpochStatistics& epochs, int hold_
       cs.horizontal = percentileStats(c.horizontal);
       cs.vertical = percentileStats(c.vertical);
       ws.checkpoints.push_back(cs);
+    }
+    for (std::size_t i = 0; i < win.curve.size(); ++i) {
+      CurvePoint p;
+      p.epoch = win.first_epoch + static_cast<std::int64_t>(i);
+      p.offset = epochTime(grid_, p.epoch) - win.span.start;
+      p.horizontal = percentileStats(win.curve[i]);
+      ws.curve.push_back(p);
     }
 
     const std::int64_t in_end = std::min(win.end_epoch, n_epochs);

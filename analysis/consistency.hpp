@@ -21,7 +21,10 @@
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
 // bookkeeping, whatever the number of trials (10 windows x 4 checkpoints = 3.3 MB); percentiles
-// are resolved to 0.25 % (see QuantileSketch).
+// are resolved to 0.25 % (see QuantileSketch). The drift curve of each window (the horizontal
+// error's percentiles at every grid epoch of the outage, for the report's drift figure) adds one
+// more QuantileSketch (40,704 bytes) per epoch in an outage: 100 outage epochs at 1 Hz = 4.1 MB
+// per estimator, again independent of the number of trials.
 //
 // The result views (EpochStatisticsSummary, OutageSummary) are plain structs of 8-byte fields and
 // std::vectors, with name helpers, for a JSON writer; nothing here depends on a JSON library.
@@ -384,11 +387,21 @@ struct MeanNees {
   double mean_dof = kNaN;  // the mean dof: a consistent filter has mean ~ mean_dof
 };
 
+// One epoch of an outage's drift curve: percentiles across trials of the horizontal error there.
+struct CurvePoint {
+  double offset = kNaN;     // t_k - start [s]
+  std::int64_t epoch = -1;  // grid index
+  PercentileStats horizontal;  // hypot(E, N) [m]
+};
+
 struct OutageWindowSummary {
   double start = 0.0, duration = 0.0;
   std::int64_t first_epoch = 0;  // first grid epoch in the outage
   std::int64_t end_epoch = 0;    // first grid epoch at or after GPS returns (one past the outage)
   std::vector<CheckpointSummary> checkpoints;  // the requested offsets that fit, then the end
+  // Every grid epoch first_epoch .. end_epoch - 1; at a checkpoint's epoch it equals that
+  // checkpoint's horizontal statistics (the same values go into both sketches).
+  std::vector<CurvePoint> curve;
   std::array<MeanNees, kNeesGroups> mean_nees{};
   std::array<RecoveryStats, kNeesGroups> recovery{};
 };
@@ -426,6 +439,7 @@ class OutageStatistics {
     OutageSpan span;
     std::int64_t first_epoch, end_epoch;
     std::vector<Checkpoint> checkpoints;
+    std::vector<QuantileSketch> curve;  // horizontal error at epoch first_epoch + i
   };
   const std::vector<Window>& windows() const { return windows_; }
   // Bytes held: a fixed function of the windows and checkpoints, independent of the trials.

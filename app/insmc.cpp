@@ -3,14 +3,34 @@
 // Exit codes: 0 success, 1 error, 2 scenario or config file error (FILE:LINE: ...), 3 a check failed.
 #include <exception>
 #include <iostream>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "mc/cluster.hpp"
 #include "sim/scenario_io.hpp"
 
+namespace {
+
+// In an MPI run an error on any rank ends every rank (MPI_Abort), so no rank waits forever for a
+// message that will not come; the result files are only renamed into place once complete, so
+// none is left looking finished. Only rank 0 prints, unless the error is a worker's own.
+int fail(const mc::Cluster& cluster, int code, const std::string& message) {
+  if (cluster.distributed()) {
+    std::cerr << "insmc (rank " << cluster.rank() << " of " << cluster.size() << "): " << message << std::endl;
+    cluster.abort(code);
+  }
+  std::cerr << message << "\n";
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  const mc::ClusterSession session(argc, argv);
+  const mc::Cluster& cluster = mc::Cluster::world();
   CLI::App cli{"insmc: Monte Carlo simulation of a loosely coupled MEMS INS/GPS EKF.\n"
                "Exit codes: 0 ok, 1 error, 2 scenario or config file error, 3 a check failed."};
   cli.require_subcommand(1);
@@ -26,17 +46,22 @@ int main(int argc, char** argv) {
     return cli.exit(e);
   }
 
+  // Commands that split their work over MPI ranks; the others write files and must run once.
+  if (cluster.distributed()) {
+    const std::string chosen = cli.get_subcommands().empty() ? "" : cli.get_subcommands().front()->get_name();
+    if (chosen != "run" && chosen != "sweep")
+      return fail(cluster, 1, "insmc " + chosen + " runs in one process; start it without mpirun (only run and sweep use MPI ranks)");
+  }
+
   try {
     for (const auto& action : commands) {
       const int rc = action();
       if (rc >= 0) return rc;
     }
   } catch (const sim::ScenarioError& e) {
-    std::cerr << e.what() << "\n";
-    return 2;
+    return fail(cluster, 2, e.what());
   } catch (const std::exception& e) {
-    std::cerr << "insmc: " << e.what() << "\n";
-    return 1;
+    return fail(cluster, 1, std::string("insmc: ") + e.what());
   }
   return 0;
 }

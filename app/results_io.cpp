@@ -1,5 +1,7 @@
 #include "app/results_io.hpp"
 
+#include "mc/cluster.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -13,6 +15,7 @@
 
 #include "analysis/consistency.hpp"
 #include "nav/nav.hpp"
+#include "sim/gps_model.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
 
@@ -239,6 +242,86 @@ std::string trialsCsvRow(const mc::TrialRow& row) {
   return csvLine(f);
 }
 
+// ---- outage_curves.csv ----
+
+const std::vector<std::string>& outageCurvesCsvColumns() {
+  static const std::vector<std::string> cols = {"estimator", "window", "start_s", "duration_s", "offset_s", "t_s",
+                                                "count", "p50_m", "p95_m", "max_m"};
+  return cols;
+}
+
+void writeOutageCurvesCsv(std::ostream& out, const std::vector<std::string>& names,
+                          const std::vector<analysis::OutageSummary>& sums) {
+  out << csvLine(outageCurvesCsvColumns());
+  for (std::size_t i = 0; i < sums.size(); ++i)
+    for (std::size_t w = 0; w < sums[i].windows.size(); ++w) {
+      const analysis::OutageWindowSummary& win = sums[i].windows[w];
+      for (const analysis::CurvePoint& p : win.curve)
+        out << csvLine({names[i], std::to_string(w), fmt(win.start), fmt(win.duration), fmt(p.offset),
+                        fmt(win.start + p.offset), std::to_string(p.horizontal.count), fmt(p.horizontal.p50),
+                        fmt(p.horizontal.p95), fmt(p.horizontal.max)});
+    }
+}
+
+// ---- trajectory.csv and gps_fixes.csv ----
+
+const std::vector<std::string>& trajectoryCsvColumns() {
+  static const std::vector<std::string> cols = {
+      "t_s", "estimator", "in_outage",
+      "true_e_m", "true_n_m", "true_u_m", "est_e_m", "est_n_m", "est_u_m",
+      "err_h_m", "sigma_pos_e_m", "sigma_pos_n_m",
+      "gyro_err_x_dph", "gyro_err_y_dph", "gyro_err_z_dph", "gyro_sigma_x_dph", "gyro_sigma_y_dph", "gyro_sigma_z_dph",
+      "accel_err_x_mg", "accel_err_y_mg", "accel_err_z_mg", "accel_sigma_x_mg", "accel_sigma_y_mg", "accel_sigma_z_mg"};
+  return cols;
+}
+
+const std::vector<std::string>& gpsFixesCsvColumns() {
+  static const std::vector<std::string> cols = {
+      "t_s", "t_arrival_s", "e_m", "n_m", "u_m", "vE_mps", "vN_mps", "vU_mps",
+      "sigma_e_m", "sigma_n_m", "sigma_u_m", "err_e_m", "err_n_m", "err_u_m", "outlier"};
+  return cols;
+}
+
+std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory& truth, const mc::TrialOptions& opt,
+                                 std::uint32_t trial, const fs::path& dir) {
+  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
+  // Origin: the truth's first sample, the point the vehicle aligns at.
+  const nav::NavState& o = truth[0].state;
+  const auto enu = [&](double lat, double lon, double h) { return nav::earth::enuOffset(o.lat, o.lon, o.h, lat, lon, h); };
+
+  AtomicFile traj(dir / "trajectory.csv");
+  traj.stream() << csvLine(trajectoryCsvColumns());
+  std::size_t rows = 0;
+  mc::runTrial(sc, truth, specs, trial, opt, [&](const mc::TrialEpoch& ep) {
+    // The same record the Monte Carlo folds, so err_h_m and the sensor columns are the run's.
+    const analysis::EpochRecord r = mc::toRecord(ep, static_cast<std::int64_t>(trial));
+    const Eigen::Vector3d t = enu(ep.truth.lat, ep.truth.lon, ep.truth.h);
+    const Eigen::Vector3d e = enu(ep.estimate.lat, ep.estimate.lon, ep.estimate.h);
+    std::vector<std::string> v = {fmt(ep.t), specs[static_cast<std::size_t>(ep.estimator)].name, ep.in_outage ? "1" : "0",
+                                  fmt(t.x()), fmt(t.y()), fmt(t.z()), fmt(e.x()), fmt(e.y()), fmt(e.z()),
+                                  fmt(r.horizontalError()), fmt(r.pos_sigma_enu_m[0]), fmt(r.pos_sigma_enu_m[1])};
+    for (const auto* a : {&r.gyro_err_b_dph, &r.gyro_sigma_b_dph, &r.accel_err_b_mg, &r.accel_sigma_b_mg})
+      for (const double x : *a) v.push_back(fmt(x));
+    traj.stream() << csvLine(v);
+    ++rows;
+  });
+
+  AtomicFile fixes(dir / "gps_fixes.csv");
+  fixes.stream() << csvLine(gpsFixesCsvColumns());
+  sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);  // the trial's own streams: the fixes it received
+  sim::GpsMeasurement m;
+  while (gps.next(m)) {
+    const Eigen::Vector3d p = enu(m.fix.lat, m.fix.lon, m.fix.h);
+    fixes.stream() << csvLine({fmt(m.fix.t), fmt(m.t_arrival), fmt(p.x()), fmt(p.y()), fmt(p.z()), fmt(m.fix.v_l.x()),
+                               fmt(m.fix.v_l.y()), fmt(m.fix.v_l.z()), fmt(m.fix.pos_std_enu.x()),
+                               fmt(m.fix.pos_std_enu.y()), fmt(m.fix.pos_std_enu.z()), fmt(m.pos_error_enu.x()),
+                               fmt(m.pos_error_enu.y()), fmt(m.pos_error_enu.z()), m.outlier ? "1" : "0"});
+  }
+  traj.commit();
+  fixes.commit();
+  return rows;
+}
+
 // ---- summary.json ----
 
 nlohmann::json insideFractionsJson(const analysis::InsideFractions& f) {
@@ -310,6 +393,17 @@ nlohmann::json outageSummaryJson(const analysis::OutageSummary& s) {
                      {"vertical", pct(c.vertical)}});
     }
     wj["checkpoints"] = cps;
+    // The drift curve, column-wise (one entry per epoch into the outage; outage_curves.csv has it too).
+    nlohmann::json off = nlohmann::json::array(), cnt = nlohmann::json::array(), p50 = nlohmann::json::array(),
+                   p95 = nlohmann::json::array(), mx = nlohmann::json::array();
+    for (const auto& p : w.curve) {
+      off.push_back(p.offset);
+      cnt.push_back(p.horizontal.count);
+      p50.push_back(num(p.horizontal.p50));
+      p95.push_back(num(p.horizontal.p95));
+      mx.push_back(num(p.horizontal.max));
+    }
+    wj["curve"] = {{"offset_s", off}, {"count", cnt}, {"p50_m", p50}, {"p95_m", p95}, {"max_m", mx}};
     nlohmann::json mn, rec;
     for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
       const std::string name = analysis::toString(static_cast<NeesGroup>(g));
@@ -425,6 +519,12 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   opt.trial.covariance_decimation = cfg.decimation;
   opt.progress = progress;
 
+  // An MPI worker rank runs its share of the trials, hands them to rank 0 and writes nothing.
+  if (!mc::Cluster::world().isRoot()) {
+    mc::runMonteCarlo(sc, truth, opt, {});
+    return res;
+  }
+
   const bool paper = sc.name == "paper_drive";
   // Table 1 needs, per trial and estimator, the end lat/lon and the two errors: 4 doubles.
   std::vector<std::vector<std::array<double, 4>>> ends(specs.size());
@@ -463,6 +563,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   j["imu_epochs"] = mcr.imu_epochs;
   // Machine-dependent: excluded when comparing runs.
   j["run"] = {{"threads", mcr.threads},
+              {"ranks", mcr.ranks},
               {"wall_s", mcr.wall_s},
               {"cpu_s", mcr.cpu_s},
               {"imu_epochs_per_s_per_core", mcr.cpu_s > 0 ? static_cast<double>(mcr.imu_epochs) / mcr.cpu_s : 0.0}};
@@ -508,9 +609,18 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     report += table1Text(rows);
   }
 
-  // Write order: trials, epochs, then summary.json, whose presence says the run completed.
+  AtomicFile curves_csv(res.out_dir / "outage_curves.csv");
+  writeOutageCurvesCsv(curves_csv.stream(), names, osum);
+  // Trial 0 once more, for the report's trajectory and sensor-error figures (cheap: one trial).
+  constexpr std::uint32_t kTrajectoryTrial = 0;
+  j["trajectory_trial"] = kTrajectoryTrial;
+
+  // Write order: trials, epochs, curves, trajectory, fixes, then summary.json, whose presence
+  // says the run completed.
   trials_csv.commit();
   epochs_csv.commit();
+  curves_csv.commit();
+  writeTrialTrajectory(sc, truth, opt.trial, kTrajectoryTrial, res.out_dir);
   writeFileAtomic(res.out_dir / "summary.json", j.dump(2) + "\n");
 
   std::ostringstream s;
@@ -522,7 +632,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   for (std::size_t i = 0; i < specs.size(); ++i) s << outageReport(names[i], esum[i], osum[i]);
   s << report;
   s << "results: " << (res.out_dir / "summary.json").string() << ", " << (res.out_dir / "epochs.csv").string() << ", "
-    << (res.out_dir / "trials.csv").string() << "\n";
+    << (res.out_dir / "trials.csv").string() << ", outage_curves.csv, trajectory.csv, gps_fixes.csv\n";
   res.report = s.str();
   res.summary = std::move(j);
   return res;

@@ -1,17 +1,54 @@
 // insmc run and insmc trial: the Monte Carlo of a scenario, and one of its trials alone.
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
 #include "app/results_io.hpp"
+#include "mc/cluster.hpp"
 
 namespace app {
+
+namespace {
+
+// Runs `/usr/bin/python3 <source>/analysis/report/report.py <out dir>` (no shell, so no quoting
+// trouble with paths) and waits for it. Throws std::runtime_error if it cannot start or fails;
+// the results it reads are already complete on disk either way.
+void runReport(const std::filesystem::path& out_dir) {
+  const std::filesystem::path script = sourceDir() / "analysis" / "report" / "report.py";
+  std::vector<std::string> args = {"/usr/bin/python3", script.string(), out_dir.string()};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  // A report of the previous run in this directory would describe results that are gone.
+  std::error_code ec;
+  std::filesystem::remove(out_dir / "report.html", ec);
+  std::cout.flush();
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) throw std::runtime_error("--report: cannot start " + args[0] + ": " + std::strerror(rc));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) throw std::runtime_error(std::string("--report: waitpid: ") + std::strerror(errno));
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("--report: " + script.string() + " failed (" +
+                             (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                                                : "signal " + std::to_string(WTERMSIG(status))) +
+                             "); the results in " + out_dir.string() + " are complete, only the report is missing");
+}
+
+}  // namespace
 
 CommandAction addRunCommand(CLI::App& root) {
   struct Options {
@@ -20,6 +57,7 @@ CommandAction addRunCommand(CLI::App& root) {
     std::optional<int> trials;
     std::optional<std::uint64_t> seed;
     std::optional<std::string> out_dir;
+    bool report = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* run = root.add_subcommand("run", "Run the scenario's Monte Carlo trials and write summary.json, epochs.csv "
@@ -37,6 +75,9 @@ CommandAction addRunCommand(CLI::App& root) {
                   "Covariance decimation [IMU samples]: propagate P every N samples (default: the scenario's "
                   "filter.covariance_decimation)")
       ->check(CLI::NonNegativeNumber);
+  run->add_flag("--report", o->report,
+                "Afterwards build <out dir>/report.html and its PNGs from the result files "
+                "(/usr/bin/python3 analysis/report/report.py; exit 1 if that fails, the results stay)");
   return [run, o]() -> int {
     if (!*run) return -1;
     RunConfig rc = o->rc;
@@ -45,10 +86,17 @@ CommandAction addRunCommand(CLI::App& root) {
     rc.seed = o->seed;
     if (o->out_dir) rc.out_dir = *o->out_dir;
     // The clock includes loading and the truth, so the rate and time left are conservative.
-    Progress progress(0, isatty(fileno(stderr)) != 0);
+    // Only rank 0 of an MPI run reports; the others would repeat it.
+    const bool is_root = mc::Cluster::world().isRoot();
+    Progress progress(0, is_root && isatty(fileno(stderr)) != 0);
     const RunOutput out = runScenario(rc, [&](int done, int total) { progress.update(done, total); });
+    if (!is_root) return 0;
     progress.finish();
     std::cout << out.report;
+    if (o->report) {
+      runReport(out.out_dir);
+      std::cout << "report: " << (out.out_dir / "report.html").string() << "\n";
+    }
     return 0;
   };
 }

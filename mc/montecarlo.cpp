@@ -4,9 +4,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <exception>
 #include <stdexcept>
+#include <type_traits>
+
+#include "mc/cluster.hpp"
 
 namespace mc {
 
@@ -30,7 +34,7 @@ struct TrialOutput {
   TrialRow row;
   std::size_t imu_epochs = 0;
   double cpu_s = 0.0;
-  std::exception_ptr error;
+  std::string error;  // "trial K: what()" if the trial failed
 };
 
 }  // namespace
@@ -65,6 +69,153 @@ analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial) {
   return r;
 }
 
+namespace {
+
+long envTrial(const char* name) {
+  const char* v = std::getenv(name);
+  return v != nullptr && *v != '\0' ? std::strtol(v, nullptr, 10) : -1;
+}
+
+// Trial `trial`: its records per estimator and its row, or the error it raised.
+TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
+                        int trial, const TrialOptions& topt, std::size_t expected) {
+  TrialOutput out;
+  try {
+    // Test hook (tests/mpi): INSMC_TEST_FAIL_TRIAL=K makes trial K fail, to show that a failure
+    // on any rank ends the whole run; INSMC_TEST_CRASH_TRIAL=K kills its process outright.
+    static const long fail_trial = envTrial("INSMC_TEST_FAIL_TRIAL"), crash_trial = envTrial("INSMC_TEST_CRASH_TRIAL");
+    if (trial == crash_trial) std::abort();
+    if (trial == fail_trial) throw std::runtime_error("failed on purpose (INSMC_TEST_FAIL_TRIAL)");
+    const double c0 = threadCpuSeconds();
+    out.records.assign(specs.size(), {});
+    for (auto& v : out.records) v.reserve(expected);
+    out.row.trial = trial;
+    out.row.seed = sc.seed;
+    out.row.estimators.assign(specs.size(), {});
+    std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
+    std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
+    for (auto& r : out.row.estimators) r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
+    out.imu_epochs = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), topt, [&](const TrialEpoch& ep) {
+      const auto i = static_cast<std::size_t>(ep.estimator);
+      analysis::EpochRecord rec = toRecord(ep, trial);
+      TrialEstimatorRow& row = out.row.estimators[i];
+      const double herr = rec.horizontalError();
+      // End of each outage: the last epoch before GPS returns.
+      for (std::size_t w = 0; w < sc.gps.outages.size(); ++w) {
+        const auto& win = sc.gps.outages[w];
+        if (ep.t >= win.start && ep.t < win.start + win.duration) row.outage_end_h_err_m[w] = herr;
+      }
+      if (std::isfinite(herr)) {
+        sum_h2[i] += herr * herr;
+        ++n_h[i];
+      }
+      const auto& ne = rec.nees[analysis::index(analysis::NeesGroup::kState)];
+      if (ne.present() && std::isfinite(ne.value)) {
+        sum_nees[i] += ne.value;
+        ++n_nees[i];
+      }
+      row.end_h_err_m = herr;
+      row.end_v_err_m = rec.verticalError();
+      row.end_estimate = ep.estimate;
+      out.records[i].push_back(rec);
+    });
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      TrialEstimatorRow& row = out.row.estimators[i];
+      if (n_h[i] > 0) row.rms_h_err_m = std::sqrt(sum_h2[i] / n_h[i]);
+      if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
+    }
+    out.cpu_s = threadCpuSeconds() - c0;
+  } catch (const std::exception& e) {
+    out.error = "trial " + std::to_string(trial) + ": " + e.what();
+  } catch (...) {
+    out.error = "trial " + std::to_string(trial) + ": unknown error";
+  }
+  return out;
+}
+
+// The trials [first, first + n) on OpenMP threads.
+void runBlock(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
+              const RunOptions& opt, std::size_t expected, int first, int n, std::vector<TrialOutput>& outputs) {
+  outputs.assign(static_cast<std::size_t>(n), TrialOutput{});
+#pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
+  for (int j = 0; j < n; ++j)
+    outputs[static_cast<std::size_t>(j)] = runOneTrial(sc, truth, specs, first + j, opt.trial, expected);
+}
+
+// A block's outputs as one message from a worker rank to rank 0. Records are trivially copyable
+// and travel as their bytes (the ranks run the same binary); the rest field by field.
+static_assert(std::is_trivially_copyable_v<analysis::EpochRecord>);
+
+void putState(ByteWriter& w, const nav::NavState& s) {
+  for (double v : {s.t, s.lat, s.lon, s.h, s.v_l.x(), s.v_l.y(), s.v_l.z(), s.q_lb.w(), s.q_lb.x(), s.q_lb.y(), s.q_lb.z()})
+    w.put(v);
+}
+
+nav::NavState getState(ByteReader& r) {
+  nav::NavState s;
+  s.t = r.get<double>();
+  s.lat = r.get<double>();
+  s.lon = r.get<double>();
+  s.h = r.get<double>();
+  for (int i = 0; i < 3; ++i) s.v_l(i) = r.get<double>();
+  const double w = r.get<double>(), x = r.get<double>(), y = r.get<double>(), z = r.get<double>();
+  s.q_lb = Eigen::Quaterniond(w, x, y, z);
+  return s;
+}
+
+std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
+  ByteWriter w;
+  w.put<std::uint64_t>(outputs.size());
+  for (const TrialOutput& o : outputs) {
+    w.putString(o.error);
+    w.put<std::uint64_t>(o.imu_epochs);
+    w.put(o.cpu_s);
+    w.put<std::int64_t>(o.row.trial);
+    w.put<std::uint64_t>(o.row.seed);
+    w.put<std::uint64_t>(o.row.estimators.size());
+    for (const TrialEstimatorRow& e : o.row.estimators) {
+      w.put(e.end_h_err_m);
+      w.put(e.end_v_err_m);
+      w.put(e.rms_h_err_m);
+      w.put(e.mean_nees);
+      w.putVector(e.outage_end_h_err_m);
+      putState(w, e.end_estimate);
+    }
+    w.put<std::uint64_t>(o.records.size());
+    for (const auto& recs : o.records) w.putVector(recs);
+  }
+  return std::move(w.bytes());
+}
+
+std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
+  ByteReader r(bytes);
+  std::vector<TrialOutput> outputs(r.get<std::uint64_t>());
+  for (TrialOutput& o : outputs) {
+    o.error = r.getString();
+    o.imu_epochs = r.get<std::uint64_t>();
+    o.cpu_s = r.get<double>();
+    o.row.trial = static_cast<int>(r.get<std::int64_t>());
+    o.row.seed = r.get<std::uint64_t>();
+    o.row.estimators.resize(r.get<std::uint64_t>());
+    for (TrialEstimatorRow& e : o.row.estimators) {
+      e.end_h_err_m = r.get<double>();
+      e.end_v_err_m = r.get<double>();
+      e.rms_h_err_m = r.get<double>();
+      e.mean_nees = r.get<double>();
+      e.outage_end_h_err_m = r.getVector<double>();
+      e.end_estimate = getState(r);
+    }
+    o.records.resize(r.get<std::uint64_t>());
+    for (auto& recs : o.records) recs = r.getVector<analysis::EpochRecord>();
+  }
+  if (!r.done()) throw std::runtime_error("MPI block message longer than its contents (mismatched build)");
+  return outputs;
+}
+
+constexpr int kBlockTag = 17;
+
+}  // namespace
+
 MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& truth, const RunOptions& opt,
                                const std::function<void(const TrialRow&)>& on_trial) {
   if (opt.trials < 1) throw std::runtime_error("the number of trials must be at least 1");
@@ -73,74 +224,56 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
   const double out_dt = opt.trial.output_dt > 0.0 ? opt.trial.output_dt : truth.dt();
   const analysis::EpochGrid grid{0.0, out_dt};
   const auto expected = static_cast<std::size_t>(truth.duration() / out_dt) + 2;
+  const Cluster& cluster = opt.local_only ? Cluster::single() : Cluster::world();
 
   MonteCarloResult res;
   res.trials = opt.trials;
   res.threads = opt.threads;
+  res.ranks = cluster.size();
+  res.root = cluster.isRoot();
   res.seed = sc.seed;
   res.truth_start = truth[0].state;
   res.truth_end = truth[truth.size() - 1].state;
   for (const EstimatorSpec& s : specs)
     res.estimators.push_back({s, analysis::EpochStatistics(grid, 0.95, expected), analysis::OutageStatistics(outageSpans(sc), grid)});
 
+  // Blocks of trials go round-robin to the ranks: block b to rank b mod R. The block size must be
+  // the same on every rank; the results do not depend on it (the fold is in trial order).
   const int block = opt.block > 0 ? opt.block : 4 * opt.threads;
-  std::vector<TrialOutput> outputs(static_cast<std::size_t>(block));
+  const int blocks = (opt.trials + block - 1) / block;
+  const int ranks = cluster.size();
+  std::vector<TrialOutput> outputs;
   const auto t0 = std::chrono::steady_clock::now();
-  for (int first = 0; first < opt.trials; first += block) {
+
+  if (!cluster.isRoot()) {
+    // A worker: run its blocks and send each to rank 0 as it completes. A failed trial travels in
+    // its block, and rank 0 ends the run with its message.
+    for (int b = cluster.rank(); b < blocks; b += ranks) {
+      const int first = b * block;
+      runBlock(sc, truth, specs, opt, expected, first, std::min(block, opt.trials - first), outputs);
+      cluster.send(0, kBlockTag, encodeBlock(outputs));
+    }
+    res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return res;
+  }
+
+  for (int b = 0; b < blocks; ++b) {
+    const int first = b * block;
     const int n = std::min(block, opt.trials - first);
-#pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
-    for (int j = 0; j < n; ++j) {
-      TrialOutput& out = outputs[static_cast<std::size_t>(j)];
-      out = TrialOutput{};
-      const int trial = first + j;
-      try {
-        const double c0 = threadCpuSeconds();
-        out.records.assign(specs.size(), {});
-        for (auto& v : out.records) v.reserve(expected);
-        out.row.trial = trial;
-        out.row.seed = sc.seed;
-        out.row.estimators.assign(specs.size(), {});
-        std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
-        std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
-        for (auto& r : out.row.estimators) r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
-        out.imu_epochs = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), opt.trial, [&](const TrialEpoch& ep) {
-          const auto i = static_cast<std::size_t>(ep.estimator);
-          analysis::EpochRecord rec = toRecord(ep, trial);
-          TrialEstimatorRow& row = out.row.estimators[i];
-          const double herr = rec.horizontalError();
-          // End of each outage: the last epoch before GPS returns.
-          for (std::size_t w = 0; w < sc.gps.outages.size(); ++w) {
-            const auto& win = sc.gps.outages[w];
-            if (ep.t >= win.start && ep.t < win.start + win.duration) row.outage_end_h_err_m[w] = herr;
-          }
-          if (std::isfinite(herr)) {
-            sum_h2[i] += herr * herr;
-            ++n_h[i];
-          }
-          const auto& ne = rec.nees[analysis::index(analysis::NeesGroup::kState)];
-          if (ne.present() && std::isfinite(ne.value)) {
-            sum_nees[i] += ne.value;
-            ++n_nees[i];
-          }
-          row.end_h_err_m = herr;
-          row.end_v_err_m = rec.verticalError();
-          row.end_estimate = ep.estimate;
-          out.records[i].push_back(rec);
-        });
-        for (std::size_t i = 0; i < specs.size(); ++i) {
-          TrialEstimatorRow& row = out.row.estimators[i];
-          if (n_h[i] > 0) row.rms_h_err_m = std::sqrt(sum_h2[i] / n_h[i]);
-          if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
-        }
-        out.cpu_s = threadCpuSeconds() - c0;
-      } catch (...) {
-        out.error = std::current_exception();
-      }
+    const int owner = b % ranks;
+    if (owner == 0) {
+      runBlock(sc, truth, specs, opt, expected, first, n, outputs);
+    } else {
+      outputs = decodeBlock(cluster.receive(owner, kBlockTag));
+      if (outputs.size() != static_cast<std::size_t>(n))
+        throw std::runtime_error("rank " + std::to_string(owner) + " sent a block of " + std::to_string(outputs.size()) +
+                                 " trials, expected " + std::to_string(n));
     }
     // Fold in trial order: the fixed order makes every floating-point sum reproducible.
-    for (int j = 0; j < n; ++j) {
-      TrialOutput& out = outputs[static_cast<std::size_t>(j)];
-      if (out.error) std::rethrow_exception(out.error);
+    for (TrialOutput& out : outputs) {
+      if (!out.error.empty()) {
+        throw std::runtime_error(ranks > 1 ? "rank " + std::to_string(owner) + ", " + out.error : out.error);
+      }
       for (std::size_t i = 0; i < specs.size(); ++i) {
         for (const analysis::EpochRecord& r : out.records[i]) {
           res.estimators[i].epochs.add(r);

@@ -5,6 +5,10 @@
 // order. The fold order is fixed, so every sum and every statistic is bit-identical for any
 // thread count, and memory is bounded by the block, not by N (analysis/consistency.hpp).
 //
+// Across MPI ranks (mc/cluster.hpp) the blocks go round-robin to the ranks; each worker rank sends
+// its blocks' records to rank 0, which folds every block in trial order as above. The statistics
+// are therefore the same bytes for any number of ranks and threads, and only rank 0 holds them.
+//
 // Trial k draws every random number from streams keyed by (seed, k, source) (sim/random.hpp), so
 // its data is the same whatever else runs, and `insmc trial --trial K` reproduces it alone.
 #pragma once
@@ -26,6 +30,8 @@ struct RunOptions {
   int threads = 1;
   TrialOptions trial;
   int block = 0;  // trials per parallel block; 0: 4 per thread
+  // Run every trial in this process even in an MPI run (a sweep hands whole points to ranks).
+  bool local_only = false;
   // Called after each folded block with the number of trials done (from the calling thread).
   std::function<void(int done, int total)> progress;
 };
@@ -56,6 +62,8 @@ struct MonteCarloResult {
   std::vector<EstimatorResult> estimators;
   int trials = 0;
   int threads = 0;
+  int ranks = 1;      // processes the trials ran on
+  bool root = true;   // false on MPI worker ranks: they hold no statistics and write nothing
   std::uint64_t seed = 0;
   std::size_t imu_epochs = 0;  // IMU epochs run, summed over trials
   double wall_s = 0.0;         // wall time of the trials [s]
@@ -66,7 +74,8 @@ struct MonteCarloResult {
 // The analysis records of one trial epoch (errors, sigmas, NEES, NIS).
 analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial);
 
-// Runs the trials. `on_trial` receives each trial's row in trial order (for trials.csv).
+// Runs the trials. `on_trial` receives each trial's row in trial order (for trials.csv), on rank 0
+// only. A failed trial ends the run with std::runtime_error naming the trial (and its rank).
 MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& truth, const RunOptions& opt,
                                const std::function<void(const TrialRow&)>& on_trial);
 

@@ -579,6 +579,73 @@ TEST(OutageStatistics, GivenKnownNees_ThenMeanNeesAndRecoveryTimeAreTheHandValue
   EXPECT_EQ(s3.windows[0].mean_nees[index(NeesGroup::kVelocity)].count, 0);
 }
 
+TEST(OutageStatistics, GivenErrorsAtEveryEpoch_ThenTheDriftCurveIsType7AtEachEpochAndAgreesWithTheCheckpoints) {
+  // Given two outages (60 s at 100 s, 20 s at 300 s) and 200 trials whose horizontal error grows
+  // with the time into the outage, with trial 7 lacking a value (NaN) in the second one.
+  constexpr int kTrials = 200;
+  const std::vector<analysis::OutageSpan> spans = {{100.0, 60.0}, {300.0, 20.0}};
+  analysis::OutageStatistics outages(spans, {0.0, 1.0});
+  analysis::EpochStatistics epochs({0.0, 1.0});
+  std::mt19937_64 rng(21);
+  std::lognormal_distribution<double> draw(0.0, 0.8);
+  std::vector<std::vector<double>> exact(400);  // per epoch, the finite horizontal errors
+  for (int i = 0; i < kTrials; ++i)
+    for (int k = 0; k < 400; ++k) {
+      EpochRecord r = blank(i, k);
+      const double grow = 1.0 + 0.05 * std::max(0, k - 100);
+      const double e = draw(rng) * grow, n = draw(rng) * grow;
+      r.pos_err_enu_m = {e, n, 0.5};
+      if (i == 7 && k >= 300) r.pos_err_enu_m = {analysis::kNaN, analysis::kNaN, analysis::kNaN};
+      else exact[static_cast<std::size_t>(k)].push_back(std::hypot(e, n));
+      outages.add(r);
+      epochs.add(r);
+    }
+  // When summarised.
+  const analysis::OutageSummary s = outages.summary(epochs, 1);
+  // Then each window has one curve point per grid epoch inside it: 100..159 and 300..319.
+  ASSERT_EQ(s.windows.size(), 2u);
+  ASSERT_EQ(s.windows[0].curve.size(), 60u);
+  ASSERT_EQ(s.windows[1].curve.size(), 20u);
+  for (std::size_t w = 0; w < 2; ++w)
+    for (std::size_t j = 0; j < s.windows[w].curve.size(); ++j) {
+      const analysis::CurvePoint& p = s.windows[w].curve[j];
+      EXPECT_EQ(p.epoch, s.windows[w].first_epoch + static_cast<std::int64_t>(j));
+      EXPECT_DOUBLE_EQ(p.offset, static_cast<double>(j));
+      const std::vector<double>& x = exact[static_cast<std::size_t>(p.epoch)];
+      EXPECT_EQ(p.horizontal.count, w == 0 ? kTrials : kTrials - 1);
+      // Percentiles within the sketch's stated resolution of the exact type-7 value (the
+      // values lie far inside [kLow, kHigh]); the maximum is exact.
+      const double tol = std::sqrt(analysis::QuantileSketch::kRatio) - 1.0;
+      EXPECT_NEAR(p.horizontal.p50 / analysis::percentile(x, 0.50), 1.0, tol) << w << " " << j;
+      EXPECT_NEAR(p.horizontal.p95 / analysis::percentile(x, 0.95), 1.0, tol) << w << " " << j;
+      EXPECT_EQ(p.horizontal.max, *std::max_element(x.begin(), x.end()));
+    }
+  // And at every checkpoint epoch the curve holds exactly the checkpoint's horizontal statistics.
+  for (const auto& win : s.windows)
+    for (const auto& c : win.checkpoints) {
+      const analysis::CurvePoint& p = win.curve.at(static_cast<std::size_t>(c.epoch - win.first_epoch));
+      EXPECT_EQ(p.horizontal.count, c.horizontal.count);
+      EXPECT_EQ(p.horizontal.p50, c.horizontal.p50);
+      EXPECT_EQ(p.horizontal.p95, c.horizontal.p95);
+      EXPECT_EQ(p.horizontal.max, c.horizontal.max);
+    }
+  // And the drift grows: P95 at the end of the 60 s outage is above P95 at its start (the
+  // scale grows 4-fold, far beyond the 200-sample spread of a P95).
+  EXPECT_GT(s.windows[0].curve.back().horizontal.p95, 2.0 * s.windows[0].curve.front().horizontal.p95);
+}
+
+TEST(OutageStatistics, GivenAZeroLengthOutage_ThenItHasNoCurve) {
+  analysis::OutageStatistics outages({{100.5, 0.2}}, {0.0, 1.0});  // between two grid epochs
+  for (int k = 0; k < 200; ++k) {
+    EpochRecord r = blank(0, k);
+    r.pos_err_enu_m = {1.0, 1.0, 1.0};
+    outages.add(r);
+  }
+  const auto s = outages.summary(analysis::EpochStatistics({0.0, 1.0}));
+  ASSERT_EQ(s.windows.size(), 1u);
+  EXPECT_TRUE(s.windows[0].curve.empty());
+}
+
 TEST(OutageStatistics, GivenOverlappingWindows_ThenThrows) {
   EXPECT_THROW(analysis::OutageStatistics({{100.0, 60.0}, {150.0, 10.0}}, {0.0, 1.0}), std::runtime_error);
   EXPECT_THROW(analysis::OutageStatistics({{100.0, -1.0}}, {0.0, 1.0}), std::runtime_error);
@@ -715,10 +782,12 @@ TEST(Memory, GivenTenOrTenThousandTrials_ThenOutageStatisticsHoldsTheSameStorage
   EXPECT_EQ(s10.windows[0].checkpoints[0].horizontal.count, 10);
   EXPECT_EQ(s10k.windows[0].checkpoints[0].horizontal.count, 10000);
   EXPECT_EQ(bytes10, bytes10k);
-  // 4 + 2 checkpoints, each two sketches of kBins + 2 counts; the rest is small bookkeeping.
+  EXPECT_EQ(s10k.windows[0].curve[30].horizontal.count, 10000);
+  // 4 + 2 checkpoints, each two sketches of kBins + 2 counts, plus one drift-curve sketch per
+  // outage epoch (60 + 20); the rest is small bookkeeping.
   const std::size_t sketch = sizeof(analysis::QuantileSketch) + (analysis::QuantileSketch::kBins + 2) * 8;
-  EXPECT_GE(bytes10, 6 * 2 * sketch);
-  EXPECT_LE(bytes10, 6 * 2 * sketch + 4096);
+  EXPECT_GE(bytes10, (6 * 2 + 80) * sketch);
+  EXPECT_LE(bytes10, (6 * 2 + 80) * sketch + 4096);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -317,5 +318,184 @@ TEST(EndToEnd, GivenTrialKRunAloneAtEveryImuEpochThenItsEndErrorIsTheOneTheRunRe
   // Degrees printed shortest-round-trip and converted back lose at most a few ulps of 1e-9 m.
   EXPECT_NEAR(h_err, run_end_h, 1e-6);
   EXPECT_GT(run_end_h, 0.0);
+  fs::remove_all(dir);
+}
+
+// ---- The report's inputs: trajectory.csv, gps_fixes.csv, outage_curves.csv ----
+
+namespace {
+
+// A CSV as header name -> column index plus rows of fields.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::size_t col(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw std::runtime_error("no column " + name);
+    return static_cast<std::size_t>(it - header.begin());
+  }
+  std::vector<std::vector<std::string>> where(const std::string& column, const std::string& value) const {
+    std::vector<std::vector<std::string>> out;
+    for (const auto& r : rows)
+      if (r.at(col(column)) == value) out.push_back(r);
+    return out;
+  }
+};
+
+Csv readCsv(const fs::path& p) {
+  const std::vector<std::string> l = lines(slurp(p));
+  Csv c;
+  if (l.empty()) return c;
+  c.header = splitLine(l[0]);
+  for (std::size_t i = 1; i < l.size(); ++i) c.rows.push_back(splitLine(l[i]));
+  return c;
+}
+
+}  // namespace
+
+TEST(ReportInputs, GivenARunThenTrajectoryCsvIsTrialZeroOfTheRunForEveryEstimator) {
+  // Given the tiny scenario run with 4 trials on 2 threads.
+  const fs::path dir = freshDir("traj");
+  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  app::RunConfig cfg;
+  cfg.scenario = dir / "tiny.yaml";
+  cfg.threads = 2;
+  cfg.out_dir = dir / "run";
+  const app::RunOutput out = app::runScenario(cfg, {});
+  const Csv traj = readCsv(dir / "run" / "trajectory.csv");
+  const Csv trials = readCsv(dir / "run" / "trials.csv");
+  // Then it has the documented columns and one row per output epoch from the end of the 20 s
+  // alignment (the estimators' first epoch) to 60 s, and per estimator.
+  EXPECT_EQ(traj.header, app::trajectoryCsvColumns());
+  EXPECT_EQ(out.summary["trajectory_trial"], 0);
+  for (const std::string est : {"ekf15_full", "ins_only", "gps_only"}) {
+    const auto rows = traj.where("estimator", est);
+    ASSERT_EQ(rows.size(), 41u) << est;
+    // And its last horizontal error is, to the last digit, trial 0's end error in trials.csv
+    // (the rerun is the same pure function of (seed, trial) the Monte Carlo ran).
+    EXPECT_EQ(rows.back().at(traj.col("err_h_m")), trials.rows.at(0).at(trials.col(est + ".end_h_err_m"))) << est;
+    EXPECT_EQ(rows.back().at(0), "60");
+    // And the truth starts at the origin (the car is parked through the alignment) and ends
+    // where summary.json's truth ends.
+    EXPECT_EQ(rows.front().at(0), "20");
+    EXPECT_NEAR(std::stod(rows.front().at(traj.col("true_e_m"))), 0.0, 1e-6);
+    EXPECT_NEAR(std::stod(rows.front().at(traj.col("true_n_m"))), 0.0, 1e-6);
+    const auto& t = out.summary["truth"];
+    constexpr double kDeg = 3.14159265358979323846 / 180.0;
+    const Eigen::Vector3d end = nav::earth::enuOffset(
+        t["start_lat_deg"].get<double>() * kDeg, t["start_lon_deg"].get<double>() * kDeg, t["start_h_m"].get<double>(),
+        t["end_lat_deg"].get<double>() * kDeg, t["end_lon_deg"].get<double>() * kDeg, t["end_h_m"].get<double>());
+    // Degrees through JSON and back: 1e-9 m is far above their rounding.
+    EXPECT_NEAR(std::stod(rows.back().at(traj.col("true_n_m"))), end.y(), 1e-6);
+    EXPECT_NEAR(std::stod(rows.back().at(traj.col("true_e_m"))), end.x(), 1e-6);
+    EXPECT_GT(end.norm(), 50.0);  // the car moved: 5 m/s for 20 s plus the ramps
+  }
+  // And the sensor-error columns exist only for the filter that carries them.
+  EXPECT_NE(traj.where("estimator", "ekf15_full").back().at(traj.col("gyro_sigma_x_dph")), "nan");
+  EXPECT_EQ(traj.where("estimator", "gps_only").back().at(traj.col("gyro_err_x_dph")), "nan");
+  fs::remove_all(dir);
+}
+
+TEST(ReportInputs, GivenOneTrialThenTrajectorySensorErrorsAndSigmasAreTheEpochStatisticsOfThatTrial) {
+  // Given a run of a single trial: its epochs.csv mean (RMS sigma) of each sensor channel is that
+  // trial's value, so the rerun's per-epoch columns must equal them digit for digit.
+  const fs::path dir = freshDir("traj1");
+  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  app::RunConfig cfg;
+  cfg.scenario = dir / "tiny.yaml";
+  cfg.trials = 1;
+  cfg.out_dir = dir / "run";
+  app::runScenario(cfg, {});
+  const Csv traj = readCsv(dir / "run" / "trajectory.csv");
+  const Csv ep = readCsv(dir / "run" / "epochs.csv");
+  const auto tr = traj.where("estimator", "ekf15_full");
+  const auto er = ep.where("estimator", "ekf15_full");
+  ASSERT_EQ(tr.size(), er.size());
+  ASSERT_EQ(tr.size(), 41u);  // 20 .. 60 s
+  std::size_t compared = 0;
+  for (std::size_t k = 0; k < tr.size(); ++k) {
+    ASSERT_EQ(tr[k].at(0), er[k].at(0));
+    EXPECT_EQ(tr[k].at(traj.col("err_h_m")), er[k].at(ep.col("rms_pos_h_m")));
+    for (const char* axis : {"x", "y", "z"}) {
+      const std::string a = axis;
+      EXPECT_EQ(tr[k].at(traj.col("gyro_err_" + a + "_dph")), er[k].at(ep.col("mean_gyro_" + a + "_dph")));
+      EXPECT_EQ(tr[k].at(traj.col("gyro_sigma_" + a + "_dph")), er[k].at(ep.col("sigma_gyro_" + a + "_dph")));
+      EXPECT_EQ(tr[k].at(traj.col("accel_err_" + a + "_mg")), er[k].at(ep.col("mean_accel_" + a + "_mg")));
+      EXPECT_EQ(tr[k].at(traj.col("accel_sigma_" + a + "_mg")), er[k].at(ep.col("sigma_accel_" + a + "_mg")));
+      compared += 4;
+    }
+  }
+  EXPECT_EQ(compared, 41u * 12u);
+  EXPECT_NE(tr.back().at(traj.col("gyro_err_x_dph")), "nan");
+  fs::remove_all(dir);
+}
+
+TEST(ReportInputs, GivenARunThenGpsFixesAreTrialZerosFixesOutsideTheOutageInTheTrajectorysFrame) {
+  const fs::path dir = freshDir("fixes");
+  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  app::RunConfig cfg;
+  cfg.scenario = dir / "tiny.yaml";
+  cfg.out_dir = dir / "run";
+  app::runScenario(cfg, {});
+  const Csv fx = readCsv(dir / "run" / "gps_fixes.csv");
+  const Csv traj = readCsv(dir / "run" / "trajectory.csv");
+  EXPECT_EQ(fx.header, app::gpsFixesCsvColumns());
+  // Then: 1 Hz fixes valid at 1 .. 60 s except the 8 inside the outage [35, 43) s.
+  ASSERT_EQ(fx.rows.size(), 52u);
+  std::size_t compared = 0;
+  for (const auto& r : fx.rows) {
+    const double t = std::stod(r.at(0));
+    EXPECT_FALSE(t >= 35.0 && t < 43.0) << t;
+    // And fix minus truth (the trajectory's truth at the same second) is the error the receiver
+    // model drew: both files share the origin. 1 mm covers the frame rotation between the
+    // origin's ENU and the local ENU over the < 200 m drive (2e-5 rad x 10 m).
+    const auto rows = traj.where("t_s", r.at(0));
+    if (t < 20.0) {  // during the alignment: no estimator epochs yet
+      EXPECT_TRUE(rows.empty()) << t;
+      continue;
+    }
+    ASSERT_FALSE(rows.empty()) << t;
+    ++compared;
+    for (int i = 0; i < 3; ++i) {
+      const double fix = std::stod(r.at(fx.col(std::string(1, "enu"[i]) + "_m")));
+      const double tru = std::stod(rows[0].at(traj.col(std::string("true_") + "enu"[i] + "_m")));
+      EXPECT_NEAR(fix - tru, std::stod(r.at(fx.col(std::string("err_") + "enu"[i] + "_m"))), 1e-3) << t << " " << i;
+    }
+  }
+  EXPECT_EQ(compared, 52u - 19u);  // the fixes at 20 .. 60 s
+  fs::remove_all(dir);
+}
+
+TEST(ReportInputs, GivenARunThenOutageCurvesHoldEveryOutageEpochAndMatchTheCheckpointsInSummaryJson) {
+  const fs::path dir = freshDir("curves");
+  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  app::RunConfig cfg;
+  cfg.scenario = dir / "tiny.yaml";
+  cfg.out_dir = dir / "run";
+  const app::RunOutput out = app::runScenario(cfg, {});
+  const Csv cv = readCsv(dir / "run" / "outage_curves.csv");
+  EXPECT_EQ(cv.header, app::outageCurvesCsvColumns());
+  const auto& ests = out.summary["estimators"];
+  ASSERT_EQ(ests.size(), 3u);
+  for (const auto& e : ests) {
+    const auto rows = cv.where("estimator", e["name"].get<std::string>());
+    // Then the 8 s outage from 35 s has 8 curve epochs, 0 .. 7 s into it, each with all 4 trials.
+    ASSERT_EQ(rows.size(), 8u);
+    const auto& w = e["outages"]["windows"][0];
+    const auto& curve = w["curve"];
+    ASSERT_EQ(curve["offset_s"].size(), 8u);
+    for (std::size_t j = 0; j < 8; ++j) {
+      EXPECT_EQ(std::stod(rows[j].at(cv.col("offset_s"))), static_cast<double>(j));
+      EXPECT_EQ(std::stod(rows[j].at(cv.col("t_s"))), 35.0 + static_cast<double>(j));
+      EXPECT_EQ(rows[j].at(cv.col("count")), "4");
+      // And summary.json's curve is the CSV's.
+      EXPECT_EQ(app::fmt(curve["p95_m"][j].get<double>()), rows[j].at(cv.col("p95_m")));
+    }
+    // And its last epoch is the "end" checkpoint of summary.json.
+    const auto& c = w["checkpoints"].back();
+    ASSERT_EQ(c["checkpoint"], "end");
+    EXPECT_EQ(app::fmt(c["horizontal"]["p50_m"].get<double>()), rows.back().at(cv.col("p50_m")));
+    EXPECT_EQ(app::fmt(c["horizontal"]["max_m"].get<double>()), rows.back().at(cv.col("max_m")));
+  }
   fs::remove_all(dir);
 }

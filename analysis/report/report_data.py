@@ -1,0 +1,117 @@
+"""Reading one `insmc run` result directory (results/README.md documents every file and column).
+
+Only the files the run wrote are read: summary.json, epochs.csv, outage_curves.csv,
+trajectory.csv, gps_fixes.csv (trials.csv is not needed by the report). Units are those of the
+files: SI, with the unit in each column name; positions east/north/up metres from the truth's first
+sample; errors estimate minus truth.
+"""
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+
+REQUIRED = ("summary.json", "epochs.csv", "outage_curves.csv", "trajectory.csv", "gps_fixes.csv")
+
+
+class ResultsError(RuntimeError):
+    """A result file is missing or malformed; the message names the file (and line/column)."""
+
+
+def _number(text):
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+class Table:
+    """A CSV as columns: numeric columns become float arrays ('nan' stays NaN, '' is NaN), the
+    others stay string arrays. rows(**eq) selects rows by string equality of columns."""
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            with open(path, newline="") as f:
+                reader = csv.reader(f)
+                header = next(reader, None)
+                if not header:
+                    raise ResultsError(f"{path}:1: empty file, expected a header line")
+                raw = [[] for _ in header]
+                for line_no, row in enumerate(reader, start=2):
+                    if len(row) != len(header):
+                        raise ResultsError(f"{path}:{line_no}: {len(row)} fields, the header has {len(header)}")
+                    for i, v in enumerate(row):
+                        raw[i].append(v)
+        except OSError as e:
+            raise ResultsError(f"{path}: cannot read: {e.strerror}") from e
+        self.columns = {}
+        for name, values in zip(header, raw):
+            nums = [_number(v) if v != "" else math.nan for v in values]
+            if all(n is not None for n in nums):
+                self.columns[name] = np.array(nums, dtype=float)
+            else:
+                self.columns[name] = np.array(values, dtype=object)
+        self.header = header
+        self.n = len(raw[0]) if raw else 0
+
+    def __getitem__(self, name):
+        if name not in self.columns:
+            raise ResultsError(f"{self.path}: no column '{name}'")
+        return self.columns[name]
+
+    def __contains__(self, name):
+        return name in self.columns
+
+    def select(self, mask):
+        out = Table.__new__(Table)
+        out.path, out.header = self.path, self.header
+        out.columns = {k: v[mask] for k, v in self.columns.items()}
+        out.n = int(np.count_nonzero(mask))
+        return out
+
+    def where(self, column, value):
+        return self.select(self[column].astype(str) == str(value))
+
+
+class Results:
+    """Everything the report shows, loaded once."""
+
+    def __init__(self, out_dir):
+        self.dir = os.path.abspath(out_dir)
+        for name in REQUIRED:
+            if not os.path.isfile(os.path.join(self.dir, name)):
+                raise ResultsError(f"{os.path.join(self.dir, name)}: missing (run `insmc run` into this directory first)")
+        path = os.path.join(self.dir, "summary.json")
+        try:
+            with open(path) as f:
+                self.summary = json.load(f)
+        except json.JSONDecodeError as e:
+            raise ResultsError(f"{path}:{e.lineno}: {e.msg}") from e
+        for key in ("scenario", "estimators", "trials", "seed", "run"):
+            if key not in self.summary:
+                raise ResultsError(f"{path}: key '{key}' missing")
+        self.epochs = Table(os.path.join(self.dir, "epochs.csv"))
+        self.curves = Table(os.path.join(self.dir, "outage_curves.csv"))
+        self.trajectory = Table(os.path.join(self.dir, "trajectory.csv"))
+        self.fixes = Table(os.path.join(self.dir, "gps_fixes.csv"))
+        self.estimators = [e["name"] for e in self.summary["estimators"]]
+        self.by_name = {e["name"]: e for e in self.summary["estimators"]}
+        # Outage windows (the scenario's, identical for every estimator).
+        first = self.summary["estimators"][0] if self.summary["estimators"] else {}
+        self.outages = [(w["start_s"], w["duration_s"]) for w in first.get("outages", {}).get("windows", [])]
+
+    @property
+    def name(self):
+        return self.summary["scenario"]["name"]
+
+    def integrated(self):
+        """The integrated filters, best first (the full 15-state filter is the headline one)."""
+        order = ["ekf15_full", "ekf15_paper", "ekf9_full", "ekf9_paper"]
+        return [n for n in order if n in self.estimators]
+
+    def sensor_estimators(self):
+        """Filters that estimate the six sensor-error states (ins_only carries them in P only)."""
+        return [n for n in self.estimators if n.startswith("ekf15")]
