@@ -7,6 +7,7 @@
 #include <source_location>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <boost/math/distributions/chi_squared.hpp>
@@ -298,6 +299,117 @@ GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFit
   fit.valid = std::isfinite(fit.cost) && fit.sigma > 0.0;
   fit.points = pts.size();
   return fit;
+}
+
+Interval deviationInterval(double value, double edf, double confidence) {
+  if (!(edf > 0.0)) fail("deviationInterval: edf must be > 0, got " + std::to_string(edf));
+  if (!(confidence > 0.0 && confidence < 1.0)) fail("deviationInterval: confidence must be in (0, 1)");
+  const boost::math::chi_squared chi2(edf);
+  const double lo_p = 0.5 * (1.0 - confidence);
+  return {value * std::sqrt(edf / boost::math::quantile(chi2, 1.0 - lo_p)),
+          value * std::sqrt(edf / boost::math::quantile(chi2, lo_p))};
+}
+
+double gaussMarkovPeakRatio() {
+  static const double ratio = boost::math::tools::brent_find_minima(
+                                  [](double x) { return -avarGaussMarkov(1.0, 1.0, x); }, 0.5, 5.0,
+                                  std::numeric_limits<double>::digits / 2)
+                                  .first;
+  return ratio;
+}
+
+namespace {
+
+// The curve point with tau in [tau_min, tau_max] nearest tau_ref on a log scale.
+const AllanPoint* nearestPoint(const AllanDeviation& a, double tau_ref, double tau_min, double tau_max) {
+  const AllanPoint* best = nullptr;
+  for (const AllanPoint& p : a.points) {
+    if (p.tau < tau_min * (1.0 - 1e-12) || p.tau > tau_max * (1.0 + 1e-12)) continue;
+    if (!best || std::abs(std::log(p.tau / tau_ref)) < std::abs(std::log(best->tau / tau_ref))) best = &p;
+  }
+  return best;
+}
+
+NoiseTerm termAt(const AllanDeviation& a, double value, const AllanPoint& p, EdfModel model, double confidence) {
+  NoiseTerm t;
+  t.valid = true;
+  t.value = value;
+  t.tau = p.tau;
+  t.edf = edfOverlapping(a.n + 1, p.m, model);
+  t.interval = deviationInterval(value, t.edf, confidence);
+  return t;
+}
+
+NoiseTerm lineTerm(const AllanDeviation& a, const SlopeFit& fit, double tau_ref, EdfModel model, double confidence) {
+  if (!fit.valid) return {};
+  const AllanPoint* p = nearestPoint(a, tau_ref, fit.tau_min, fit.tau_max);
+  if (!p) return {};
+  NoiseTerm t = termAt(a, fit.value, *p, model, confidence);
+  t.tau_min = fit.tau_min;
+  t.tau_max = fit.tau_max;
+  return t;
+}
+
+// Range of the points where one term of the fitted model makes at least `share` of the model AVAR.
+std::pair<double, double> dominatedRange(const AllanDeviation& a, const GaussMarkovFit& m, int term, double share) {
+  double lo = 0.0, hi = 0.0;
+  for (const AllanPoint& p : a.points) {
+    const double w = avarWhite(m.white, p.tau), g = avarGaussMarkov(m.sigma, m.tau_c, p.tau),
+                 k = avarRateRandomWalk(m.rrw, p.tau);
+    const double part = term == 0 ? w : k;
+    if (part > 0.0 && part >= share * (w + g + k)) {
+      if (lo == 0.0) lo = p.tau;
+      hi = p.tau;
+    }
+  }
+  return {lo, hi};
+}
+
+}  // namespace
+
+AxisNoiseFit fitNoiseTerms(const AllanDeviation& a, const AxisFitOptions& options) {
+  if (a.points.empty()) fail("fitNoiseTerms: the Allan curve has no points");
+  AxisNoiseFit f;
+  GaussMarkovFitOptions gm_options;
+  gm_options.include_rrw = true;
+  f.joint = fitWhiteGaussMarkov(a, gm_options);
+
+  // The IEEE lines go through the points where their term dominates the jointly fitted AVAR, so
+  // the other terms bias a line by well under its interval: >= 97 % for the -1/2 line (local
+  // slope within 0.015), whose short-tau points have so many degrees of freedom that a small leak
+  // would show; >= 90 % for the +1/2 line (slope within 0.05), whose few long-tau points a
+  // stricter share would leave almost empty. Without a joint fit: the longest run of points whose
+  // local slope is within 0.1 of the line's.
+  SlopeFit rw, rrw;
+  if (f.joint.valid) {
+    const auto [w0, w1] = dominatedRange(a, f.joint, 0, 0.97);
+    if (w1 > 0.0) rw = fitRandomWalk(a, w0, w1);
+    const auto [k0, k1] = dominatedRange(a, f.joint, 2, 0.90);
+    if (k1 > 0.0) rrw = fitRateRandomWalk(a, k0, k1);
+  } else {
+    rw = fitRandomWalk(a);
+    rrw = fitRateRandomWalk(a);
+  }
+  f.random_walk = lineTerm(a, rw, 1.0, EdfModel::WhiteFm, options.confidence);
+  f.rate_random_walk = lineTerm(a, rrw, 3.0, EdfModel::RandomWalkFm, options.confidence);
+
+  const BiasInstability b = fitBiasInstability(a);
+  if (b.valid) {
+    const AllanPoint* p = nearestPoint(a, b.tau, b.tau, b.tau);
+    if (p) {
+      f.bias_floor = termAt(a, b.value, *p, EdfModel::FlickerFm, options.confidence);
+      f.bias_floor.tau_min = f.bias_floor.tau_max = b.tau;
+    }
+  }
+
+  if (f.joint.valid) {
+    const double tau_peak = gaussMarkovPeakRatio() * f.joint.tau_c;
+    const AllanPoint* p = nearestPoint(a, tau_peak, 0.0, std::numeric_limits<double>::infinity());
+    f.gm_sigma = termAt(a, f.joint.sigma, *p, EdfModel::FlickerFm, options.confidence);
+    f.gm_sigma.tau_min = a.points.front().tau;
+    f.gm_sigma.tau_max = a.points.back().tau;
+  }
+  return f;
 }
 
 }  // namespace analysis

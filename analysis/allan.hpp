@@ -104,4 +104,56 @@ struct GaussMarkovFit {
 // (two passes) so the estimate is not pulled down by noisy low points.
 GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFitOptions& options = {});
 
+// ---- The noise terms of one sensor axis, each with its confidence interval ----
+//
+// Confidence of a read-off term: the term is a deviation read at one cluster size, so it carries
+// that ADEV estimate's chi-square interval, value * sqrt(edf / chi2_{(1+p)/2}) .. value *
+// sqrt(edf / chi2_{(1-p)/2}), with the edf of Howe's formula (edfOverlapping) for the noise type
+// the term stands for: white FM at the -1/2 line, flicker FM at the floor and at the GM peak,
+// random-walk FM at the +1/2 line. The lines go through the points where their term makes most of
+// the jointly fitted AVAR (>= 97 % for -1/2, >= 90 % for +1/2; see allan.cpp), and a line's
+// interval is that of its point nearest the IEEE reading tau (1 s, 3 s): for the -1/2 line the
+// 1 s point or the end of its run, for the +1/2 line the first (best-determined) point of its run.
+// What these intervals do not cover: another term leaking into a line's range, and the trade-off
+// between the GM tail and the rate random walk in the joint fit. On 80 synthetic 8 h records
+// (tests/analysis/test_allan_cmd.cpp's terms) at 1 - 0.01/30 they held N always, but missed K
+// 5 times and sigma 2 times in 480 axes, against the 0.16 misses the nominal level predicts.
+
+// value * [sqrt(edf / chi2_hi), sqrt(edf / chi2_lo)] for a two-sided probability `confidence`.
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
+Interval deviationInterval(double value, double edf, double confidence);
+
+struct NoiseTerm {
+  bool valid = false;
+  double value = 0.0;               // units of y sqrt(s) (N), y (B, sigma), y / sqrt(s) (K)
+  Interval interval;                // at AxisFitOptions::confidence
+  double tau = 0.0;                 // cluster time whose edf sets the interval [s]
+  double edf = 0.0;
+  double tau_min = 0.0, tau_max = 0.0;  // points the term was read from [s]
+};
+
+struct AxisFitOptions {
+  double confidence = 0.683;  // two-sided probability of every NoiseTerm::interval
+};
+
+struct AxisNoiseFit {
+  NoiseTerm random_walk;        // N (ARW / VRW): slope -1/2 line at tau = 1 s (IEEE Std 952)
+  NoiseTerm bias_floor;         // B: minimum adev / 0.664 (IEEE Std 952 flicker floor)
+  NoiseTerm rate_random_walk;   // K: slope +1/2 line at tau = 3 s (IEEE Std 952)
+  // White + first-order Gauss-Markov + rate random walk fitted jointly (fitWhiteGaussMarkov):
+  // the sensor model of sim/imu_model.hpp and of the filter, hence the source of a profile.
+  GaussMarkovFit joint;
+  // The joint fit's GM sigma with the interval of the ADEV at the GM peak (T = 1.89 tau_c, where
+  // adev_GM = 0.6174 sigma and sigma shows itself most).
+  NoiseTerm gm_sigma;
+};
+
+// Every fit above for one axis. Throws std::runtime_error if the curve has no points.
+AxisNoiseFit fitNoiseTerms(const AllanDeviation& a, const AxisFitOptions& options = {});
+
+// T / tau_c at which the Allan deviation of a first-order Gauss-Markov process peaks (1.8926).
+double gaussMarkovPeakRatio();
+
 }  // namespace analysis

@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
   std::vector<app::CommandAction> commands;
   commands.push_back(app::addRunCommand(cli));
   commands.push_back(app::addTrialCommand(cli));
+  commands.push_back(app::addAllanCommand(cli));
+  commands.push_back(app::addReplayCommand(cli));
 
   try {
     cli.parse(argc, argv);

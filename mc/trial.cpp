@@ -88,6 +88,8 @@ struct AlignedStart {
   Eigen::Matrix<double, 15, 15> P0 = Eigen::Matrix<double, 15, 15>::Zero();
 };
 
+}  // namespace
+
 // Initial covariance that describes the alignment's real error (see the header): position and
 // velocity from the fix's reported sigmas; tilt from levelling, which is the horizontal
 // accelerometer bias seen as gravity, eps = -(1/g) e_U x (R_lb b_a), so it is correlated with the
@@ -150,6 +152,34 @@ Eigen::Matrix<double, 15, 15> alignmentCovariance(const nav::FilterConfig& cfg, 
   return P;
 }
 
+AzimuthAlignment alignToAzimuth(const nav::EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth) {
+  // Levelled attitude times the rotation since levelling, turned about the vertical so that the
+  // forward axis points along `azimuth`.
+  const Eigen::Matrix3d R_tilt = nav::rotationLbFromEuler(tilt);
+  const Eigen::Matrix3d R_now0 = R_tilt * q_b0b.toRotationMatrix();
+  const Eigen::Vector3d fwd = R_now0.col(1);
+  const double A0 = azimuth - std::atan2(fwd.x(), fwd.y());
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return {Rz * R_tilt, Eigen::Quaterniond(Rz * R_now0).normalized()};
+}
+
+nav::NavState imuStateAtFix(const nav::GpsFix& fix, double t, const Eigen::Quaterniond& q_lb,
+                            const Eigen::Vector3d& lever_arm_b) {
+  nav::NavState s;
+  s.t = t;
+  s.q_lb = q_lb;
+  // The IMU is at the antenna minus the lever arm.
+  const nav::earth::Radii r = nav::earth::radii(fix.lat);
+  const Eigen::Vector3d d = nav::earth::enuToGeodeticDelta(fix.lat, fix.h, r, q_lb * lever_arm_b);
+  s.lat = fix.lat - d(0);
+  s.lon = fix.lon - d(1);
+  s.h = fix.h - d(2);
+  s.v_l = fix.has_velocity ? fix.v_l : Eigen::Vector3d::Zero();
+  return s;
+}
+
+namespace {
+
 // One running estimator.
 struct Runner {
   EstimatorSpec spec;
@@ -195,16 +225,7 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
 
   auto start = [&](const nav::GpsFix& fix, double t, double azimuth_sigma, const Eigen::Matrix3d& R_lb_level,
                    const Eigen::Quaterniond& q_lb) {
-    nav::NavState s;
-    s.t = t;
-    s.q_lb = q_lb;
-    // The IMU is at the antenna minus the lever arm.
-    const nav::earth::Radii r = nav::earth::radii(fix.lat);
-    const Eigen::Vector3d d = nav::earth::enuToGeodeticDelta(fix.lat, fix.h, r, q_lb * cfg_full.lever_arm_b);
-    s.lat = fix.lat - d(0);
-    s.lon = fix.lon - d(1);
-    s.h = fix.h - d(2);
-    s.v_l = fix.has_velocity ? fix.v_l : Eigen::Vector3d::Zero();
+    const nav::NavState s = imuStateAtFix(fix, t, q_lb, cfg_full.lever_arm_b);
     const Eigen::Matrix<double, 15, 15> P0 =
         alignmentCovariance(cfg_full, s, R_lb_level, fix, tilt_noise_sigma, azimuth_sigma, t - t_level, !sc.filter.azimuth_given);
     for (Runner& rn : runners) {
@@ -293,14 +314,8 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
           have_azimuth = true;
         }
         if (have_azimuth) {
-          // Levelled attitude times the rotation since levelling, turned about the vertical so that
-          // the forward axis points along `azimuth`.
-          const Eigen::Matrix3d R_tilt = nav::rotationLbFromEuler(tilt);
-          const Eigen::Matrix3d R_now0 = R_tilt * q_b0b.toRotationMatrix();
-          const Eigen::Vector3d fwd = R_now0.col(1);
-          const double A0 = azimuth - std::atan2(fwd.x(), fwd.y());
-          const Eigen::Matrix3d Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-          start(gm.fix, t, azimuth_sigma, Rz * R_tilt, Eigen::Quaterniond(Rz * R_now0).normalized());
+          const AzimuthAlignment al = alignToAzimuth(tilt, q_b0b, azimuth);
+          start(gm.fix, t, azimuth_sigma, al.R_lb_level, al.q_lb);
         }
       }
       have_gm = gps.next(gm);

@@ -45,6 +45,32 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc);
 // gates from gate_probability (Boost.Math), the lever arm, covariance decimation.
 nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model);
 
+// ---- Alignment pieces shared with `insmc replay` (replay/replay.cpp) ----
+
+// Initial 15-state covariance that describes the alignment's real error: position and velocity from
+// the fix's reported sigmas; tilt from levelling (the horizontal accelerometer bias seen as gravity,
+// correlated with the accelerometer-bias state) plus the averaged accelerometer noise
+// (tilt_noise_sigma [rad]); azimuth_sigma [rad] of the given or GPS-course azimuth; and the
+// attitude the gyros integrated over wait_s [s] between levelling and the start (correlated with the
+// gyro-drift state). s is the start state, R_lb_at_levelling the levelled attitude.
+Eigen::Matrix<double, 15, 15> alignmentCovariance(const nav::FilterConfig& cfg, const nav::NavState& s,
+                                                  const Eigen::Matrix3d& R_lb_at_levelling, const nav::GpsFix& fix,
+                                                  double tilt_noise_sigma, double azimuth_sigma, double wait_s,
+                                                  bool azimuth_from_velocity);
+
+// The levelled attitude `tilt` followed by the body rotation since levelling q_b0b, turned about
+// the vertical so that the body's forward axis points along `azimuth` [rad].
+struct AzimuthAlignment {
+  Eigen::Matrix3d R_lb_level;  // the levelled attitude turned to the azimuth
+  Eigen::Quaterniond q_lb;     // the attitude now
+};
+AzimuthAlignment alignToAzimuth(const nav::EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth);
+
+// The IMU's state at time t from a fix at the antenna: position minus the lever arm (body frame,
+// rotated with q_lb), the fix's velocity (zero if it has none), attitude q_lb.
+nav::NavState imuStateAtFix(const nav::GpsFix& fix, double t, const Eigen::Quaterniond& q_lb,
+                            const Eigen::Vector3d& lever_arm_b);
+
 // What one estimator knows at one epoch, beside the truth.
 struct TrialEpoch {
   int estimator = 0;  // index into the EstimatorSpec list

@@ -12,7 +12,9 @@
 //     - wait:       {duration_s}                       (at standstill)
 //     every segment may also set jerk_time_s (default 1).
 //   imu: profile (mpu6050 | mpu6050_raw | tactical | navigation), rate_hz, mounting_rpy_deg and
-//        overrides of every ImuErrors field (kImu* alias tables below), scalar or [x, y, z]
+//        overrides of every ImuErrors field (kImu* alias tables below), scalar or [x, y, z];
+//        or profile_file: a YAML file with an imu: block of these keys (`insmc allan` writes one;
+//        a relative path is from the scenario's directory), which the other imu keys override
 //   gps: rate_hz pos_sigma_h_m pos_sigma_v_m vel_sigma_mps gm_sigma_h_m gm_sigma_v_m gm_tau_s
 //        lever_arm_m latency_s outages: [{start_s, duration_s}] outliers: {rate, size_m}
 //        reported_sigmas: {pos_h_m, pos_v_m, vel_mps}
@@ -35,6 +37,8 @@
 
 namespace sim {
 namespace {
+
+namespace fs = std::filesystem;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kDegPerHour = kDeg / 3600.0;
@@ -484,13 +488,67 @@ void readImuErrorOverrides(MapReader& m, const std::string& profile, ImuErrors& 
   setIf(e.accel_lsb, quantity(m, kAccelLsb, kSigma));
 }
 
-ImuConfig readImuConfig(MapReader& m) {
-  ImuConfig cfg;
-  if (auto p = m.choice("profile", imuProfileNames(), "IMU profile")) cfg.profile = *p;
-  cfg.errors = imuProfile(cfg.profile);
+namespace {
+
+// The imu: keys on top of `cfg`. A profile name restarts from that profile's errors.
+void readImuKeys(MapReader& m, ImuConfig& cfg) {
+  if (auto p = m.choice("profile", imuProfileNames(), "IMU profile")) {
+    cfg.profile = *p;
+    cfg.errors = imuProfile(cfg.profile);
+  }
   setIf(cfg.rate_hz, m.number("rate_hz", {0.0, 10000.0, true, false}));
   setIf(cfg.mounting_rpy, m.vector3("mounting_rpy_deg", Range::closed(-180.0, 180.0), kDeg, false));
   readImuErrorOverrides(m, cfg.profile, cfg.errors);
+}
+
+// imu.profile_file: a YAML file whose `imu:` mapping (the keys of a scenario's imu:, without a
+// further profile_file) is read first; a relative path is taken from the directory of the file
+// that names it. Its own errors name the profile file and its lines.
+ImuConfig readProfileFile(MapReader& m) {
+  const std::string key = "profile_file";
+  const std::string name = *m.string(key);
+  if (name.empty()) m.fail(key, "must name a file");
+  fs::path path(name);
+  if (path.is_relative()) path = fs::path(m.file()).parent_path() / path;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) m.fail(key, "cannot open the profile file '" + path.string() + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string file = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    yamlio::fail(file, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  }
+  MapReader top(root, file, "", std::max(1, root.Mark().line + 1));
+  std::optional<MapReader> imu = top.map("imu");
+  if (!imu) top.failMissing("imu");
+  if (imu->has(key)) imu->fail(key, "a profile file cannot name another profile file");
+  ImuConfig cfg;
+  cfg.errors = imuProfile(cfg.profile);
+  readImuKeys(*imu, cfg);
+  imu->finish();
+  top.finish();
+  return cfg;
+}
+
+}  // namespace
+
+ImuConfig readImuConfig(MapReader& m) {
+  ImuConfig cfg;
+  if (m.has("profile_file")) {
+    // The file's profile and values are the starting point; naming a profile as well would
+    // silently discard them.
+    if (m.has("profile")) {
+      m.fail(m.keyLine("profile") >= m.keyLine("profile_file") ? "profile" : "profile_file",
+             "give either profile or profile_file (whose own profile key names its base), not both");
+    }
+    cfg = readProfileFile(m);
+  } else {
+    cfg.errors = imuProfile(cfg.profile);
+  }
+  readImuKeys(m, cfg);
   return cfg;
 }
 

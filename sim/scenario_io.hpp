@@ -127,7 +127,8 @@ class MapReader {
 
 // ---- Reusable section readers (each reads its keys and leaves finish() to the caller) ----
 
-// imu: profile (applied first), rate_hz, mounting_rpy_deg and every error override.
+// imu: profile or profile_file (applied first; a relative profile_file is taken from the directory
+// of imu.file()), rate_hz, mounting_rpy_deg and every error override.
 ImuConfig readImuConfig(yamlio::MapReader& imu);
 
 // Only the ImuErrors overrides, on top of `errors` (which came from `profile`: the MPU-6050

@@ -1,0 +1,564 @@
+#include "replay/replay.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <ctime>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <stdexcept>
+
+#include "mc/trial.hpp"
+#include "nav/nav.hpp"
+#include "sim/imu_model.hpp"
+
+namespace replay {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr double kDph = kRadToDeg * 3600.0;  // rad/s -> deg/h
+constexpr double kMg = 1e3 / 9.80665;        // m/s^2 -> mg
+// A fix closer than this to an IMU sample boundary is applied at the boundary: splitting off a
+// microsecond of increment would only add rounding.
+constexpr double kMinSplit = 1e-6;  // [s]
+
+// CSV rows built with std::to_chars into one large buffer, handed to the sink in chunks.
+class CsvBuffer {
+ public:
+  explicit CsvBuffer(const std::function<void(std::string_view)>& sink) : sink_(sink) { buf_.resize(kSize); }
+  ~CsvBuffer() = default;
+  void fixed(double v, int precision) {
+    if (!std::isfinite(v)) {
+      text(std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
+    } else {
+      const auto r = std::to_chars(buf_.data() + n_, buf_.data() + buf_.size(), v, std::chars_format::fixed, precision);
+      n_ = static_cast<std::size_t>(r.ptr - buf_.data());
+    }
+    buf_[n_++] = ',';
+  }
+  void integer(long v) {
+    const auto r = std::to_chars(buf_.data() + n_, buf_.data() + buf_.size(), v);
+    n_ = static_cast<std::size_t>(r.ptr - buf_.data());
+    buf_[n_++] = ',';
+  }
+  void text(std::string_view s) {
+    std::copy(s.begin(), s.end(), buf_.data() + n_);
+    n_ += s.size();
+  }
+  void endRow() {
+    if (n_ > 0 && buf_[n_ - 1] == ',') --n_;
+    buf_[n_++] = '\n';
+    if (n_ > kSize - kRowMax) flush();
+  }
+  void flush() {
+    if (n_ > 0 && sink_) sink_(std::string_view(buf_.data(), n_));
+    n_ = 0;
+  }
+
+ private:
+  static constexpr std::size_t kSize = 1 << 20;
+  static constexpr std::size_t kRowMax = 4096;  // a row with ~30 fields of <= 40 characters
+  const std::function<void(std::string_view)>& sink_;
+  std::vector<char> buf_;
+  std::size_t n_ = 0;
+};
+
+bool inWindow(const std::vector<sim::OutageWindow>& w, double t_rel) {
+  for (const auto& o : w)
+    if (t_rel >= o.start && t_rel < o.start + o.duration) return true;
+  return false;
+}
+
+ErrorStats stats(const std::vector<double>& h, const std::vector<double>& v, const std::vector<double>& vel,
+                 const std::vector<double>& att) {
+  ErrorStats s;
+  s.count = static_cast<std::int64_t>(h.size());
+  if (h.empty()) return s;
+  auto rms = [](const std::vector<double>& x) {
+    double a = 0.0;
+    std::size_t n = 0;
+    for (double y : x)
+      if (std::isfinite(y)) {
+        a += y * y;
+        ++n;
+      }
+    return n ? std::sqrt(a / static_cast<double>(n)) : analysis::kNaN;
+  };
+  s.h_rms = rms(h);
+  s.h_p50 = analysis::percentile(h, 0.5);
+  s.h_p95 = analysis::percentile(h, 0.95);
+  s.h_max = *std::max_element(h.begin(), h.end());
+  s.v_rms = rms(v);
+  double vmax = 0.0;
+  for (double y : v) vmax = std::max(vmax, std::abs(y));
+  s.v_max = vmax;
+  s.vel_rms = rms(vel);
+  s.att_rms_deg = att.empty() ? analysis::kNaN : rms(att);
+  return s;
+}
+
+struct ErrorSamples {
+  std::vector<double> h, v, vel, att;
+  void add(double hh, double vv, double ve, double a) {
+    h.push_back(hh);
+    v.push_back(vv);
+    vel.push_back(ve);
+    if (std::isfinite(a)) att.push_back(a);
+  }
+};
+
+// Linear interpolation of two navigation states (positions, velocity; attitude by slerp).
+nav::NavState interpolate(const nav::NavState& a, const nav::NavState& b, double t) {
+  const double span = b.t - a.t;
+  const double w = span > 0.0 ? std::clamp((t - a.t) / span, 0.0, 1.0) : 1.0;
+  nav::NavState s;
+  s.t = t;
+  s.lat = a.lat + w * (b.lat - a.lat);
+  s.lon = a.lon + w * nav::wrapPi(b.lon - a.lon);
+  s.h = a.h + w * (b.h - a.h);
+  s.v_l = a.v_l + w * (b.v_l - a.v_l);
+  s.q_lb = a.q_lb.slerp(w, b.q_lb);
+  return s;
+}
+
+template <int N>
+class Engine {
+ public:
+  Engine(const ReplayConfig& c, const ReplayOptions& o, const std::function<void(std::string_view)>& sink)
+      : c_(c), o_(o), csv_(sink) {}
+
+  ReplayResult run();
+
+ private:
+  using Ekf = nav::Ekf<N>;
+
+  bool nextGnss();
+  bool nextReference();
+  void startFilter(const GnssRecord& g, double t_now);
+  void predictPart(const nav::ImuIncrement& inc, double ts, double te);
+  void compareReferences(double t_upto);
+  void writeRow(double t);
+  void writeHeader();
+
+  const ReplayConfig& c_;
+  const ReplayOptions& o_;
+  CsvBuffer csv_;
+  ReplayResult res_;
+  nav::FilterConfig cfg_;
+  Ekf ekf_;
+  Eigen::Matrix3d R_bs_ = Eigen::Matrix3d::Identity();
+  std::unique_ptr<GnssLogReader> gnss_;
+  std::unique_ptr<ReferenceLogReader> ref_;
+  GnssRecord g_;
+  bool have_g_ = false;
+  ReferenceRecord r_;
+  std::optional<ReferenceRecord> pushback_;
+  bool have_r_ = false;
+  double t0_ = 0.0;  // first IMU record
+
+  // Alignment.
+  nav::StaticLeveller leveller_;
+  bool levelled_ = false;
+  nav::EulerAngles tilt_{0.0, 0.0, 0.0};
+  double tilt_noise_sigma_ = 0.0, t_level_ = 0.0;
+  Eigen::Quaterniond q_b0b_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d gyro_drift0_ = Eigen::Vector3d::Zero();  // [rad/s] body
+
+  // Reference comparison: the state at the start of the current propagation step.
+  nav::NavState step_start_;
+  std::optional<analysis::EpochStatistics> epoch_stats_;
+  std::optional<analysis::OutageStatistics> outage_stats_;
+  analysis::EpochGrid grid_;
+  ErrorSamples all_, gps_, out_;
+  std::vector<std::vector<double>> drift_h_, drift_v_;
+
+  int accepted_since_row_ = 0;
+  double next_row_t_ = 0.0;
+  double interval_ = 0.0;
+};
+
+template <int N>
+bool Engine<N>::nextGnss() {
+  while (gnss_->next(g_)) {
+    ++res_.gnss_fixes;
+    if (!c_.gnss_noise.apply(g_)) {
+      ++res_.gnss_dropped;
+      continue;
+    }
+    return have_g_ = true;
+  }
+  return have_g_ = false;
+}
+
+template <int N>
+bool Engine<N>::nextReference() {
+  if (pushback_) {
+    r_ = *pushback_;
+    pushback_.reset();
+    return have_r_ = true;
+  }
+  while (ref_ && ref_->next(r_)) {
+    // Only epochs on the comparison grid (t0 + k dt).
+    const double k = (r_.t - grid_.t0) / grid_.dt;
+    if (std::abs(k - std::round(k)) > 1e-3 || k < -0.5) continue;
+    return have_r_ = true;
+  }
+  return have_r_ = false;
+}
+
+template <int N>
+void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
+  const bool given = c_.filter.azimuth_given;
+  double azimuth = c_.azimuth, azimuth_sigma = c_.filter.azimuth_sigma;
+  if (!given) {
+    if (!g.fix.has_velocity ||
+        nav::azimuthFromVelocity(g.fix.v_l, c_.filter.alignment_speed, azimuth) != nav::Status::kOk)
+      return;
+    const double speed = std::hypot(g.fix.v_l.x(), g.fix.v_l.y());
+    azimuth_sigma = nav::azimuthFromVelocitySigma(speed, std::max(g.fix.vel_std_enu.x(), g.fix.vel_std_enu.y()));
+  }
+  const mc::AzimuthAlignment al = mc::alignToAzimuth(tilt_, q_b0b_, azimuth);
+  // The fix is at most one IMU sample old: carry its position to t_now with its velocity.
+  nav::GpsFix fix = g.fix;
+  if (fix.has_velocity) {
+    const nav::earth::Radii rr = nav::earth::radii(fix.lat);
+    const Eigen::Vector3d d = nav::earth::enuToGeodeticDelta(fix.lat, fix.h, rr, fix.v_l * (t_now - fix.t));
+    fix.lat += d(0);
+    fix.lon += d(1);
+    fix.h += d(2);
+  }
+  const nav::NavState s = mc::imuStateAtFix(fix, t_now, al.q_lb, cfg_.lever_arm_b);
+  const Eigen::Matrix<double, 15, 15> P0 =
+      mc::alignmentCovariance(cfg_, s, al.R_lb_level, fix, tilt_noise_sigma_, azimuth_sigma, t_now - t_level_, !given);
+  if (ekf_.initialise(cfg_, s, gyro_drift0_, Eigen::Vector3d::Zero(), P0.template topLeftCorner<N, N>()) !=
+      nav::Status::kOk)
+    throw std::runtime_error(c_.source_path + ": the filter rejected its configuration");
+  res_.started = true;
+  res_.t_start = t_now;
+  res_.azimuth_sigma = azimuth_sigma;
+  res_.start_attitude = nav::eulerFromRotationLb(al.q_lb.toRotationMatrix());
+  step_start_ = ekf_.state();
+  next_row_t_ = t_now;
+}
+
+template <int N>
+void Engine<N>::predictPart(const nav::ImuIncrement& inc, double ts, double te) {
+  const double scale = (te - ts) / inc.dt;
+  nav::ImuIncrement part;
+  part.t = te;
+  part.dt = te - ts;
+  part.dtheta_b = inc.dtheta_b * scale;
+  part.dvel_b = inc.dvel_b * scale;
+  const nav::Status st = ekf_.predict(part);
+  if (st != nav::Status::kOk)
+    res_.issues.add(c_.imu_file, 0, "filter", std::string("predict at t = ") + std::to_string(te) + ": " + nav::toString(st));
+  compareReferences(te);
+  step_start_ = ekf_.state();
+}
+
+template <int N>
+void Engine<N>::compareReferences(double t_upto) {
+  while (have_r_ && r_.t <= t_upto) {
+    const ReferenceRecord& r = r_;
+    if (r.t >= step_start_.t) {
+      const nav::NavState s = interpolate(step_start_, ekf_.state(), r.t);
+      // The point the reference describes: the antenna (RTK solutions) or the IMU.
+      double lat = s.lat, lon = s.lon, h = s.h;
+      if (c_.reference_format.at_antenna) {
+        const nav::earth::Radii rr = nav::earth::radii(s.lat);
+        const Eigen::Vector3d d = nav::earth::enuToGeodeticDelta(s.lat, s.h, rr, s.q_lb * cfg_.lever_arm_b);
+        lat += d(0);
+        lon += d(1);
+        h += d(2);
+      }
+      const Eigen::Vector3d e_enu = nav::earth::enuOffset(r.lat, r.lon, r.h, lat, lon, h);
+      const auto P = ekf_.covariance();
+      const nav::earth::Radii rr = nav::earth::radii(s.lat);
+      const double mN = rr.M + s.h, mE = (rr.N + s.h) * std::cos(s.lat);
+      analysis::EpochRecord rec;
+      rec.trial = 0;
+      rec.t = r.t;
+      const double t_rel = r.t - t0_;
+      rec.in_outage = inWindow(res_.outages, t_rel);
+      for (int i = 0; i < 3; ++i) rec.pos_err_enu_m[static_cast<std::size_t>(i)] = e_enu(i);
+      rec.pos_sigma_enu_m = {std::sqrt(P(1, 1)) * mE, std::sqrt(P(0, 0)) * mN, std::sqrt(P(2, 2))};
+      const Eigen::Matrix<double, 3, 1> e_pos(e_enu.y() / mN, e_enu.x() / mE, e_enu.z());
+      rec.nees[analysis::index(analysis::NeesGroup::kPosition)] = {analysis::nees(e_pos, P.template block<3, 3>(0, 0)).value, 3};
+      double vel_err = analysis::kNaN, att_err = analysis::kNaN;
+      if (r.has_velocity) {
+        const Eigen::Vector3d ev = s.v_l - r.v_l;
+        for (int i = 0; i < 3; ++i) rec.vel_err_enu_mps[static_cast<std::size_t>(i)] = ev(i);
+        rec.nees[analysis::index(analysis::NeesGroup::kVelocity)] = {analysis::nees(ev, P.template block<3, 3>(3, 3)).value, 3};
+        vel_err = ev.norm();
+      }
+      for (int i = 0; i < 3; ++i) rec.vel_sigma_enu_mps[static_cast<std::size_t>(i)] = std::sqrt(P(3 + i, 3 + i));
+      for (int i = 0; i < 3; ++i) rec.att_sigma_enu_deg[static_cast<std::size_t>(i)] = std::sqrt(P(6 + i, 6 + i)) * kRadToDeg;
+      if (r.has_attitude) {
+        const Eigen::Vector3d ea = nav::attitudeErrorL(s.q_lb, nav::quatLbFromEuler(r.attitude));
+        for (int i = 0; i < 3; ++i) rec.att_err_enu_deg[static_cast<std::size_t>(i)] = ea(i) * kRadToDeg;
+        rec.nees[analysis::index(analysis::NeesGroup::kAttitude)] = {analysis::nees(ea, P.template block<3, 3>(6, 6)).value, 3};
+        att_err = ea.norm() * kRadToDeg;
+      }
+      const double he = std::hypot(e_enu.x(), e_enu.y());
+      all_.add(he, e_enu.z(), vel_err, att_err);
+      (rec.in_outage ? out_ : gps_).add(he, e_enu.z(), vel_err, att_err);
+      for (std::size_t w = 0; w < res_.outages.size(); ++w) {
+        const auto& o = res_.outages[w];
+        if (t_rel >= o.start && t_rel < o.start + o.duration) {
+          drift_h_[w].push_back(he);
+          drift_v_[w].push_back(e_enu.z());
+        }
+      }
+      epoch_stats_->add(rec);
+      outage_stats_->add(rec);
+    }
+    nextReference();
+  }
+}
+
+template <int N>
+void Engine<N>::writeHeader() {
+  if (!o_.write_solution) return;
+  const auto& cols = solutionCsvColumns();
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    csv_.text(cols[i]);
+    csv_.text(i + 1 < cols.size() ? "," : "");
+  }
+  csv_.endRow();
+}
+
+template <int N>
+void Engine<N>::writeRow(double t) {
+  const nav::NavState& s = ekf_.state();
+  // As of the last propagation: logging must not cost a covariance propagation per row.
+  const auto& P = ekf_.covariance();
+  const nav::earth::Radii rr = nav::earth::radii(s.lat);
+  const double mN = rr.M + s.h, mE = (rr.N + s.h) * std::cos(s.lat);
+  const nav::EulerAngles e = nav::eulerFromRotationLb(s.q_lb.toRotationMatrix());
+  csv_.fixed(t, 4);
+  csv_.fixed(s.lat * kRadToDeg, 9);
+  csv_.fixed(s.lon * kRadToDeg, 9);
+  csv_.fixed(s.h, 4);
+  for (int i = 0; i < 3; ++i) csv_.fixed(s.v_l(i), 4);
+  csv_.fixed(e.pitch * kRadToDeg, 4);
+  csv_.fixed(e.roll * kRadToDeg, 4);
+  csv_.fixed(e.azimuth * kRadToDeg, 4);
+  csv_.fixed(std::sqrt(P(1, 1)) * mE, 4);
+  csv_.fixed(std::sqrt(P(0, 0)) * mN, 4);
+  csv_.fixed(std::sqrt(P(2, 2)), 4);
+  for (int i = 3; i < 6; ++i) csv_.fixed(std::sqrt(P(i, i)), 4);
+  for (int i = 6; i < 9; ++i) csv_.fixed(std::sqrt(P(i, i)) * kRadToDeg, 4);
+  for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.gyroDrift()(i) * kDph, 3);
+  for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.accelBias()(i) * kMg, 3);
+  csv_.integer(accepted_since_row_);
+  csv_.integer(inWindow(res_.outages, t - t0_) ? 1 : 0);
+  csv_.endRow();
+  accepted_since_row_ = 0;
+  ++res_.rows;
+}
+
+template <int N>
+ReplayResult Engine<N>::run() {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::clock_t cpu0 = std::clock();
+  const sim::Scenario view = scenarioView(c_);
+  const std::string& est = c_.filter.estimators.front();
+  cfg_ = mc::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull);
+  R_bs_ = sim::mountingRotation(c_.imu.mounting_rpy);
+  interval_ = o_.output_interval.value_or(c_.output_interval);
+
+  res_.outages = c_.outages;
+  for (const auto& w : o_.extra_outages) res_.outages.push_back(w);
+  std::sort(res_.outages.begin(), res_.outages.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
+  for (std::size_t i = 1; i < res_.outages.size(); ++i)
+    if (res_.outages[i].start < res_.outages[i - 1].start + res_.outages[i - 1].duration)
+      throw std::runtime_error("outage windows overlap (at " + std::to_string(res_.outages[i].start) + " s)");
+  drift_h_.resize(res_.outages.size());
+  drift_v_.resize(res_.outages.size());
+
+  ImuLogReader imu(c_.imu_file, c_.imu_format, res_.issues);
+  gnss_ = std::make_unique<GnssLogReader>(c_.gnss_file, c_.gnss_format, res_.issues);
+  nextGnss();
+
+  ImuRecord rec;
+  if (!imu.next(rec)) throw std::runtime_error(c_.imu_file + ": no IMU records");
+  ++res_.imu_records;
+  t0_ = rec.t;
+  res_.t_first = t0_;
+
+  if (c_.reference_file) {
+    ref_ = std::make_unique<ReferenceLogReader>(*c_.reference_file, c_.reference_format, res_.issues);
+    // The comparison grid: the first reference epoch at or after the replay start, and the
+    // configured interval or the reference's own.
+    ReferenceRecord a, b;
+    bool ok = false;
+    while (ref_->next(a))
+      if (a.t >= t0_ + c_.start_s) {
+        ok = true;
+        break;
+      }
+    if (ok) {
+      double dt = c_.reference_format.interval_s;
+      if (!(dt > 0.0)) {
+        if (!ref_->next(b)) throw std::runtime_error(*c_.reference_file + ": needs two records to set its interval");
+        dt = b.t - a.t;
+      }
+      grid_ = {a.t, dt};
+      r_ = a;
+      have_r_ = true;
+      if (b.t > a.t) pushback_ = b;  // the record that set the interval is on the grid too
+      res_.has_reference = true;
+      epoch_stats_.emplace(grid_, 0.95);
+      std::vector<analysis::OutageSpan> spans;
+      for (const auto& w : res_.outages) spans.push_back({t0_ + w.start, w.duration});
+      outage_stats_.emplace(spans, grid_);
+    } else {
+      ref_.reset();
+    }
+  }
+
+  writeHeader();
+  const bool level = c_.level_s > 0.0;
+  if (!level) levelled_ = true;  // the body is taken as level: tilt zero
+  do {
+    const double t = rec.t;
+    const double t_rel = t - t0_;
+    if (t_rel > c_.end_s) break;
+    if (t_rel < c_.start_s || rec.dt <= 0.0) {
+      while (have_g_ && g_.fix.t <= t) nextGnss();
+      continue;
+    }
+    const nav::ImuIncrement inc = toIncrement(rec, R_bs_);
+    const double ts = t - rec.dt;
+    if (!levelled_) {
+      leveller_.add(inc);
+      if (t_rel - c_.start_s >= c_.level_s) {
+        if (leveller_.level(0.0, tilt_) != nav::Status::kOk)
+          throw std::runtime_error(c_.source_path + ": static levelling failed over the first " +
+                                   std::to_string(c_.level_s) +
+                                   " s (mean specific force not near 1 g: the log does not start at rest, or the "
+                                   "accelerometer unit is wrong)");
+        levelled_ = true;
+        t_level_ = t;
+        res_.level_duration = leveller_.duration();
+        tilt_noise_sigma_ = leveller_.tiltSigma(0.0, cfg_.imu.accel_vrw.maxCoeff());
+        if (c_.gyro_bias_from_static) gyro_drift0_ = leveller_.meanAngularRateB();
+      }
+      while (have_g_ && g_.fix.t <= t) nextGnss();
+      continue;
+    }
+    if (!res_.started) {
+      if (t_level_ == 0.0) t_level_ = t;
+      q_b0b_ = (q_b0b_ * nav::quatFromRotationVector(inc.dtheta_b - gyro_drift0_ * inc.dt)).normalized();
+      while (have_g_ && g_.fix.t <= t) {
+        if (!res_.started && g_.fix.t > ts - rec.dt && !inWindow(res_.outages, g_.fix.t - t0_)) startFilter(g_, t);
+        nextGnss();
+      }
+      if (res_.started) {
+        ++res_.imu_epochs;
+        if (o_.write_solution) writeRow(t);
+        next_row_t_ = t + interval_;
+      }
+      continue;
+    }
+
+    // Running: GNSS at its exact time inside [ts, t].
+    double tc = ts;
+    while (have_g_ && g_.fix.t <= t) {
+      const double tg = g_.fix.t;
+      if (tg > tc) {
+        if (tg - tc >= kMinSplit && t - tg >= kMinSplit) {
+          predictPart(inc, tc, tg);
+          tc = tg;
+        } else if (tg - tc >= kMinSplit) {
+          predictPart(inc, tc, t);
+          tc = t;
+        }
+      }
+      if (inWindow(res_.outages, tg - t0_)) {
+        ++res_.gnss_in_outage;
+      } else if (tg >= ts - kMinSplit) {
+        compareReferences(std::max(tc, tg));  // references at the fix time see the solution before it
+        const nav::GpsUpdateReport rep = ekf_.updateGps(g_.fix);
+        if (rep.status == nav::Status::kOk) {
+          ++res_.gnss_accepted;
+          ++accepted_since_row_;
+        } else if (rep.status == nav::Status::kRejectedByGate) {
+          ++res_.gnss_rejected;
+        } else {
+          ++res_.gnss_failed;
+          res_.issues.add(c_.gnss_file, g_.line, "filter", std::string("update: ") + nav::toString(rep.status));
+        }
+        step_start_ = ekf_.state();
+      } else {
+        ++res_.gnss_dropped;  // older than the current interval (a log gap or overlap)
+      }
+      nextGnss();
+    }
+    if (tc < t) predictPart(inc, tc, t);
+    ++res_.imu_epochs;
+    res_.t_last = t;
+    if (o_.write_solution && (interval_ <= 0.0 || t >= next_row_t_ - 1e-9)) {
+      writeRow(t);
+      if (interval_ > 0.0) next_row_t_ += interval_ * std::max(1.0, std::floor((t - next_row_t_) / interval_ + 1.0));
+    }
+  } while (imu.next(rec) && ++res_.imu_records);
+  csv_.flush();
+
+  if (!levelled_) throw std::runtime_error(c_.source_path + ": the IMU log ended before the levelling period");
+  if (!res_.started)
+    res_.issues.add(c_.gnss_file, 0, "no_start", "the filter never started: no GNSS fix gave an azimuth");
+
+  res_.all = stats(all_.h, all_.v, all_.vel, all_.att);
+  res_.gps_available = stats(gps_.h, gps_.v, gps_.vel, gps_.att);
+  res_.in_outage = stats(out_.h, out_.v, out_.vel, out_.att);
+  double sum_sq = 0.0;
+  std::size_t n_drift = 0;
+  for (std::size_t w = 0; w < res_.outages.size(); ++w) {
+    OutageDrift d;
+    d.start = res_.outages[w].start;
+    d.duration = res_.outages[w].duration;
+    d.reference_epochs = static_cast<std::int64_t>(drift_h_[w].size());
+    if (!drift_h_[w].empty()) {
+      d.end_h_err_m = drift_h_[w].back();
+      d.end_v_err_m = drift_v_[w].back();
+      d.max_h_err_m = *std::max_element(drift_h_[w].begin(), drift_h_[w].end());
+      sum_sq += d.max_h_err_m * d.max_h_err_m;
+      ++n_drift;
+    }
+    res_.drifts.push_back(d);
+  }
+  if (n_drift) res_.rms_max_drift_m = std::sqrt(sum_sq / static_cast<double>(n_drift));
+  if (epoch_stats_) {
+    res_.epochs = epoch_stats_->summary();
+    res_.outage_summary = outage_stats_->summary(*epoch_stats_);
+  }
+  res_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  res_.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  return std::move(res_);
+}
+
+}  // namespace
+
+const std::vector<std::string>& solutionCsvColumns() {
+  static const std::vector<std::string> cols = {
+      "t_s",          "lat_deg",        "lon_deg",        "h_m",
+      "vE_mps",       "vN_mps",         "vU_mps",         "pitch_deg",
+      "roll_deg",     "azimuth_deg",    "sd_e_m",         "sd_n_m",
+      "sd_u_m",       "sd_vE_mps",      "sd_vN_mps",      "sd_vU_mps",
+      "sd_att_e_deg", "sd_att_n_deg",   "sd_att_u_deg",   "gyro_drift_x_dph",
+      "gyro_drift_y_dph", "gyro_drift_z_dph", "accel_bias_x_mg", "accel_bias_y_mg",
+      "accel_bias_z_mg", "gnss_updates", "in_outage"};
+  return cols;
+}
+
+ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
+                       const std::function<void(std::string_view)>& sink) {
+  const std::string& est = config.filter.estimators.front();
+  if (est == "ekf9_full" || est == "ekf9_paper") return Engine<nav::state::kNav>(config, options, sink).run();
+  return Engine<nav::state::kFull>(config, options, sink).run();
+}
+
+}  // namespace replay

@@ -1,0 +1,99 @@
+// The replay engine: recorded IMU and GNSS logs through exactly the flight code (nav::Ekf<15> or
+// nav::Ekf<9>, nav::StaticLeveller, nav::azimuthFromVelocity), configured as the Monte Carlo
+// configures it (mc::filterConfigOf, mc::alignmentCovariance, mc::alignToAzimuth).
+//
+// Pipeline: the IMU log is streamed record by record, rotated into the body (right-forward-up)
+// with the configured mounting, and turned into increments (rates: rate * dt over the interval
+// that ends at the sample, the sample taken as the interval's mean rate). The GNSS log is merged by
+// time: a fix whose time falls inside an IMU interval splits that interval's increment in
+// proportion to time (constant rate within one sample), the filter is propagated to the fix time,
+// updated, then propagated over the rest. Fixes in an outage window are not applied.
+//
+// Alignment: static levelling over the first level_s seconds (the log must start at rest), then
+// the gyros carry the attitude until a fix gives the azimuth (GNSS course once faster than
+// filter.alignment_speed, or the given azimuth); the filter starts there with the alignment
+// covariance of the Monte Carlo.
+//
+// Output: one CSV row per output epoch (every IMU epoch by default): the solution (geodetic deg, m,
+// ENU m/s, pitch/roll/azimuth deg), its standard deviations (as of the last covariance
+// propagation, at most covariance_decimation samples old, so that logging never costs a
+// propagation) and the sensor-error estimates. With a reference: errors at each reference epoch
+// on its grid, of the solution before any GNSS update at that same instant (interpolated linearly
+// within one propagation step), as analysis::EpochRecord into the Monte Carlo's EpochStatistics and
+// OutageStatistics (one trial), plus plain statistics and the per-outage drift.
+// Units SI inside; time is the logs' common time scale [s].
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "analysis/consistency.hpp"
+#include "nav/attitude.hpp"
+#include "replay/log_text.hpp"
+#include "replay/replay_config.hpp"
+
+namespace replay {
+
+struct ReplayOptions {
+  std::vector<sim::OutageWindow> extra_outages;  // --outage, [s] from the first IMU record
+  std::optional<double> output_interval;         // overrides output.interval_s [s]
+  bool write_solution = true;                    // false: no CSV rows (statistics only)
+};
+
+// Plain error statistics over reference epochs [m, m/s].
+struct ErrorStats {
+  std::int64_t count = 0;
+  double h_rms = analysis::kNaN, h_p50 = analysis::kNaN, h_p95 = analysis::kNaN, h_max = analysis::kNaN;
+  double v_rms = analysis::kNaN, v_max = analysis::kNaN;  // vertical
+  double vel_rms = analysis::kNaN;                         // 3-D velocity error
+  double att_rms_deg = analysis::kNaN;                     // attitude misalignment norm, if known
+};
+
+struct OutageDrift {
+  double start = 0.0, duration = 0.0;  // [s] from the first IMU record
+  std::int64_t reference_epochs = 0;   // reference epochs inside the window
+  double end_h_err_m = analysis::kNaN;  // at the last reference epoch inside the window
+  double max_h_err_m = analysis::kNaN;  // largest inside the window
+  double end_v_err_m = analysis::kNaN;
+};
+
+struct ReplayResult {
+  std::size_t imu_records = 0;  // good IMU records read
+  std::size_t imu_epochs = 0;   // IMU epochs run through the filter (after the start)
+  std::size_t rows = 0;         // CSV rows written
+  std::size_t gnss_fixes = 0, gnss_dropped = 0, gnss_in_outage = 0;
+  std::size_t gnss_accepted = 0, gnss_rejected = 0, gnss_failed = 0;
+  double t_first = 0.0;   // first IMU record [s]
+  double t_start = 0.0;   // filter start [s]
+  double t_last = 0.0;    // last IMU epoch [s]
+  double level_duration = 0.0;  // [s]
+  nav::EulerAngles start_attitude{0.0, 0.0, 0.0};
+  double azimuth_sigma = 0.0;  // [rad]
+  bool started = false;
+  std::vector<sim::OutageWindow> outages;  // all windows, [s] from t_first
+  bool has_reference = false;
+  std::optional<analysis::EpochStatisticsSummary> epochs;
+  std::optional<analysis::OutageSummary> outage_summary;
+  ErrorStats all, gps_available, in_outage;
+  std::vector<OutageDrift> drifts;
+  double rms_max_drift_m = analysis::kNaN;  // RMS over outages of the per-outage maximum (KF-GINS method)
+  LogIssues issues;
+  double wall_s = 0.0;
+  double cpu_s = 0.0;  // process CPU time of the replay (one thread: the one-core figure on a busy machine)
+  double epochsPerSecond() const { return wall_s > 0.0 ? static_cast<double>(imu_epochs) / wall_s : 0.0; }
+  double epochsPerCpuSecond() const { return cpu_s > 0.0 ? static_cast<double>(imu_epochs) / cpu_s : 0.0; }
+};
+
+const std::vector<std::string>& solutionCsvColumns();
+
+// Runs the replay; `sink` receives the CSV text (header first) in large chunks. Throws
+// std::runtime_error for what stops a replay (unreadable file, levelling failed, the filter
+// rejecting its configuration); log problems go to ReplayResult::issues instead.
+ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
+                       const std::function<void(std::string_view)>& sink);
+
+}  // namespace replay

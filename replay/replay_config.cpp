@@ -1,0 +1,177 @@
+#include "replay/replay_config.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/scenario_io.hpp"
+
+namespace replay {
+namespace {
+
+namespace fs = std::filesystem;
+using sim::yamlio::MapReader;
+using sim::yamlio::Range;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string resolve(MapReader& m, const std::string& key, const std::string& base_dir) {
+  const int line = m.has(key) ? m.keyLine(key) : m.line();
+  auto s = m.string(key);
+  if (!s) m.failMissing(key);
+  const fs::path p(*s);
+  std::vector<fs::path> tried;
+  if (p.is_absolute()) {
+    tried.push_back(p);
+  } else {
+    if (!base_dir.empty()) tried.push_back(fs::path(base_dir) / p);
+    tried.push_back(p);
+    if (const char* src = std::getenv("INSMC_SOURCE_DIR")) tried.push_back(fs::path(src) / p);
+  }
+  for (const fs::path& t : tried) {
+    std::error_code ec;
+    if (fs::is_regular_file(t, ec)) return t.lexically_normal().string();
+  }
+  std::string where;
+  for (const fs::path& t : tried) where += (where.empty() ? "" : ", ") + t.string();
+  sim::yamlio::fail(m.file(), line, m.keyPath(key), "file not found (tried " + where + ")");
+}
+
+// Format problems found by the readers' own checks become file errors at the mapping.
+template <class F>
+auto atMapping(MapReader& m, F&& f) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    sim::yamlio::fail(m.file(), m.line(), m.path(), e.what());
+  }
+}
+
+}  // namespace
+
+sim::OutageWindow parseOutage(const std::string& text) {
+  const std::size_t c = text.find(':');
+  double a = 0.0, b = 0.0;
+  if (c == std::string::npos || !parseDouble(text.substr(0, c), a) || !parseDouble(text.substr(c + 1), b) || a < 0.0 ||
+      !(b > 0.0))
+    throw std::invalid_argument("--outage '" + text + "': expected START:DURATION in seconds (START >= 0, DURATION > 0)");
+  return {a, b};
+}
+
+ReplayConfig loadReplayConfigFromString(const std::string& text, const std::string& pseudo_path,
+                                        const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    sim::yamlio::fail(pseudo_path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  }
+  MapReader m(root, pseudo_path, "", std::max(1, root.Mark().line + 1));
+  ReplayConfig c;
+  c.source_path = pseudo_path;
+  c.name = fs::path(pseudo_path).stem().string();
+  if (auto s = m.string("name")) c.name = *s;
+  if (auto s = m.string("description")) c.description = *s;
+
+  auto imu_log = m.map("imu_log");
+  if (!imu_log) m.failMissing("imu_log");
+  c.imu_file = resolve(*imu_log, "file", base_dir);
+  c.imu_format = readImuLogFormat(*imu_log);
+  atMapping(*imu_log, [&] {
+    validateImuLogFormat(c.imu_format);
+    return 0;
+  });
+  imu_log->finish();
+
+  auto gnss_log = m.map("gnss_log");
+  if (!gnss_log) m.failMissing("gnss_log");
+  c.gnss_file = resolve(*gnss_log, "file", base_dir);
+  c.gnss_format = readGnssLogFormat(*gnss_log);
+  if (auto noise = gnss_log->map("noise")) {
+    c.gnss_noise = readGnssNoise(*noise);
+    noise->finish();
+  }
+  gnss_log->finish();
+
+  if (auto ref = m.map("reference_log")) {
+    c.reference_file = resolve(*ref, "file", base_dir);
+    c.reference_format = readReferenceLogFormat(*ref);
+    ref->finish();
+  }
+
+  std::optional<MapReader> imu = m.map("imu");
+  if (!imu) imu.emplace(YAML::Node(), pseudo_path, "imu", 1);
+  c.imu = sim::readImuConfig(*imu);
+  imu->finish();
+
+  if (auto l = m.vector3("lever_arm_m", Range::closed(-10.0, 10.0), 1.0, false)) c.lever_arm_b = *l;
+
+  if (auto a = m.map("alignment")) {
+    if (auto v = a->number("level_s", Range::nonNegative())) c.level_s = *v;
+    if (auto v = a->number("azimuth_deg", Range::closed(-360.0, 360.0), kDeg)) c.azimuth = *v;
+    if (auto b = a->take("gyro_bias_from_static"); b.IsDefined()) {
+      try {
+        c.gyro_bias_from_static = b.as<bool>();
+      } catch (const YAML::Exception&) {
+        a->fail("gyro_bias_from_static", "must be true or false");
+      }
+    }
+    a->finish();
+  }
+
+  std::optional<MapReader> filter = m.map("filter");
+  if (!filter) filter.emplace(YAML::Node(), pseudo_path, "filter", 1);
+  const bool has_estimators = filter->has("estimators");
+  const int est_line = has_estimators ? filter->keyLine("estimators") : filter->line();
+  c.filter = sim::readFilterSettings(*filter);
+  filter->finish();
+  if (!has_estimators) c.filter.estimators = {"ekf15_full"};
+  if (c.filter.estimators.size() != 1 || c.filter.estimators[0] == "ins_only" || c.filter.estimators[0] == "gps_only")
+    sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
+                      "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper");
+
+  if (auto o = m.map("output")) {
+    if (auto v = o->number("interval_s", Range::nonNegative())) c.output_interval = *v;
+    if (auto v = o->number("start_s", Range::nonNegative())) c.start_s = *v;
+    if (auto v = o->number("end_s", Range::positive())) c.end_s = *v;
+    if (c.end_s <= c.start_s) o->fail("end_s", "must be after start_s");
+    if (auto items = o->list("outages")) {
+      double prev_end = -1.0;
+      for (const auto& it : *items) {
+        MapReader w(it.node, pseudo_path, it.path, it.line);
+        sim::OutageWindow win;
+        win.start = w.requiredNumber("start_s", Range::nonNegative());
+        win.duration = w.requiredNumber("duration_s", Range::positive());
+        w.finish();
+        if (win.start < prev_end) w.fail("start_s", "outages must be sorted and must not overlap");
+        prev_end = win.start + win.duration;
+        c.outages.push_back(win);
+      }
+    }
+    o->finish();
+  }
+  m.finish();
+  return c;
+}
+
+ReplayConfig loadReplayConfig(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw sim::ScenarioError(path + ": cannot open the replay config");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return loadReplayConfigFromString(text.str(), path, fs::path(path).parent_path().string());
+}
+
+sim::Scenario scenarioView(const ReplayConfig& c) {
+  sim::Scenario sc;
+  sc.name = c.name;
+  sc.source_path = c.source_path;
+  sc.imu = c.imu;
+  sc.filter = c.filter;
+  sc.gps.lever_arm_b = c.lever_arm_b;
+  return sc;
+}
+
+}  // namespace replay

@@ -1,0 +1,82 @@
+// The configuration of one `insmc replay` (scenarios/replay/*.yaml): which logs, their formats and
+// units, how the IMU sits in the body, how to align, and the filter (the same imu: and filter: keys
+// as scenarios, read by sim::readImuConfig / sim::readFilterSettings).
+//
+// Keys (units in the suffix; errors are sim::ScenarioError "FILE:LINE: key '...': message"):
+//   name, description
+//   imu_log:       file (required) + the format keys of replay::readImuLogFormat (imu_log.hpp)
+//   gnss_log:      file (required), format, time_offset_s, leap_seconds, header_lines, gap_factor,
+//                  noise: {quality_scale, min_pos_sigma_m, ...} (gnss_log.hpp GnssNoise)
+//   reference_log: (optional) file, format (i2nav_nav | rtklib_pos), time_offset_s, max_quality
+//   imu:           profile, mounting_rpy_deg (IMU axes -> body right-forward-up, R_bs of
+//                  sim/imu_model.hpp), error overrides: the filter's noise defaults, as in scenarios
+//   lever_arm_m:   GNSS antenna from the IMU in the body frame [m]
+//   alignment:     level_s (static levelling over the first level_s seconds of the IMU log; 0: the
+//                  body is taken as level), azimuth_deg (used when filter.azimuth is `given`),
+//                  gyro_bias_from_static (default true: the mean rate at rest starts the drift estimate)
+//   filter:        the scenario filter keys; estimators: exactly one of ekf15_full, ekf15_paper,
+//                  ekf9_full, ekf9_paper; alignment_speed_mps, azimuth (gps | given),
+//                  azimuth_sigma_deg, p0_*, covariance_decimation, ...
+//   output:        interval_s (0: every IMU epoch, the default), start_s / end_s (replay only that
+//                  part of the IMU log, seconds from its first record),
+//                  outages: [{start_s, duration_s}] (GNSS removed, seconds from the first IMU record)
+// Relative file names are resolved against the config's folder first, then the current directory,
+// then $INSMC_SOURCE_DIR (the repository); the first that exists wins.
+#pragma once
+
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "replay/gnss_log.hpp"
+#include "replay/imu_log.hpp"
+#include "replay/reference_log.hpp"
+#include "sim/scenario.hpp"
+
+namespace replay {
+
+struct ReplayConfig {
+  std::string name;
+  std::string description;
+  std::string source_path;  // the YAML file
+
+  std::string imu_file;
+  ImuLogFormat imu_format;
+  std::string gnss_file;
+  GnssLogFormat gnss_format;
+  GnssNoise gnss_noise;
+  std::optional<std::string> reference_file;
+  ReferenceLogFormat reference_format;
+
+  sim::ImuConfig imu;                                     // profile, mounting, error model
+  Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // [m]
+  double level_s = 0.0;                                   // [s]
+  double azimuth = 0.0;                                   // given azimuth [rad]
+  // Start the gyro-drift estimate at the mean rate over the levelling period: a consumer gyro's
+  // turn-on bias (hundreds of deg/h) dwarfs the Earth rate (<= 15 deg/h) that the mean also holds;
+  // filter.p0_gyro_bias_dph must cover that remainder.
+  bool gyro_bias_from_static = true;
+  sim::FilterSettings filter;
+
+  double output_interval = 0.0;  // [s]; 0: every IMU epoch
+  double start_s = 0.0;          // [s] from the first IMU record
+  double end_s = std::numeric_limits<double>::infinity();
+  std::vector<sim::OutageWindow> outages;  // [s] from the first IMU record
+};
+
+// Throws sim::ScenarioError for every problem of the file, including a log file that is not found.
+ReplayConfig loadReplayConfig(const std::string& path);
+// `base_dir` resolves relative log paths (the config's folder for a file).
+ReplayConfig loadReplayConfigFromString(const std::string& text, const std::string& pseudo_path,
+                                        const std::string& base_dir);
+
+// The mc::filterConfigOf view of the config: a Scenario holding its imu, filter and lever arm.
+sim::Scenario scenarioView(const ReplayConfig& c);
+
+// Parses "START:DURATION" [s] (the --outage option). Throws std::invalid_argument.
+sim::OutageWindow parseOutage(const std::string& text);
+
+}  // namespace replay
