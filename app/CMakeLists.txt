@@ -4,6 +4,10 @@ add_library(insmc_app STATIC
   results_io.cpp
   progress.cpp
   run_cmd.cpp
+  sweep.cpp
+  sweep_cmd.cpp
+  gate.cpp
+  gate_cmd.cpp
   replay_cmd.cpp
 )
 target_include_directories(insmc_app PUBLIC ${PROJECT_SOURCE_DIR})

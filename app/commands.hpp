@@ -15,6 +15,8 @@ using CommandAction = std::function<int()>;
 
 CommandAction addRunCommand(CLI::App& root);     // app/run_cmd.cpp: insmc run
 CommandAction addTrialCommand(CLI::App& root);   // app/run_cmd.cpp: insmc trial
+CommandAction addSweepCommand(CLI::App& root);   // app/sweep_cmd.cpp: insmc sweep
+CommandAction addGateCommand(CLI::App& root);    // app/gate_cmd.cpp: insmc gate
 CommandAction addAllanCommand(CLI::App& root);   // app/allan_cmd.cpp: insmc allan
 CommandAction addReplayCommand(CLI::App& root);  // app/replay_cmd.cpp: insmc replay
 // Further commands add their declaration here and one line in insmc.cpp.

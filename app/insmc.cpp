@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   commands.push_back(app::addRunCommand(cli));
   commands.push_back(app::addTrialCommand(cli));
   commands.push_back(app::addAllanCommand(cli));
+  commands.push_back(app::addSweepCommand(cli));
+  commands.push_back(app::addGateCommand(cli));
   commands.push_back(app::addReplayCommand(cli));
 
   try {

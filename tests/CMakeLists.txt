@@ -31,6 +31,8 @@ insmc_test(test_results_io app/test_results_io.cpp LIBS insmc_app mc sim analysi
 insmc_test(test_propagation nav/test_propagation.cpp LIBS nav)
 insmc_test(test_random_normal sim/test_random_normal.cpp LIBS sim nav Boost::headers)
 insmc_test(test_decimation mc/test_decimation.cpp LIBS mc sim analysis nav)
+insmc_test(test_sweep app/test_sweep.cpp LIBS insmc_app mc sim analysis nav)
+insmc_test(test_gate app/test_gate.cpp LIBS insmc_app mc sim analysis nav)
 insmc_test(test_allan_cmd analysis/test_allan_cmd.cpp LIBS insmc_app replay mc sim analysis nav)
 insmc_test(test_replay_readers replay/test_replay_readers.cpp LIBS replay sim nav)
 insmc_test(test_replay_timing replay/test_replay_timing.cpp LIBS replay mc sim analysis nav)

@@ -21,6 +21,7 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.colors  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -30,19 +31,20 @@ def _num(x):
 
 
 def metrics(sweep):
-    """(title, per-row value, colormap, centre) of every figure."""
+    """(title, per-row value, colormap, scale) of every figure: scale 1.0 = log centred on 1, "log" = log
+    colours (a diverged point must not wash out the rest), None = linear."""
     rows = sweep["rows"]
     out = [
         ("ANEES / dof (whole state; 1 = consistent)", [_num(r["anees_mean"]) / r["state_dof"] for r in rows], "RdBu_r", 1.0),
         ("Fraction of epochs with ANEES inside the 95 % bounds", [_num(r["anees_inside_fraction"]) for r in rows], "viridis", None),
         ("Fraction of epochs with ANIS inside the 95 % bounds", [_num(r["anis_inside_fraction"]) for r in rows], "viridis", None),
-        ("RMS horizontal error [m]", [_num(r["rms_h_m"]) for r in rows], "magma_r", None),
+        ("RMS horizontal error [m]", [_num(r["rms_h_m"]) for r in rows], "magma_r", "log"),
     ]
     n_out = max(len(r["outages"]) for r in rows)
     for w in range(n_out):
         vals = [_num(r["outages"][w]["end_p95_m"]) if w < len(r["outages"]) else float("nan") for r in rows]
         o = rows[0]["outages"][w] if w < len(rows[0]["outages"]) else {"duration_s": float("nan"), "start_s": float("nan")}
-        out.append((f"Outage {w} ({o['duration_s']:g} s at {o['start_s']:g} s): drift P95 at its end [m]", vals, "magma_r", None))
+        out.append((f"Outage {w} ({o['duration_s']:g} s at {o['start_s']:g} s): drift P95 at its end [m]", vals, "magma_r", "log"))
     return out
 
 
@@ -66,9 +68,11 @@ def heatmap(sweep, title, vals, cmap, centre):
     for r, v in zip(rows, vals):
         z[ys.index(str(r["values"][p0])), xs.index(str(r["values"][p1]))] = v
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    kw = {}
     finite = z[np.isfinite(z)]
-    if centre is not None and finite.size:
+    if centre == "log" and finite.size and np.all(finite > 0):
+        im = ax.imshow(z, cmap=cmap, origin="lower", aspect="auto", norm=matplotlib.colors.LogNorm())
+        fig.colorbar(im, ax=ax)
+    elif centre is not None and centre != "log" and finite.size:
         # Log colour scale centred on 1: a factor 2 too high and too low look equally wrong.
         lz = np.log10(np.where(z > 0, z, np.nan))
         span = max(1e-3, float(np.nanmax(np.abs(lz))))
@@ -76,7 +80,7 @@ def heatmap(sweep, title, vals, cmap, centre):
         cb = fig.colorbar(im, ax=ax)
         cb.set_label("log10(ANEES / dof)")
     else:
-        im = ax.imshow(z, cmap=cmap, origin="lower", aspect="auto", **kw)
+        im = ax.imshow(z, cmap=cmap, origin="lower", aspect="auto")
         fig.colorbar(im, ax=ax)
     for i in range(len(ys)):
         for j in range(len(xs)):
@@ -91,13 +95,23 @@ def heatmap(sweep, title, vals, cmap, centre):
             ax.plot(j + 0.35, i + 0.3, "*", color="gold", ms=14, mec="black")
     ax.set_xticks(range(len(xs)), xs)
     ax.set_yticks(range(len(ys)), ys)
-    ax.set_xlabel(p1)
-    ax.set_ylabel(p0)
+    ax.set_xlabel(axis_label(p1))
+    ax.set_ylabel(axis_label(p0))
     ax.set_title(title, fontsize=10)
     return png(fig)
 
 
-def lineplot(sweep, title, vals, one_param):
+def y_positive(vals):
+    v = np.array(vals, dtype=float)
+    return v[np.isfinite(v)] > 0
+
+
+def axis_label(key):
+    """A comma-separated key (several scenario paths set together) on one line per path."""
+    return "\n".join(k.strip() for k in key.split(","))
+
+
+def lineplot(sweep, title, vals, one_param, centre=None):
     rows = sweep["rows"]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     if one_param:
@@ -109,7 +123,9 @@ def lineplot(sweep, title, vals, one_param):
             ax.set_xscale("log")
         if not numeric:
             ax.set_xticks(x, [str(v) for v in xs])
-        ax.set_xlabel(p)
+        ax.set_xlabel(axis_label(p))
+        if numeric and np.all(y_positive(vals)) and centre == "log":
+            ax.set_yscale("log")
     else:
         x = np.arange(len(rows))
         ax.set_xticks(x, [str(r["point"]) for r in rows])
@@ -161,7 +177,7 @@ def main(argv):
     one = len(params) == 1
     imgs = []
     for title, vals, cmap, centre in metrics(sweep):
-        b64 = heatmap(sweep, title, vals, cmap, centre) if grid2 else lineplot(sweep, title, vals, one)
+        b64 = heatmap(sweep, title, vals, cmap, centre) if grid2 else lineplot(sweep, title, vals, one, centre)
         imgs.append(f'<figure><img src="data:image/png;base64,{b64}" alt="{html.escape(title)}"></figure>')
     rec = sweep["recommended"]
     if rec is None:

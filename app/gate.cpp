@@ -1,0 +1,482 @@
+#include "app/gate.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <boost/math/distributions/students_t.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "analysis/consistency.hpp"
+#include "app/results_io.hpp"
+#include "mc/montecarlo.hpp"
+#include "sim/scenario_io.hpp"
+#include "sim/truth.hpp"
+
+namespace app {
+
+namespace fs = std::filesystem;
+using sim::yamlio::MapReader;
+using sim::yamlio::Range;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kBaselineFormat = "insmc-gate-baseline-1";
+
+std::string fmtFixed(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+std::string fmtG(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+// A fraction key: a number in (0, 1] or 'binomial' (returned as NaN).
+std::optional<double> fractionKey(MapReader& m, const std::string& key) {
+  if (!m.has(key)) return std::nullopt;
+  const YAML::Node v = m.take(key);
+  if (v.IsScalar() && v.Scalar() == "binomial") return kNaN;
+  try {
+    const double x = v.as<double>();
+    if (x > 0.0 && x <= 1.0) return x;
+  } catch (const YAML::Exception&) {
+  }
+  m.fail(key, "must be 'binomial' or a fraction in (0, 1]");
+}
+
+GateCheck readCheck(const MapReader::Item& item, const std::string& file, const fs::path& dir) {
+  MapReader m(item.node, file, item.path, item.line);
+  GateCheck c;
+  c.line = item.line;
+  const auto name = m.string("name");
+  if (!name) m.failMissing("name");
+  c.name = *name;
+  const auto sc = m.string("scenario");
+  if (!sc) m.failMissing("scenario");
+  c.scenario = (dir / *sc).lexically_normal();
+  if (!fs::exists(c.scenario)) m.fail("scenario", "no such scenario file: " + c.scenario.string());
+  if (auto n = m.integer("trials", 2, 10'000'000)) c.trials = static_cast<int>(*n);
+  c.seed = m.unsignedInteger("seed");
+  const auto est = m.string("estimator");
+  if (!est) m.failMissing("estimator");
+  c.estimator = *est;
+  const auto& names = sim::estimatorNames();
+  if (std::find(names.begin(), names.end(), c.estimator) == names.end()) m.fail("estimator", "unknown estimator '" + c.estimator + "'");
+  if (m.has("set")) {
+    const int line = m.keyLine("set");
+    const YAML::Node set = m.take("set");
+    if (!set.IsMap()) sim::yamlio::fail(file, line, m.keyPath("set"), "expected a mapping of scenario key -> value");
+    for (auto it = set.begin(); it != set.end(); ++it) {
+      KeyOverride o;
+      o.key = m.keyPath("set") + "." + it->first.Scalar();
+      o.paths = {it->first.Scalar()};
+      o.value = it->second;
+      o.file = file;
+      o.line = it->first.Mark().line + 1;
+      c.overrides.push_back(o);
+    }
+  }
+  // One estimator is all a check reads; the others would only cost time (their data is the same).
+  KeyOverride only;
+  only.key = m.keyPath("estimator");
+  only.paths = {"filter.estimators"};
+  only.value = YAML::Load("[" + c.estimator + "]");
+  only.file = file;
+  only.line = m.keyLine("estimator");
+  c.overrides.push_back(only);
+
+  c.anees_inside_min = fractionKey(m, "anees_inside_min");
+  c.anis_inside_min = fractionKey(m, "anis_inside_min");
+  c.anees_effective_epochs = m.integer("anees_effective_epochs", 1, 100'000'000);
+  c.rms_h_max_m = m.number("rms_h_max_m", Range::positive());
+  if (auto list = m.list("outage_p95")) {
+    for (const auto& it : *list) {
+      MapReader o(it.node, file, it.path, it.line);
+      OutageAssertion a;
+      a.line = it.line;
+      const auto w = o.integer("outage", 0, 1000);
+      if (!w) o.failMissing("outage");
+      a.outage = static_cast<int>(*w);
+      a.at_s = o.requiredNumber("at_s", Range::positive());
+      a.max_m = o.requiredNumber("max_m", Range::positive());
+      o.finish();
+      c.outage_p95.push_back(a);
+    }
+  }
+  if (auto b = m.map("baseline")) {
+    BaselineAssertion a;
+    a.line = b->line();
+    const auto f = b->string("file");
+    if (!f) b->failMissing("file");
+    a.file = (dir / *f).lexically_normal();
+    if (auto x = b->number("margin_pct", Range::closed(0.0, 100.0))) a.margin_pct = *x;
+    if (auto x = b->number("alpha", Range::open(0.0, 0.5))) a.alpha = *x;
+    b->finish();
+    c.baseline = a;
+  }
+  m.finish();
+  if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline)
+    sim::yamlio::fail(file, c.line, item.path, "a check needs at least one assertion");
+  return c;
+}
+
+struct TrialValues {
+  std::vector<int> trial;
+  std::vector<std::uint64_t> seed;
+  std::vector<double> rms_h;
+  std::vector<std::vector<double>> outage_end;  // [window][trial]
+};
+
+// Horizontal error of the estimator (index 0: the check runs only it) at the given output epochs, per
+// trial, from the same trials the engine ran (trial k's data depends only on (seed, k)).
+std::vector<std::vector<double>> probeErrors(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<double>& times,
+                                             int trials, const GateOptions& opt, double dt) {
+  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
+  std::vector<std::vector<double>> out(times.size(), std::vector<double>(static_cast<std::size_t>(trials), kNaN));
+  mc::TrialOptions topt;
+  topt.output_dt = dt;
+  topt.fault_q_scale = opt.fault_q_scale;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(trials));
+#pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
+  for (int k = 0; k < trials; ++k) {
+    try {
+      mc::runTrial(sc, truth, specs, static_cast<std::uint32_t>(k), topt, [&](const mc::TrialEpoch& ep) {
+        if (ep.estimator != 0) return;
+        for (std::size_t j = 0; j < times.size(); ++j)
+          if (std::abs(ep.t - times[j]) < 1e-3 * dt) out[j][static_cast<std::size_t>(k)] = mc::toRecord(ep, k).horizontalError();
+      });
+    } catch (...) {
+      errors[static_cast<std::size_t>(k)] = std::current_exception();
+    }
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return out;
+}
+
+nlohmann::json perTrialJson(const TrialValues& tv, const std::vector<double>& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (std::size_t k = 0; k < v.size(); ++k)
+    a.push_back({{"trial", tv.trial[k]}, {"seed", tv.seed[k]}, {"value", std::isfinite(v[k]) ? nlohmann::json(v[k]) : nlohmann::json(nullptr)}});
+  return a;
+}
+
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (const double x : v)
+    if (std::isfinite(x)) out.push_back(x);
+  return out;
+}
+
+}  // namespace
+
+GateSpec loadGates(const fs::path& file) {
+  const std::string fname = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw sim::ScenarioError(fname + ": cannot open the gates file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    sim::yamlio::fail(fname, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  }
+  MapReader m(root, fname, "", std::max(1, root.Mark().line + 1));
+  GateSpec g;
+  g.file = file;
+  g.name = file.stem().string();
+  if (auto n = m.string("name")) g.name = *n;
+  if (auto b = m.map("bootstrap")) {
+    if (auto n = b->integer("resamples", 2000, 1'000'000)) g.bootstrap_resamples = static_cast<int>(*n);
+    if (auto s = b->unsignedInteger("seed")) g.bootstrap_seed = *s;
+    b->finish();
+  }
+  const auto checks = m.list("checks");
+  if (!checks) m.failMissing("checks");
+  if (checks->empty()) m.fail("checks", "needs at least one check");
+  for (const auto& it : *checks) {
+    g.checks.push_back(readCheck(it, fname, file.parent_path()));
+    for (std::size_t j = 0; j + 1 < g.checks.size(); ++j)
+      if (g.checks[j].name == g.checks.back().name) sim::yamlio::fail(fname, it.line, it.path + ".name", "duplicate check name");
+  }
+  m.finish();
+  // Load every scenario now: a bad override is reported before anything runs.
+  for (const GateCheck& c : g.checks) {
+    const sim::Scenario sc = loadScenarioWithOverrides(c.scenario, c.overrides);
+    for (const OutageAssertion& a : c.outage_p95)
+      if (a.outage >= static_cast<int>(sc.gps.outages.size()))
+        sim::yamlio::fail(fname, a.line, c.name + ".outage_p95.outage",
+                          "the scenario has " + std::to_string(sc.gps.outages.size()) + " outages");
+  }
+  return g;
+}
+
+BootstrapInterval bootstrapPercentile(const std::vector<double>& values, double p, int resamples, std::uint64_t seed, double level) {
+  const std::vector<double> v = finite(values);
+  BootstrapInterval r;
+  r.n = v.size();
+  if (v.empty() || resamples < 1) {
+    r.estimate = r.lower = r.upper = kNaN;
+    return r;
+  }
+  r.estimate = analysis::percentile(v, p);
+  // mt19937_64's output sequence is fixed by the standard (the distributions are not), and the
+  // modulo bias of n / 2^64 is immaterial: the interval is the same on every platform.
+  std::mt19937_64 rng(seed);
+  std::vector<double> stats(static_cast<std::size_t>(resamples)), x(v.size());
+  for (auto& s : stats) {
+    for (auto& xi : x) xi = v[rng() % v.size()];
+    s = analysis::percentile(x, p);
+  }
+  r.lower = analysis::percentile(stats, (1.0 - level) / 2.0);
+  r.upper = analysis::percentile(stats, (1.0 + level) / 2.0);
+  return r;
+}
+
+PairedTest pairedWorseningTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin) {
+  if (current.size() != baseline.size()) throw std::runtime_error("paired test: the samples differ in size");
+  PairedTest t;
+  t.margin = margin;
+  std::vector<double> d;
+  for (std::size_t i = 0; i < current.size(); ++i)
+    if (std::isfinite(current[i]) && std::isfinite(baseline[i])) d.push_back(current[i] - baseline[i]);
+  t.n = d.size();
+  if (t.n < 2) throw std::runtime_error("paired test: fewer than 2 pairs");
+  double s = 0.0;
+  for (const double x : d) s += x;
+  t.mean_diff = s / static_cast<double>(t.n);
+  double ss = 0.0;
+  for (const double x : d) ss += (x - t.mean_diff) * (x - t.mean_diff);
+  t.sd_diff = std::sqrt(ss / static_cast<double>(t.n - 1));
+  if (t.sd_diff == 0.0) {
+    // Every pair moved by the same amount (identical code: by zero): no noise to test against.
+    const double excess = t.mean_diff - margin;
+    t.t = excess > 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+    t.p = excess > 0 ? 0.0 : 1.0;
+    return t;
+  }
+  t.t = (t.mean_diff - margin) / (t.sd_diff / std::sqrt(static_cast<double>(t.n)));
+  const boost::math::students_t dist(static_cast<double>(t.n - 1));
+  t.p = boost::math::cdf(boost::math::complement(dist, t.t));
+  return t;
+}
+
+GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path& out_dir) {
+  GateOutput out;
+  nlohmann::json jchecks = nlohmann::json::array();
+  for (const GateCheck& c : spec.checks) {
+    sim::Scenario sc = loadScenarioWithOverrides(c.scenario, c.overrides);
+    if (c.trials) sc.trials = *c.trials;
+    if (c.seed) sc.seed = *c.seed;
+    const sim::Trajectory truth = sim::generateTruth(sc);
+    const double dt = 1.0 / sc.filter.output_rate_hz;
+    mc::RunOptions ro;
+    ro.trials = sc.trials;
+    ro.threads = opt.threads;
+    ro.trial.output_dt = dt;
+    ro.trial.fault_q_scale = opt.fault_q_scale;
+    TrialValues tv;
+    tv.outage_end.assign(sc.gps.outages.size(), {});
+    const mc::MonteCarloResult res = mc::runMonteCarlo(sc, truth, ro, [&](const mc::TrialRow& row) {
+      tv.trial.push_back(row.trial);
+      tv.seed.push_back(row.seed);
+      tv.rms_h.push_back(row.estimators[0].rms_h_err_m);
+      for (std::size_t w = 0; w < tv.outage_end.size(); ++w) tv.outage_end[w].push_back(row.estimators[0].outage_end_h_err_m[w]);
+    });
+    const mc::EstimatorResult& er = res.estimators[0];
+    const analysis::EpochStatisticsSummary es = er.epochs.summary();
+    const std::size_t st = analysis::index(analysis::NeesGroup::kState);
+    std::vector<AssertionResult> rs;
+    const auto add = [&](std::string what, double figure, double bound, std::string unit, bool pass, std::string detail) {
+      rs.push_back({c.name, std::move(what), figure, bound, std::move(unit), pass, std::move(detail)});
+    };
+
+    const auto fractionCheck = [&](const char* what, const analysis::InsideFraction& f, double min, std::int64_t n) {
+      const double bound = std::isnan(min) ? binomialLowerFraction(std::min(n, f.epochs), 0.95) : min;
+      add(what, f.fraction, bound, "fraction", f.epochs > 0 && f.fraction >= bound,
+          std::to_string(f.inside) + " of " + std::to_string(f.epochs) + " epochs inside the 95 % bounds" +
+              (std::isnan(min) ? " (bound: binomial 2.5 % limit, n = " + std::to_string(std::min(n, f.epochs)) + ")" : ""));
+    };
+    if (c.anees_inside_min)
+      fractionCheck("ANEES(state) inside >=", es.anees[st].all, *c.anees_inside_min,
+                    c.anees_effective_epochs.value_or(es.anees[st].all.epochs));
+    if (c.anis_inside_min) fractionCheck("ANIS inside >=", es.anis.all, *c.anis_inside_min, es.anis.all.epochs);
+
+    // Outage drift: the trial rows give the end of each window; other times come from a probe pass.
+    std::vector<double> probe_t;
+    std::vector<std::vector<double>*> probe_dst;
+    std::vector<std::vector<double>> outage_values(c.outage_p95.size());
+    for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
+      const OutageAssertion& oa = c.outage_p95[a];
+      const sim::OutageWindow& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];
+      const auto last = static_cast<std::int64_t>(std::ceil((w.start + w.duration) / dt - 1e-9)) - 1;
+      const auto k = std::min(static_cast<std::int64_t>(std::floor((w.start + oa.at_s) / dt + 1e-9)), last);
+      if (k == last) {
+        outage_values[a] = tv.outage_end[static_cast<std::size_t>(oa.outage)];
+      } else {
+        probe_t.push_back(static_cast<double>(k) * dt);
+        probe_dst.push_back(&outage_values[a]);
+      }
+    }
+    if (!probe_t.empty()) {
+      auto probed = probeErrors(sc, truth, probe_t, sc.trials, opt, dt);
+      for (std::size_t j = 0; j < probed.size(); ++j) *probe_dst[j] = std::move(probed[j]);
+    }
+    for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
+      const OutageAssertion& oa = c.outage_p95[a];
+      const auto& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];
+      const BootstrapInterval bi = bootstrapPercentile(outage_values[a], 0.95, spec.bootstrap_resamples, spec.bootstrap_seed);
+      add("outage " + std::to_string(oa.outage) + " (" + fmtG(w.duration) + " s) drift P95 at " + fmtG(oa.at_s) +
+              " s, CI upper <=",
+          bi.upper, oa.max_m, "m", std::isfinite(bi.upper) && bi.upper <= oa.max_m,
+          "P95 " + fmtFixed(bi.estimate, 3) + " m, bootstrap 95 % CI [" + fmtFixed(bi.lower, 3) + ", " +
+              fmtFixed(bi.upper, 3) + "] m, B = " + std::to_string(spec.bootstrap_resamples) + ", n = " + std::to_string(bi.n));
+    }
+
+    double ss = 0.0;
+    int nr = 0;
+    for (const double r : tv.rms_h)
+      if (std::isfinite(r)) {
+        ss += r * r;
+        ++nr;
+      }
+    const double rms = nr > 0 ? std::sqrt(ss / nr) : kNaN;
+    if (c.rms_h_max_m)
+      add("RMS horizontal <=", rms, *c.rms_h_max_m, "m", std::isfinite(rms) && rms <= *c.rms_h_max_m,
+          "over " + std::to_string(nr) + " trials x all output epochs");
+
+    // The per-trial metrics a baseline holds.
+    std::vector<std::pair<std::string, const std::vector<double>*>> metrics = {{"rms_h_m", &tv.rms_h}};
+    for (std::size_t w = 0; w < tv.outage_end.size(); ++w)
+      metrics.emplace_back("outage" + std::to_string(w) + "_end_h_m", &tv.outage_end[w]);
+
+    if (c.baseline) {
+      const BaselineAssertion& b = *c.baseline;
+      const bool others_pass = std::all_of(rs.begin(), rs.end(), [](const AssertionResult& r) { return r.pass; });
+      if (opt.update_baseline) {
+        if (opt.fault_q_scale != 1.0) throw std::runtime_error("--update-baseline refuses to run with a test fault injected");
+        if (!others_pass) {
+          add("baseline update", 0.0, 0.0, "", false,
+              "not written: the other assertions of this check fail, and a baseline must not bless a regression");
+        } else {
+          nlohmann::json j;
+          j["format"] = kBaselineFormat;
+          j["check"] = c.name;
+          j["scenario"] = {{"path", c.scenario.lexically_normal().string()}, {"content_hash", fileFnv1a64Hex(c.scenario)}};
+          j["estimator"] = c.estimator;
+          j["seed"] = sc.seed;
+          j["trials"] = sc.trials;
+          j["git_commit"] = gitCommit(sourceDir());
+          nlohmann::json jm = nlohmann::json::object();
+          for (const auto& [name, v] : metrics) jm[name] = perTrialJson(tv, *v);
+          j["metrics"] = jm;
+          writeFileAtomic(b.file, j.dump(1) + "\n");
+          out.baselines_written.push_back(b.file);
+          add("baseline update", 0.0, 0.0, "", true, "wrote " + b.file.string());
+        }
+      } else {
+        std::ifstream in(b.file);
+        if (!in)
+          throw std::runtime_error(spec.file.string() + ":" + std::to_string(b.line) + ": key '" + c.name +
+                                   ".baseline.file': cannot read " + b.file.string() + " (create it with --update-baseline)");
+        nlohmann::json j;
+        try {
+          j = nlohmann::json::parse(in);
+        } catch (const nlohmann::json::exception& e) {
+          throw std::runtime_error(b.file.string() + ": not a baseline JSON: " + e.what());
+        }
+        if (j.value("format", "") != kBaselineFormat) throw std::runtime_error(b.file.string() + ": unknown baseline format");
+        if (j.at("seed").get<std::uint64_t>() != sc.seed || j.at("trials").get<int>() != sc.trials ||
+            j.at("estimator").get<std::string>() != c.estimator)
+          throw std::runtime_error(b.file.string() + ": made with seed " + j.at("seed").dump() + ", " + j.at("trials").dump() +
+                                   " trials, estimator " + j.at("estimator").dump() + "; the check runs seed " +
+                                   std::to_string(sc.seed) + ", " + std::to_string(sc.trials) + " trials, " + c.estimator +
+                                   ": the trials cannot be paired (update the baseline if the change is intended)");
+        for (const auto& [name, v] : metrics) {
+          if (!j.at("metrics").contains(name)) throw std::runtime_error(b.file.string() + ": no metric '" + name + "'");
+          std::vector<double> base(v->size(), kNaN);
+          for (const auto& e : j["metrics"][name]) {
+            const int k = e.at("trial").get<int>();
+            if (k < 0 || k >= static_cast<int>(base.size()) || e.at("seed").get<std::uint64_t>() != tv.seed[static_cast<std::size_t>(k)])
+              throw std::runtime_error(b.file.string() + ": metric '" + name + "': trial " + std::to_string(k) + " does not pair");
+            if (!e.at("value").is_null()) base[static_cast<std::size_t>(k)] = e["value"].get<double>();
+          }
+          double sb = 0.0;
+          int nb = 0;
+          for (const double x : base)
+            if (std::isfinite(x)) {
+              sb += x;
+              ++nb;
+            }
+          const double base_mean = nb > 0 ? sb / nb : 0.0;
+          const PairedTest t = pairedWorseningTest(*v, base, b.margin_pct / 100.0 * base_mean);
+          const double rel = base_mean != 0.0 ? 100.0 * t.mean_diff / base_mean : 0.0;
+          add("no worsening of " + name + " vs baseline (p >= alpha)", t.p, b.alpha, "p", t.p >= b.alpha,
+              "mean diff " + fmtG(t.mean_diff) + " m (" + fmtG(rel) + " %), sd " + fmtG(t.sd_diff) + ", margin " +
+                  fmtG(b.margin_pct) + " % = " + fmtG(t.margin) + " m, paired t = " + fmtG(t.t) + " (" +
+                  std::to_string(t.n - 1) + " dof), p = " + fmtG(t.p));
+        }
+      }
+    }
+    nlohmann::json jc = {{"name", c.name},
+                         {"scenario", c.scenario.string()},
+                         {"estimator", c.estimator},
+                         {"trials", sc.trials},
+                         {"seed", sc.seed},
+                         {"wall_s", res.wall_s}};
+    nlohmann::json ja = nlohmann::json::array();
+    for (const auto& r : rs)
+      ja.push_back({{"assertion", r.assertion},
+                    {"figure", std::isfinite(r.figure) ? nlohmann::json(r.figure) : nlohmann::json(nullptr)},
+                    {"bound", r.bound},
+                    {"unit", r.unit},
+                    {"pass", r.pass},
+                    {"detail", r.detail}});
+    jc["assertions"] = ja;
+    jchecks.push_back(jc);
+    out.results.insert(out.results.end(), rs.begin(), rs.end());
+  }
+  out.passed = std::all_of(out.results.begin(), out.results.end(), [](const AssertionResult& r) { return r.pass; });
+
+  nlohmann::json j;
+  j["gates"] = {{"name", spec.name}, {"file", spec.file.string()}, {"content_hash", fileFnv1a64Hex(spec.file)}};
+  j["git_commit"] = gitCommit(sourceDir());
+  j["bootstrap"] = {{"resamples", spec.bootstrap_resamples}, {"seed", spec.bootstrap_seed}, {"rng", "std::mt19937_64"}};
+  if (opt.fault_q_scale != 1.0) j["test_fault_q_scale"] = opt.fault_q_scale;
+  j["update_baseline"] = opt.update_baseline;
+  j["passed"] = out.passed;
+  j["checks"] = jchecks;
+  out.json = j;
+  writeFileAtomic(out_dir / "gate.json", j.dump(2) + "\n");
+
+  std::ostringstream s;
+  char buf[512];
+  for (const auto& r : out.results) {
+    std::snprintf(buf, sizeof buf, "%-4s %-22s %-58s %10.4g %10.4g %-8s %s\n", r.pass ? "PASS" : "FAIL", r.check.c_str(),
+                  r.assertion.c_str(), r.figure, r.bound, r.unit.c_str(), r.detail.c_str());
+    s << buf;
+  }
+  const auto failed = std::count_if(out.results.begin(), out.results.end(), [](const AssertionResult& r) { return !r.pass; });
+  s << spec.name << ": " << out.results.size() - static_cast<std::size_t>(failed) << " of " << out.results.size()
+    << " assertions pass" << (opt.fault_q_scale != 1.0 ? " (TEST FAULT INJECTED: q x " + fmtG(opt.fault_q_scale) + ")" : "")
+    << "; " << (out_dir / "gate.json").string() << "\n";
+  out.table = "     check                  assertion                                                      figure      bound unit     detail\n" +
+              s.str();
+  return out;
+}
+
+}  // namespace app

@@ -1,0 +1,124 @@
+// Statistical regression gates (`insmc gate GATES.yaml`): checks that fail on a real regression of
+// the filter and not on Monte Carlo noise.
+//
+// A gates file lists checks; each runs one scenario's Monte Carlo (trials, seed, one estimator) and
+// asserts on it:
+//   anees_inside_min / anis_inside_min: whole-state ANEES and ANIS inside their 95 % chi-square
+//     bounds (Bar-Shalom et al. 2001, sec. 5.4) on at least this fraction of epochs ('binomial':
+//     the binomial 2.5 % limit of app/sweep.hpp, with anees_effective_epochs as the ANEES's n);
+//   outage_p95: horizontal drift at `at_s` into an outage, the upper end of a percentile-bootstrap
+//     95 % confidence interval of its P95 over the trials below max_m (B resamples of the per-trial
+//     values, std::mt19937_64 with a fixed seed: deterministic);
+//   rms_h_max_m: RMS horizontal error over all trials and epochs below a bound;
+//   baseline: no significant worsening against a committed baseline (results/baselines/*.json), by
+//     a one-sided paired t test (boost::math::students_t) on the per-trial differences current minus
+//     baseline, paired by trial index on the same seed, against a practical margin:
+//     H0: mean difference <= margin_pct % of the baseline mean; the check fails when p < alpha.
+//     Identical code gives identical trials, so the differences are exactly zero unless the filter
+//     changed; a change smaller than the margin does not fail however many trials show it.
+//
+// Units: SI (m, s); the YAML keys carry their units. Errors in the file: sim::ScenarioError
+// "FILE:LINE: key '...': message" (exit 2).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/sweep.hpp"
+
+namespace app {
+
+struct OutageAssertion {
+  int outage = 0;       // window index in the scenario's gps.outages
+  double at_s = 0.0;    // seconds into the outage (clipped to its last epoch without GPS)
+  double max_m = 0.0;   // bound on the bootstrap upper end of the P95
+  int line = 0;
+};
+
+struct BaselineAssertion {
+  std::filesystem::path file;
+  double margin_pct = 5.0;
+  double alpha = 0.01;
+  int line = 0;
+};
+
+struct GateCheck {
+  std::string name;
+  std::filesystem::path scenario;
+  std::vector<KeyOverride> overrides;  // `set:`, plus the estimator list reduced to `estimator`
+  std::optional<int> trials;
+  std::optional<std::uint64_t> seed;
+  std::string estimator;
+  std::optional<double> anees_inside_min, anis_inside_min;  // NaN: the binomial limit
+  std::optional<std::int64_t> anees_effective_epochs;        // n of the ANEES binomial limit (sweep.hpp)
+  std::vector<OutageAssertion> outage_p95;
+  std::optional<double> rms_h_max_m;
+  std::optional<BaselineAssertion> baseline;
+  int line = 0;
+};
+
+struct GateSpec {
+  std::string name;
+  std::filesystem::path file;
+  int bootstrap_resamples = 2000;
+  std::uint64_t bootstrap_seed = 20261214;
+  std::vector<GateCheck> checks;
+};
+
+GateSpec loadGates(const std::filesystem::path& file);
+
+struct GateOptions {
+  int threads = 1;
+  bool update_baseline = false;
+  // TEST ONLY (hidden flag --test-fault-q-scale): multiplies the filter's velocity and attitude
+  // process noise (mc::TrialOptions::fault_q_scale) so tests can prove the gates catch a fault.
+  double fault_q_scale = 1.0;
+};
+
+// One line of the table.
+struct AssertionResult {
+  std::string check, assertion;
+  double figure = 0.0, bound = 0.0;
+  std::string unit;
+  bool pass = false;
+  std::string detail;  // how the figure was obtained (t, p, CI, ...)
+};
+
+// ---- Statistics (exposed for the tests) ----
+
+// Percentile-bootstrap two-sided `level` interval of the type-7 P`p` of `values` (finite values
+// only) from `resamples` resamples drawn with std::mt19937_64(seed).
+struct BootstrapInterval {
+  double estimate = 0.0, lower = 0.0, upper = 0.0;
+  std::size_t n = 0;
+};
+BootstrapInterval bootstrapPercentile(const std::vector<double>& values, double p, int resamples, std::uint64_t seed,
+                                      double level = 0.95);
+
+// One-sided paired t test of H0: mean(current - baseline) <= margin (an absolute margin).
+struct PairedTest {
+  std::size_t n = 0;
+  double mean_diff = 0.0, sd_diff = 0.0, margin = 0.0;
+  double t = 0.0, p = 1.0;  // p: probability under H0 (at the margin) of a t this large
+};
+PairedTest pairedWorseningTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin);
+
+// ---- The run ----
+
+struct GateOutput {
+  std::vector<AssertionResult> results;
+  bool passed = false;
+  std::vector<std::filesystem::path> baselines_written;
+  nlohmann::json json;
+  std::string table;
+};
+
+// Runs every check; writes gate.json into out_dir (atomic) and, with update_baseline, the baselines.
+GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const std::filesystem::path& out_dir);
+
+}  // namespace app
