@@ -194,11 +194,7 @@ bool GnssLogReader::parseRtklib(std::string_view line, GnssRecord& r) {
   }
   double v[19];
   const std::size_t want = n >= 21 ? 19 : 13;
-  for (std::size_t i = 0; i < want; ++i)
-    if (!parseDouble(fields_[2 + i], v[i])) {
-      malformed("field " + std::to_string(2 + i) + " '" + std::string(sv(fields_[2 + i])) + "' is not a number");
-      return false;
-    }
+  if (!parseNumbers(2, want, v)) return false;
   if (std::abs(v[0]) > 90.0 || std::abs(v[1]) > 360.0) {
     malformed("latitude/longitude out of range (only lat/lon in degrees is read)");
     return false;
@@ -223,6 +219,15 @@ bool GnssLogReader::parseRtklib(std::string_view line, GnssRecord& r) {
   return true;
 }
 
+bool GnssLogReader::parseNumbers(std::size_t first, std::size_t count, double* v) {
+  for (std::size_t i = 0; i < count; ++i)
+    if (!parseDouble(fields_[first + i], v[i])) {
+      malformed("field " + std::to_string(first + i) + " '" + std::string(sv(fields_[first + i])) + "' is not a number");
+      return false;
+    }
+  return true;
+}
+
 bool GnssLogReader::parseI2nav(std::string_view line, GnssRecord& r) {
   const std::size_t n = splitFields(line, ' ', true, fields_);
   if (n != 7 && n != 13) {
@@ -230,11 +235,7 @@ bool GnssLogReader::parseI2nav(std::string_view line, GnssRecord& r) {
     return false;
   }
   double v[13];
-  for (std::size_t i = 0; i < n; ++i)
-    if (!parseDouble(fields_[i], v[i])) {
-      malformed("field " + std::to_string(i) + " '" + std::string(sv(fields_[i])) + "' is not a number");
-      return false;
-    }
+  if (!parseNumbers(0, n, v)) return false;
   r = GnssRecord{};
   r.fix.t = v[0] + fmt_.time_offset_s;
   r.fix.lat = v[1] * kDeg;
@@ -258,11 +259,7 @@ bool GnssLogReader::parseCsv(std::string_view line, GnssRecord& r) {
     return false;
   }
   double v[13];
-  for (std::size_t i = 0; i < n; ++i)
-    if (!parseDouble(fields_[i], v[i])) {
-      malformed("field " + std::to_string(i) + " '" + std::string(sv(fields_[i])) + "' is not a number");
-      return false;
-    }
+  if (!parseNumbers(0, n, v)) return false;
   r = GnssRecord{};
   r.fix.t = v[0] + fmt_.time_offset_s;
   r.fix.lat = v[1] * kDeg;

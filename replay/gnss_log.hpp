@@ -112,6 +112,8 @@ class GnssLogReader {
   bool nmeaSentence(std::string_view line, GnssRecord& out);  // true when an epoch completed
   bool flushNmea(GnssRecord& out);
   void malformed(const std::string& msg);
+  // Fields [first, first + count) as numbers into v; reports the first that is not one.
+  bool parseNumbers(std::size_t first, std::size_t count, double* v);
 
   LineReader lines_;
   GnssLogFormat fmt_;
