@@ -1,7 +1,5 @@
 #include "app/gate.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -142,31 +140,6 @@ struct TrialValues {
 
 // Horizontal error of the estimator (index 0: the check runs only it) at the given output epochs, per
 // trial, from the same trials the engine ran (trial k's data depends only on (seed, k)).
-std::vector<std::vector<double>> probeErrors(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<double>& times,
-                                             int trials, const GateOptions& opt, double dt) {
-  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
-  std::vector<std::vector<double>> out(times.size(), std::vector<double>(static_cast<std::size_t>(trials), kNaN));
-  mc::TrialOptions topt;
-  topt.output_dt = dt;
-  topt.fault_q_scale = opt.fault_q_scale;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(trials));
-#pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
-  for (int k = 0; k < trials; ++k) {
-    try {
-      mc::runTrial(sc, truth, specs, static_cast<std::uint32_t>(k), topt, [&](const mc::TrialEpoch& ep) {
-        if (ep.estimator != 0) return;
-        for (std::size_t j = 0; j < times.size(); ++j)
-          if (std::abs(ep.t - times[j]) < 1e-3 * dt) out[j][static_cast<std::size_t>(k)] = mc::toRecord(ep, k).horizontalError();
-      });
-    } catch (...) {
-      errors[static_cast<std::size_t>(k)] = std::current_exception();
-    }
-  }
-  for (const auto& e : errors)
-    if (e) std::rethrow_exception(e);
-  return out;
-}
-
 nlohmann::json perTrialJson(const TrialValues& tv, const std::vector<double>& v) {
   nlohmann::json a = nlohmann::json::array();
   for (std::size_t k = 0; k < v.size(); ++k)
@@ -289,6 +262,23 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
     ro.threads = opt.threads;
     ro.trial.output_dt = dt;
     ro.trial.fault_q_scale = opt.fault_q_scale;
+    // Outage drift: the trial rows give the end of each window and the error at any probe time.
+    std::vector<double> probe_t;
+    std::vector<std::size_t> probe_of;  // per assertion: its probe index, or npos for the window end
+    std::vector<std::vector<double>> outage_values(c.outage_p95.size());
+    for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
+      const OutageAssertion& oa = c.outage_p95[a];
+      const sim::OutageWindow& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];
+      const auto last = static_cast<std::int64_t>(std::ceil((w.start + w.duration) / dt - 1e-9)) - 1;
+      const auto k = std::min(static_cast<std::int64_t>(std::floor((w.start + oa.at_s) / dt + 1e-9)), last);
+      if (k == last) {
+        probe_of.push_back(std::string::npos);
+      } else {
+        probe_of.push_back(probe_t.size());
+        probe_t.push_back(static_cast<double>(k) * dt);
+      }
+    }
+    ro.probe_times = probe_t;
     TrialValues tv;
     tv.outage_end.assign(sc.gps.outages.size(), {});
     const mc::MonteCarloResult res = mc::runMonteCarlo(sc, truth, ro, [&](const mc::TrialRow& row) {
@@ -296,6 +286,10 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
       tv.seed.push_back(row.seed);
       tv.rms_h.push_back(row.estimators[0].rms_h_err_m);
       for (std::size_t w = 0; w < tv.outage_end.size(); ++w) tv.outage_end[w].push_back(row.estimators[0].outage_end_h_err_m[w]);
+      for (std::size_t a = 0; a < outage_values.size(); ++a)
+        outage_values[a].push_back(probe_of[a] == std::string::npos
+                                       ? row.estimators[0].outage_end_h_err_m[static_cast<std::size_t>(c.outage_p95[a].outage)]
+                                       : row.estimators[0].probe_h_err_m[probe_of[a]]);
     });
     const mc::EstimatorResult& er = res.estimators[0];
     const analysis::EpochStatisticsSummary es = er.epochs.summary();
@@ -316,26 +310,6 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
                     c.anees_effective_epochs.value_or(es.anees[st].all.epochs));
     if (c.anis_inside_min) fractionCheck("ANIS inside >=", es.anis.all, *c.anis_inside_min, es.anis.all.epochs);
 
-    // Outage drift: the trial rows give the end of each window; other times come from a probe pass.
-    std::vector<double> probe_t;
-    std::vector<std::vector<double>*> probe_dst;
-    std::vector<std::vector<double>> outage_values(c.outage_p95.size());
-    for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
-      const OutageAssertion& oa = c.outage_p95[a];
-      const sim::OutageWindow& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];
-      const auto last = static_cast<std::int64_t>(std::ceil((w.start + w.duration) / dt - 1e-9)) - 1;
-      const auto k = std::min(static_cast<std::int64_t>(std::floor((w.start + oa.at_s) / dt + 1e-9)), last);
-      if (k == last) {
-        outage_values[a] = tv.outage_end[static_cast<std::size_t>(oa.outage)];
-      } else {
-        probe_t.push_back(static_cast<double>(k) * dt);
-        probe_dst.push_back(&outage_values[a]);
-      }
-    }
-    if (!probe_t.empty()) {
-      auto probed = probeErrors(sc, truth, probe_t, sc.trials, opt, dt);
-      for (std::size_t j = 0; j < probed.size(); ++j) *probe_dst[j] = std::move(probed[j]);
-    }
     for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
       const OutageAssertion& oa = c.outage_p95[a];
       const auto& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];

@@ -78,7 +78,8 @@ long envTrial(const char* name) {
 
 // Trial `trial`: its records per estimator and its row, or the error it raised.
 TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
-                        int trial, const TrialOptions& topt, std::size_t expected) {
+                        int trial, const RunOptions& opt, double out_dt, std::size_t expected) {
+  const TrialOptions& topt = opt.trial;
   TrialOutput out;
   try {
     // Test hook (tests/mpi): INSMC_TEST_FAIL_TRIAL=K makes trial K fail, to show that a failure
@@ -94,7 +95,10 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     out.row.estimators.assign(specs.size(), {});
     std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
     std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
-    for (auto& r : out.row.estimators) r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
+    for (auto& r : out.row.estimators) {
+      r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
+      r.probe_h_err_m.assign(opt.probe_times.size(), analysis::kNaN);
+    }
     out.imu_epochs = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), topt, [&](const TrialEpoch& ep) {
       const auto i = static_cast<std::size_t>(ep.estimator);
       analysis::EpochRecord rec = toRecord(ep, trial);
@@ -105,6 +109,8 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
         const auto& win = sc.gps.outages[w];
         if (ep.t >= win.start && ep.t < win.start + win.duration) row.outage_end_h_err_m[w] = herr;
       }
+      for (std::size_t j = 0; j < opt.probe_times.size(); ++j)
+        if (std::abs(ep.t - opt.probe_times[j]) < 1e-3 * out_dt) row.probe_h_err_m[j] = herr;
       if (std::isfinite(herr)) {
         sum_h2[i] += herr * herr;
         ++n_h[i];
@@ -135,11 +141,12 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
 
 // The trials [first, first + n) on OpenMP threads.
 void runBlock(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
-              const RunOptions& opt, std::size_t expected, int first, int n, std::vector<TrialOutput>& outputs) {
+              const RunOptions& opt, double out_dt, std::size_t expected, int first, int n,
+              std::vector<TrialOutput>& outputs) {
   outputs.assign(static_cast<std::size_t>(n), TrialOutput{});
 #pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
   for (int j = 0; j < n; ++j)
-    outputs[static_cast<std::size_t>(j)] = runOneTrial(sc, truth, specs, first + j, opt.trial, expected);
+    outputs[static_cast<std::size_t>(j)] = runOneTrial(sc, truth, specs, first + j, opt, out_dt, expected);
 }
 
 // A block's outputs as one message from a worker rank to rank 0. Records are trivially copyable
@@ -179,6 +186,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put(e.rms_h_err_m);
       w.put(e.mean_nees);
       w.putVector(e.outage_end_h_err_m);
+      w.putVector(e.probe_h_err_m);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -203,6 +211,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.rms_h_err_m = r.get<double>();
       e.mean_nees = r.get<double>();
       e.outage_end_h_err_m = r.getVector<double>();
+      e.probe_h_err_m = r.getVector<double>();
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -250,7 +259,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
     // its block, and rank 0 ends the run with its message.
     for (int b = cluster.rank(); b < blocks; b += ranks) {
       const int first = b * block;
-      runBlock(sc, truth, specs, opt, expected, first, std::min(block, opt.trials - first), outputs);
+      runBlock(sc, truth, specs, opt, out_dt, expected, first, std::min(block, opt.trials - first), outputs);
       cluster.send(0, kBlockTag, encodeBlock(outputs));
     }
     res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -262,7 +271,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
     const int n = std::min(block, opt.trials - first);
     const int owner = b % ranks;
     if (owner == 0) {
-      runBlock(sc, truth, specs, opt, expected, first, n, outputs);
+      runBlock(sc, truth, specs, opt, out_dt, expected, first, n, outputs);
     } else {
       outputs = decodeBlock(cluster.receive(owner, kBlockTag));
       if (outputs.size() != static_cast<std::size_t>(n))

@@ -30,6 +30,9 @@ struct RunOptions {
   int threads = 1;
   TrialOptions trial;
   int block = 0;  // trials per parallel block; 0: 4 per thread
+  // Output epochs [s from the scenario start] at which each trial row records the horizontal error
+  // (TrialEstimatorRow::probe_h_err_m), for per-trial statistics at chosen times (insmc gate).
+  std::vector<double> probe_times;
   // Run every trial in this process even in an MPI run (a sweep hands whole points to ranks).
   bool local_only = false;
   // Called after each folded block with the number of trials done (from the calling thread).
@@ -43,6 +46,7 @@ struct TrialEstimatorRow {
   double rms_h_err_m = analysis::kNaN;   // RMS of the horizontal error over the output epochs
   double mean_nees = analysis::kNaN;     // mean whole-state NEES over the output epochs
   std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
+  std::vector<double> probe_h_err_m;       // horizontal error at each RunOptions::probe_times (NaN: no epoch there)
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
