@@ -93,7 +93,7 @@ CommandAction addReplayCommand(CLI::App& root) {
                  {"start_azimuth_sigma_deg", r.azimuth_sigma * kRadToDeg}};
     j["imu"] = {{"records", r.imu_records}, {"filter_epochs", r.imu_epochs}, {"rows_written", r.rows}};
     j["gnss"] = {{"fixes", r.gnss_fixes},       {"dropped", r.gnss_dropped},   {"in_outage", r.gnss_in_outage},
-                 {"accepted", r.gnss_accepted}, {"rejected_by_gate", r.gnss_rejected}, {"failed", r.gnss_failed}};
+                 {"accepted", r.gnss_accepted}, {"rejected_by_gate", r.gnss_rejected}, {"resets_to_fix", r.gnss_resets}, {"failed", r.gnss_failed}};
     nlohmann::json problems = {{"count", r.issues.count()}, {"by_kind", r.issues.countsByKind()}};
     problems["first"] = nlohmann::json::array();
     for (const auto& e : r.issues.first())
@@ -130,7 +130,8 @@ CommandAction addReplayCommand(CLI::App& root) {
 
     char line[512];
     std::cout << cfg.name << ": " << r.imu_epochs << " IMU epochs, " << r.gnss_accepted << " GNSS updates ("
-              << r.gnss_rejected << " gated out, " << r.gnss_in_outage << " in outages)\n";
+              << r.gnss_rejected << " gated out (" << r.gnss_resets << " of them reset the filter to the fix), "
+              << r.gnss_in_outage << " in outages)\n";
     std::snprintf(line, sizeof line, "speed: %.0f IMU epochs/s wall (%.3f s), %.0f per CPU second; solution written at %s\n",
                   r.epochsPerSecond(), r.wall_s, r.epochsPerCpuSecond(),
                   opt.output_interval.value_or(cfg.output_interval) > 0.0 ? "the output interval" : "every IMU epoch");

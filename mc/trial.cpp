@@ -65,6 +65,7 @@ nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model)
   namespace bm = boost::math;
   c.gate_chi2_pos_vel = bm::quantile(bm::chi_squared(6.0), f.gate_probability);
   c.gate_chi2_pos = bm::quantile(bm::chi_squared(3.0), f.gate_probability);
+  c.gps_reset_after = f.gps_reset_after;
   c.lever_arm_b = sc.gps.lever_arm_b;
   c.covariance_decimation = f.covariance_decimation;
   c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);
@@ -295,7 +296,9 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
           }
           if (!rn.updates) continue;
           rn.last_report = rn.ekf15 ? rn.ekf15->updateGps(gm.fix) : rn.ekf9->updateGps(gm.fix);
-          rn.has_nis = rn.last_report.status == nav::Status::kOk || rn.last_report.status == nav::Status::kRejectedByGate;
+          // A reset fix was gated out first: its NIS counts like any other rejected one.
+          rn.has_nis = rn.last_report.status == nav::Status::kOk || rn.last_report.status == nav::Status::kRejectedByGate ||
+                       rn.last_report.status == nav::Status::kResetToFix;
         }
       } else if (levelled) {
         // The heading the body's forward axis has now: given (the truth's plus a draw of its stated

@@ -13,6 +13,7 @@ const char* toString(Status s) {
     case Status::kNotInitialised: return "not initialised";
     case Status::kRejectedByGate: return "rejected by the innovation gate";
     case Status::kNumericalError: return "numerical error";
+    case Status::kResetToFix: return "reset to the fix after a run of rejected fixes";
     case Status::kBadInput: return "bad input";
   }
   return "unknown";
@@ -61,6 +62,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   if (!positive(m.gyro_drift.tau) || !positive(m.accel_bias.tau) || !nonNegative(m.gyro_arw) ||
       !nonNegative(m.accel_vrw) || !nonNegative(m.gyro_drift.sigma) || !nonNegative(m.accel_bias.sigma) ||
       cfg.covariance_decimation < 1 || !(cfg.gate_chi2_pos_vel > 0.0) || !(cfg.gate_chi2_pos > 0.0) ||
+      !(cfg.gps_reset_after >= 0.0) || !std::isfinite(cfg.gps_reset_after) ||
       !P0.allFinite() || !gyro_drift0_b.allFinite() || !accel_bias0_b.allFinite()) {
     return Status::kBadInput;
   }
@@ -73,6 +75,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_samples_ = 0;
+  rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   initialised_ = true;
   return Status::kOk;
 }

@@ -14,6 +14,8 @@
 // Flight code: fixed-size matrices, no heap, no exceptions, no I/O; failures are reported as Status.
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -31,6 +33,8 @@ enum class Status {
   kRejectedByGate,  // innovation failed the chi-square gate; nothing was changed
   kNumericalError,  // S not positive definite, or a non-finite value
   kBadInput,        // non-positive dt, non-finite measurement or standard deviation
+  kResetToFix,      // rejected by the gate after cfg.gps_reset_after of rejections: position and
+                    // velocity were reset to the fix, their covariance to the fix's
 };
 
 const char* toString(Status s);
@@ -47,6 +51,8 @@ struct GpsUpdateReport {
   double gate = 0.0;   // chi-square threshold it was compared with
   bool accepted = false;
 };
+
+struct GpsMeasurementModel;  // nav/gps_update.hpp
 
 template <int N>
 class Ekf {
@@ -70,7 +76,8 @@ class Ekf {
   Status predict(const ImuIncrement& imu);
 
   // One GPS fix, applied at the current filter time (the caller feeds IMU samples up to the fix's
-  // time of validity first). Rejected fixes change nothing; accepted ones are fed back.
+  // time of validity first). Rejected fixes change nothing, unless every fix has been rejected for
+  // cfg.gps_reset_after (Status::kResetToFix); accepted ones are fed back.
   GpsUpdateReport updateGps(const GpsFix& fix);
 
   // Brings P up to the current time (needed only with covariance_decimation > 1).
@@ -100,6 +107,9 @@ class Ekf {
 
  private:
   void propagatePending(Matrix& P) const;
+  // Position (and velocity, if the fix has it) set to the fix; their covariance rows and columns
+  // replaced by the fix's variances alone, since the state now comes from the fix.
+  void resetToFix(const GpsMeasurementModel& m, bool with_velocity);
 
   FilterConfig cfg_;
   Strapdown mech_;
@@ -111,6 +121,8 @@ class Ekf {
   double pending_dt_ = 0.0;
   Eigen::Vector3d pending_dvel_l_ = Eigen::Vector3d::Zero();
   int pending_samples_ = 0;
+  // Filter time of the first fix of the current run of rejected fixes [s]; NaN after an accepted one.
+  double rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   bool initialised_ = false;
 };
 

@@ -45,6 +45,11 @@ struct FilterConfig {
   // for 6 (position + velocity) and 3 (position only) degrees of freedom.
   double gate_chi2_pos_vel = 27.8563;
   double gate_chi2_pos = 21.1075;
+  // A filter that has drifted outside its own covariance rejects every fix and never comes back.
+  // When every fix for this long [s] has been rejected by the gate, the next rejected fix resets
+  // position and velocity to the fix instead (PX4 ekf2 does the same after its no-aiding
+  // timeout). 0 never resets.
+  double gps_reset_after = 10.0;
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]
   InitialUncertainty p0;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates

@@ -1,6 +1,7 @@
 #include "nav/gps_update.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "nav/attitude.hpp"
@@ -122,11 +123,40 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   }
   flushCovariance();
   const GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
-  if (fix.has_velocity) return applyGps<N, 6>(*this, m, cfg_.gate_chi2_pos_vel);
-  return applyGps<N, 3>(*this, m, cfg_.gate_chi2_pos);
+  rep = fix.has_velocity ? applyGps<N, 6>(*this, m, cfg_.gate_chi2_pos_vel) : applyGps<N, 3>(*this, m, cfg_.gate_chi2_pos);
+  const double t = mech_.state().t;
+  if (rep.status != Status::kRejectedByGate) {
+    if (rep.accepted) rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+    return rep;
+  }
+  if (std::isnan(rejected_since_)) rejected_since_ = t;
+  if (cfg_.gps_reset_after > 0.0 && t - rejected_since_ >= cfg_.gps_reset_after) {
+    resetToFix(m, fix.has_velocity);
+    rep.status = Status::kResetToFix;
+    rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  }
+  return rep;
+}
+
+template <int N>
+void Ekf<N>::resetToFix(const GpsMeasurementModel& m, bool with_velocity) {
+  // The innovation is predicted minus measured in the error-state units (rad, rad, m, m/s), so
+  // feeding it back as the position (velocity) error puts the predicted antenna on the fix.
+  Vector dx = Vector::Zero();
+  dx.template head<3>() = m.innovation.template head<3>();
+  if (with_velocity) dx.template segment<3>(state::kVel.index) = m.innovation.template segment<3>(3);
+  feedback(dx);
+  const int rows = with_velocity ? 6 : 3;
+  for (int i = 0; i < rows; ++i) {
+    P_.row(i).setZero();
+    P_.col(i).setZero();
+    P_(i, i) = m.R(i, i);
+  }
 }
 
 template GpsUpdateReport Ekf<state::kFull>::updateGps(const GpsFix&);
 template GpsUpdateReport Ekf<state::kNav>::updateGps(const GpsFix&);
+template void Ekf<state::kFull>::resetToFix(const GpsMeasurementModel&, bool);
+template void Ekf<state::kNav>::resetToFix(const GpsMeasurementModel&, bool);
 
 }  // namespace nav

@@ -485,8 +485,9 @@ ReplayResult Engine<N>::run() {
         if (rep.status == nav::Status::kOk) {
           ++res_.gnss_accepted;
           ++accepted_since_row_;
-        } else if (rep.status == nav::Status::kRejectedByGate) {
+        } else if (rep.status == nav::Status::kRejectedByGate || rep.status == nav::Status::kResetToFix) {
           ++res_.gnss_rejected;
+          if (rep.status == nav::Status::kResetToFix) ++res_.gnss_resets;
         } else {
           ++res_.gnss_failed;
           res_.issues.add(c_.gnss_file, g_.line, "filter", std::string("update: ") + nav::toString(rep.status));

@@ -67,6 +67,7 @@ struct ReplayResult {
   std::size_t rows = 0;         // CSV rows written
   std::size_t gnss_fixes = 0, gnss_dropped = 0, gnss_in_outage = 0;
   std::size_t gnss_accepted = 0, gnss_rejected = 0, gnss_failed = 0;
+  std::size_t gnss_resets = 0;  // rejected fixes that reset the filter to the fix (nav::Status::kResetToFix)
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]
   double t_last = 0.0;    // last IMU epoch [s]

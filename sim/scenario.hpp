@@ -105,6 +105,7 @@ struct FilterSettings {
   double q_scale_attitude = 1.0, q_scale_velocity = 1.0, q_scale_gyro = 1.0, q_scale_accel = 1.0;
   double r_scale_position = 1.0, r_scale_velocity = 1.0;
   double gate_probability = 0.9999;     // chi-square gate on the GPS innovation [-]
+  double gps_reset_after = 10.0;        // all fixes rejected this long: reset to the fix [s]; 0 never
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]

@@ -132,6 +132,58 @@ TEST(Ekf, GateRejectsA100mJumpAndPassesOrdinaryFixes) {
   EXPECT_EQ(ekf.covariance(), P_before);
 }
 
+// Given an ekf9 started 300 m south of where it is, with a 1 m position sigma it believes, so
+// that the gate rejects every fix, when fixes keep coming once a second, then it rejects them for
+// gps_reset_after (10 s), resets position and velocity to the next one (their covariance to the
+// fix's, uncorrelated with the rest), and accepts the fixes after that; with gps_reset_after = 0
+// it never resets.
+TEST(Ekf, ARunOfRejectedFixesResetsPositionAndVelocityToTheFix) {
+  const nav::NavState truth = restState();
+  nav::NavState s0 = truth;
+  s0.lat -= 300.0 / (nav::earth::radii(truth.lat).M + truth.h);
+  const Eigen::Matrix3d R_lb = truth.q_lb.toRotationMatrix();
+  const Eigen::Vector3d w_b = R_lb.transpose() * nav::earth::omegaIeL(truth.lat);
+  const Eigen::Vector3d f_b = R_lb.transpose() * Eigen::Vector3d(0, 0, nav::earth::normalGravity(truth.lat, truth.h).g);
+  for (const double reset_after : {10.0, 0.0}) {
+    nav::FilterConfig cfg = mpuConfig();
+    cfg.gps_reset_after = reset_after;
+    cfg.p0.pos_enu = Eigen::Vector3d::Constant(1.0);
+    nav::Ekf9 ekf;
+    ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+    const double dt = 0.02;
+    int resets = 0, reset_sec = -1;
+    for (int sec = 1; sec <= 20; ++sec) {
+      for (int k = 0; k < 50; ++k) ekf.predict(nav::incrementFromRates(sec - 1 + (k + 1) * dt, dt, w_b, f_b));
+      const nav::GpsFix fix = fixAt(truth, 0.0, 0.0, 0.0, Eigen::Vector3d::Zero());
+      const auto rep = ekf.updateGps(fix);
+      if (reset_after == 0.0 || sec <= 10) {
+        EXPECT_EQ(rep.status, nav::Status::kRejectedByGate) << "second " << sec << " NIS " << rep.nis;
+      } else if (sec == 11) {
+        // The run began with the fix at 1 s; at 11 s it has lasted 10 s.
+        EXPECT_EQ(rep.status, nav::Status::kResetToFix);
+        EXPECT_FALSE(rep.accepted);
+        const auto r = nav::earth::radii(fix.lat);
+        EXPECT_NEAR((ekf.state().lat - fix.lat) * (r.M + fix.h), 0.0, 1e-6);
+        EXPECT_NEAR(ekf.state().h - fix.h, 0.0, 1e-6);
+        EXPECT_NEAR((ekf.state().v_l - fix.v_l).norm(), 0.0, 1e-9);
+        const auto& P = ekf.covariance();
+        // North sigma [m]; R was converted to radians with the radius 300 m further south (1e-6 relative).
+        EXPECT_NEAR(std::sqrt(P(0, 0)) * (r.M + fix.h), fix.pos_std_enu.y(), 1e-5);
+        EXPECT_NEAR(std::sqrt(P(4, 4)), fix.vel_std_enu.y(), 1e-12);
+        EXPECT_EQ((P.block<6, 3>(0, 6).norm()), 0.0);  // no correlation with the attitude left
+        ++resets;
+        reset_sec = sec;
+      } else {
+        EXPECT_TRUE(rep.accepted) << "second " << sec << " NIS " << rep.nis;
+      }
+    }
+    EXPECT_EQ(resets, reset_after > 0.0 ? 1 : 0);
+    if (reset_after > 0.0) {
+      EXPECT_EQ(reset_sec, 11);
+    }
+  }
+}
+
 // Given ekf9, when it updates, then it changes position, velocity and attitude only and keeps
 // the sensor errors it was given.
 TEST(Ekf, Ekf9KeepsTheCalibratedSensorErrors) {
