@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 #include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/distributions/normal.hpp>
 #include <boost/math/tools/minima.hpp>
 
 namespace analysis {
@@ -118,6 +119,62 @@ LinearSolution solveNonNegative(const Eigen::MatrixXd& A, const Eigen::VectorXd&
   return best;
 }
 
+double avarWhiteGmRrw(const GaussMarkovFit& f, double tau);
+
+// Gauss-Newton covariance of the joint fit (allan.hpp, fitWhiteGaussMarkov): columns of J are the
+// derivatives of the relative residual sqrt(edf / 2) (model - AVAR_hat) / model with respect to
+// the free parameters (N^2, sigma^2, K^2, ln T_c); a term at its zero bound is not free.
+void jointCovariance(const std::vector<const AllanPoint*>& pts, int n_par, GaussMarkovFit& fit) {
+  const double c[3] = {fit.white * fit.white, fit.sigma * fit.sigma, fit.rrw * fit.rrw};
+  std::vector<int> free;  // 0..2: c[j], 3: ln T_c (free only with sigma)
+  for (int j = 0; j < n_par; ++j)
+    if (c[j] > 0.0) free.push_back(j);
+  if (c[1] > 0.0) free.push_back(3);
+  const auto rows = static_cast<Eigen::Index>(pts.size());
+  const auto cols = static_cast<Eigen::Index>(free.size());
+  if (rows <= cols || cols == 0) return;
+  Eigen::MatrixXd J(rows, cols);
+  constexpr double h = 1e-4;  // step in ln T_c for the central difference
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const double tau = pts[i]->tau;
+    const double model = avarWhiteGmRrw(fit, tau);
+    const double s = std::sqrt(0.5 * pts[i]->edf) / model;
+    for (Eigen::Index k = 0; k < cols; ++k) {
+      switch (free[static_cast<std::size_t>(k)]) {
+        case 0: J(i, k) = s / tau; break;
+        case 1: J(i, k) = s * avarGaussMarkov(1.0, fit.tau_c, tau); break;
+        case 2: J(i, k) = s * tau / 3.0; break;
+        default:
+          J(i, k) = s * (avarGaussMarkov(fit.sigma, fit.tau_c * std::exp(h), tau) -
+                         avarGaussMarkov(fit.sigma, fit.tau_c * std::exp(-h), tau)) / (2.0 * h);
+      }
+    }
+  }
+  const Eigen::MatrixXd info = J.transpose() * J;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return;
+  const Eigen::MatrixXd cov0 = ldlt.solve(Eigen::MatrixXd::Identity(cols, cols));
+  // Linearised, delta theta = sum_i g_i u_i with u_i = (AVAR_hat_i - model_i) / model_i, sd(u_i) =
+  // 1 / sqrt(w_i) and g_i = (cov0 J^T)_i sqrt(w_i). The overlapping-ADEV points are correlated
+  // (strongly so at long tau, where they share the few slowest clusters), so cov0 = (J^T W J)^-1
+  // would be too small; Minkowski's inequality, sd(sum g_i u_i) <= sum |g_i| sd(u_i), bounds the
+  // sd whatever the correlations are: sum_i |(cov0 J^T)_ki|. Scaled by the reduced chi-square if
+  // above 1 (misfit).
+  const double s2 = std::max(1.0, fit.cost / static_cast<double>(rows - cols));
+  const Eigen::MatrixXd gain = cov0 * J.transpose();
+  Eigen::VectorXd bound(cols);
+  for (Eigen::Index k = 0; k < cols; ++k) bound[k] = std::sqrt(s2) * gain.row(k).cwiseAbs().sum();
+  const Eigen::MatrixXd cov = bound.cwiseAbs2().asDiagonal();
+  for (Eigen::Index k = 0; k < cols; ++k) {
+    const double v = cov(k, k);
+    if (!(v > 0.0) || !std::isfinite(v)) continue;
+    const int j = free[static_cast<std::size_t>(k)];
+    // ln x = ln(x^2) / 2, and sd(ln x^2) = sd(x^2) / x^2 to first order.
+    const double sd = j == 3 ? std::sqrt(v) : 0.5 * std::sqrt(v) / c[j];
+    (j == 0 ? fit.sd_ln_white : j == 1 ? fit.sd_ln_sigma : j == 2 ? fit.sd_ln_rrw : fit.sd_ln_tau_c) = sd;
+  }
+}
+
 }  // namespace
 
 double avarWhite(double N, double tau) { return N * N / tau; }
@@ -126,6 +183,12 @@ double avarGaussMarkov(double sigma, double tau_c, double tau) {
   const double q = 2.0 * sigma * sigma / tau_c;
   return q * tau_c * tau_c / tau * gmBracket(tau / tau_c);
 }
+
+namespace {
+double avarWhiteGmRrw(const GaussMarkovFit& f, double tau) {
+  return avarWhite(f.white, tau) + avarGaussMarkov(f.sigma, f.tau_c, tau) + avarRateRandomWalk(f.rrw, tau);
+}
+}  // namespace
 
 double overlappingAvar(std::span<const double> x, std::size_t m, double dt) {
   if (x.size() < 3 || m < 1 || 2 * m > x.size() - 1)
@@ -298,6 +361,7 @@ GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFit
   }
   fit.valid = std::isfinite(fit.cost) && fit.sigma > 0.0;
   fit.points = pts.size();
+  if (fit.valid) jointCovariance(pts, n_par, fit);
   return fit;
 }
 
@@ -345,9 +409,38 @@ NoiseTerm lineTerm(const AllanDeviation& a, const SlopeFit& fit, double tau_ref,
   const AllanPoint* p = nearestPoint(a, tau_ref, fit.tau_min, fit.tau_max);
   if (!p) return {};
   NoiseTerm t = termAt(a, fit.value, *p, model, confidence);
+  // The line is an edf-weighted mean of ln adev over its points, which are correlated; by
+  // Minkowski's inequality its sd is at most the weighted mean of the points' sds, 1 / sqrt(2 edf_i),
+  // whatever the correlations, i.e. its edf is at least (sum w_i)^2 / (2 (sum w_i / sqrt(2 edf_i))^2).
+  // The interval takes the smaller of that and the reading point's edf.
+  double sw = 0.0, swsd = 0.0;
+  for (const AllanPoint& q : a.points) {
+    if (q.tau < fit.tau_min * (1.0 - 1e-12) || q.tau > fit.tau_max * (1.0 + 1e-12) || !(q.adev > 0.0)) continue;
+    sw += q.edf;
+    swsd += q.edf / std::sqrt(2.0 * edfOverlapping(a.n + 1, q.m, model));
+  }
+  if (sw > 0.0 && swsd > 0.0) {
+    const double sd = swsd / sw;
+    const double edf_line = 1.0 / (2.0 * sd * sd);
+    if (edf_line < t.edf) {
+      t.edf = edf_line;
+      t.interval = deviationInterval(fit.value, t.edf, confidence);
+    }
+  }
   t.tau_min = fit.tau_min;
   t.tau_max = fit.tau_max;
   return t;
+}
+
+// The wider, on each side, of the term's chi-square interval and the joint fit's log-normal one,
+// value * exp(+-z sd_ln) (allan.hpp).
+void widenByJointFit(NoiseTerm& t, double sd_ln, double confidence) {
+  if (!t.valid || !(sd_ln > 0.0)) return;
+  const double z = boost::math::quantile(boost::math::normal(), 0.5 * (1.0 + confidence));
+  const Interval g{t.value * std::exp(-z * sd_ln), t.value * std::exp(z * sd_ln)};
+  if (g.lo < t.interval.lo || g.hi > t.interval.hi) t.sd_ln = sd_ln;
+  t.interval.lo = std::min(t.interval.lo, g.lo);
+  t.interval.hi = std::max(t.interval.hi, g.hi);
 }
 
 // Range of the points where one term of the fitted model makes at least `share` of the model AVAR.
@@ -392,6 +485,17 @@ AxisNoiseFit fitNoiseTerms(const AllanDeviation& a, const AxisFitOptions& option
   }
   f.random_walk = lineTerm(a, rw, 1.0, EdfModel::WhiteFm, options.confidence);
   f.rate_random_walk = lineTerm(a, rrw, 3.0, EdfModel::RandomWalkFm, options.confidence);
+  if (f.joint.valid && f.rate_random_walk.valid && f.joint.rrw > 0.0) {
+    // The joint K with the +1/2 line's point interval, then both widened by the joint covariance:
+    // the line reads the same points as the joint fit but ignores the GM tail, so it is not known
+    // better than the joint estimate.
+    const AllanPoint* p = nearestPoint(a, f.rate_random_walk.tau, f.rate_random_walk.tau, f.rate_random_walk.tau);
+    f.joint_rrw = termAt(a, f.joint.rrw, *p, EdfModel::RandomWalkFm, options.confidence);
+    f.joint_rrw.tau_min = a.points.front().tau;
+    f.joint_rrw.tau_max = a.points.back().tau;
+    widenByJointFit(f.joint_rrw, f.joint.sd_ln_rrw, options.confidence);
+  }
+  if (f.joint.valid) widenByJointFit(f.rate_random_walk, f.joint.sd_ln_rrw, options.confidence);
 
   const BiasInstability b = fitBiasInstability(a);
   if (b.valid) {
@@ -408,6 +512,7 @@ AxisNoiseFit fitNoiseTerms(const AllanDeviation& a, const AxisFitOptions& option
     f.gm_sigma = termAt(a, f.joint.sigma, *p, EdfModel::FlickerFm, options.confidence);
     f.gm_sigma.tau_min = a.points.front().tau;
     f.gm_sigma.tau_max = a.points.back().tau;
+    widenByJointFit(f.gm_sigma, f.joint.sd_ln_sigma, options.confidence);
   }
   return f;
 }

@@ -96,12 +96,24 @@ struct GaussMarkovFit {
   double rrw = 0.0;    // K (0 unless include_rrw)
   double cost = 0.0;   // weighted sum of squared relative residuals at the solution
   std::size_t points = 0;
+  // Standard deviations of ln N, ln sigma, ln K, ln T_c from the Gauss-Newton covariance of the
+  // fit (jointCovariance in allan.cpp); 0 where a term sits on its bound (zero) or the
+  // information matrix is singular, i.e. where no such interval is available.
+  double sd_ln_white = 0.0, sd_ln_sigma = 0.0, sd_ln_rrw = 0.0, sd_ln_tau_c = 0.0;
 };
 
 // Weighted least squares on the relative AVAR residuals (weight edf / 2, the inverse variance of
 // AVAR_hat / AVAR): linear non-negative least squares in (N^2, sigma^2, K^2) for each T_c, with T_c
 // found by a grid search refined by Brent's method; the denominators are re-taken from the model
 // (two passes) so the estimate is not pulled down by noisy low points.
+// Parameter uncertainty (sd_ln_*), linearised at the solution (Gauss-Newton): delta theta =
+// (J^T W J)^-1 J^T W u in (N^2, sigma^2, K^2, ln T_c), J the Jacobian of the relative model AVAR,
+// W = edf / 2, u_i = AVAR_hat_i / model_i - 1 with sd(u_i) = sqrt(2 / edf_i). Overlapping-ADEV
+// points are correlated (at long tau they share the same few slow clusters), so the usual
+// (J^T W J)^-1 is too small (on the test's records by 2.3x in sd for K, even after counting one
+// independent point per octave). Instead each sd is Minkowski's bound sd(sum g_i u_i) <=
+// sum |g_i| sd(u_i), which holds whatever the correlations are (conservative; exact for fully
+// correlated points), scaled by the reduced chi-square where that exceeds 1 (misfit).
 GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFitOptions& options = {});
 
 // ---- The noise terms of one sensor axis, each with its confidence interval ----
@@ -114,10 +126,22 @@ GaussMarkovFit fitWhiteGaussMarkov(const AllanDeviation& a, const GaussMarkovFit
 // the jointly fitted AVAR (>= 97 % for -1/2, >= 90 % for +1/2; see allan.cpp), and a line's
 // interval is that of its point nearest the IEEE reading tau (1 s, 3 s): for the -1/2 line the
 // 1 s point or the end of its run, for the +1/2 line the first (best-determined) point of its run.
-// What these intervals do not cover: another term leaking into a line's range, and the trade-off
-// between the GM tail and the rate random walk in the joint fit. On 80 synthetic 8 h records
-// (tests/analysis/test_allan_cmd.cpp's terms) at 1 - 0.01/30 they held N always, but missed K
-// 5 times and sigma 2 times in 480 axes, against the 0.16 misses the nominal level predicts.
+// The single-point interval does not see the trade-off between the GM tail and the rate random
+// walk in the joint fit, nor that a line averages correlated points, some far noisier than the
+// reading point: on 200 synthetic 8 h records (tests/analysis/test_allan_cmd.cpp's terms, seeds
+// 1000-1199) at 1 - 0.01/30 it held N always but missed the +1/2 line's K 16 times, the joint K
+// 2 times and sigma 16 times in 1200 axes (29 of 200 records with a miss), against the 0.4
+// misses per check the nominal level predicts. Hence:
+//  - a line (an edf-weighted mean of ln adev over its correlated points, weights w_i) has at least
+//    edf (sum w_i)^2 / (sum w_i / sqrt(edf_i))^2 by Minkowski's inequality, whatever the
+//    correlations; its interval uses the smaller of that and the reading point's edf;
+//  - K (the line's and the joint fit's) and the GM sigma also get the joint fit's interval
+//    value * exp(+-z sd_ln) (z the normal quantile of the confidence; fitWhiteGaussMarkov) and
+//    report the wider of the two on each side.
+// Both are bounds, not exact: linearisation, and the log-normal / chi-square shapes. Measured with
+// them on the same 1200 axes: 0 misses on every check (0 of 200 records); the empirical sd of
+// ln(estimate / truth) against the mean sd the intervals imply: joint K 0.174 vs 0.229, line K
+// 0.237 vs 0.277, sigma 0.040 vs 0.071, i.e. conservative, most for sigma.
 
 // value * [sqrt(edf / chi2_hi), sqrt(edf / chi2_lo)] for a two-sided probability `confidence`.
 struct Interval {
@@ -130,8 +154,9 @@ struct NoiseTerm {
   double value = 0.0;               // units of y sqrt(s) (N), y (B, sigma), y / sqrt(s) (K)
   Interval interval;                // at AxisFitOptions::confidence
   double tau = 0.0;                 // cluster time whose edf sets the interval [s]
-  double edf = 0.0;
+  double edf = 0.0;                 // of the chi-square interval (a line's may be below its point's)
   double tau_min = 0.0, tau_max = 0.0;  // points the term was read from [s]
+  double sd_ln = 0.0;  // sd of ln(value) from the joint fit's covariance, if it widened the interval
 };
 
 struct AxisFitOptions {
@@ -145,6 +170,8 @@ struct AxisNoiseFit {
   // White + first-order Gauss-Markov + rate random walk fitted jointly (fitWhiteGaussMarkov):
   // the sensor model of sim/imu_model.hpp and of the filter, hence the source of a profile.
   GaussMarkovFit joint;
+  // The joint fit's K with the interval of the +1/2 line's point widened by the joint covariance.
+  NoiseTerm joint_rrw;
   // The joint fit's GM sigma with the interval of the ADEV at the GM peak (T = 1.89 tau_c, where
   // adev_GM = 0.6174 sigma and sigma shows itself most).
   NoiseTerm gm_sigma;

@@ -69,6 +69,7 @@ nlohmann::json termJson(const analysis::NoiseTerm& t, const char* si_unit, const
   if (!t.valid) return j;
   j["tau_s"] = t.tau;  // where the interval's edf is taken
   j["edf"] = t.edf;
+  j["sd_ln"] = t.sd_ln;  // sd of ln(value) of the joint-fit interval, where one was combined in (0: none)
   j["fit_tau_min_s"] = t.tau_min;
   j["fit_tau_max_s"] = t.tau_max;
   j["si"] = valueJson(t.value, t.interval, 1.0);
@@ -294,7 +295,9 @@ AllanOutput runAllan(const AllanConfig& cfg) {
   j["dt_s"] = out.dt;
   j["duration_s"] = out.dt * static_cast<double>(out.samples);
   j["confidence"] = cfg.confidence;
-  j["edf"] = "Howe, Allan, Barnes (1981) overlapping-ADEV edf, NIST SP 1065 table 5; chi-square intervals";
+  j["edf"] = "Howe, Allan, Barnes (1981) overlapping-ADEV edf, NIST SP 1065 table 5; chi-square intervals, "
+             "with slope-line edf and joint-fit sd bounded by Minkowski's inequality for K and the GM sigma "
+             "(the wider interval; see analysis/allan.hpp)";
   j["base_profile"] = cfg.base_profile;
   for (const AllanAxis& a : out.axes) {
     const bool gyro = a.sensor == "gyro";
@@ -304,6 +307,7 @@ AllanOutput runAllan(const AllanConfig& cfg) {
     ax[gyro ? "angle_random_walk" : "velocity_random_walk"] = termJson(f.random_walk, u.si_random_walk, u.random_walk);
     ax["bias_instability_floor"] = termJson(f.bias_floor, u.si_bias, u.bias);
     ax["rate_random_walk"] = termJson(f.rate_random_walk, u.si_rate_random_walk, u.rate_random_walk);
+    ax["rate_random_walk_joint"] = termJson(f.joint_rrw, u.si_rate_random_walk, u.rate_random_walk);
     ax["gm_sigma"] = termJson(f.gm_sigma, u.si_bias, u.bias);
     ax["bias_instability_gm"] = termJson(biasFromGm(f.gm_sigma), u.si_bias, u.bias);
     nlohmann::json jf;

@@ -1,13 +1,16 @@
 // insmc allan (app/allan_cmd.hpp): a synthetic static record from sim::ImuSynthesizer with known
 // noise terms, written as a configurable CSV, read back through replay::ImuLogReader and analysed,
-// recovers every term inside the chi-square interval of the ADEV where the term is read (edf of
-// Howe's formula for that record length); the profile it writes loads through sim::loadScenario
+// recovers every term inside its interval: the chi-square interval of the ADEV where the term is
+// read (edf of Howe's formula for that record length), for K and the GM sigma widened by the joint
+// fit's bounded covariance (analysis/allan.hpp); the profile it writes loads through sim::loadScenario
 // and reaches the filter; a broken log is refused with its FILE:LINE.
 //
 // Family-wise threshold: 30 interval checks on one record, each at 1 - 0.01 / 30 (Bonferroni), so
-// if the intervals were exact a correct analysis would fail with probability <= 1 %. They are not
-// quite: on 80 other seeds 6 records missed at least one check, all on K or the GM sigma, where the
-// joint fit trades the GM tail against the rate random walk (analysis/allan.hpp). Seeds are fixed.
+// if the intervals were exact a correct analysis would fail with probability <= 1 %. The K and GM
+// sigma intervals are bounds (Minkowski on correlated ADEV points, analysis/allan.hpp), so it is
+// at most about that: on 200 other seeds no record missed a check (29 did before the bounds, all
+// on K or sigma, where the joint fit trades the GM tail against the rate random walk). Seeds are
+// fixed.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -195,15 +198,18 @@ TEST(AllanCommand, RecoversKnownNoiseTermsWithinTheirEdfIntervals) {
     const double sigma = gyro ? truth.errors.gyro_gm_sigma[i] : truth.errors.accel_gm_sigma[i];
     const double K = gyro ? truth.errors.gyro_rrw[i] : truth.errors.accel_rrw[i];
     const analysis::AxisNoiseFit& f = ax.fit;
-    ASSERT_TRUE(f.random_walk.valid && f.rate_random_walk.valid && f.gm_sigma.valid && f.joint.valid) << what;
+    ASSERT_TRUE(f.random_walk.valid && f.rate_random_walk.valid && f.gm_sigma.valid && f.joint.valid &&
+                f.joint_rrw.valid)
+        << what;
     // Then the -1/2 line at 1 s and the joint fit's white term hold N inside the 1 s interval
     expectInside(N, f.random_walk.interval, what + " random walk (line)");
     expectInside(N, analysis::deviationInterval(f.joint.white, f.random_walk.edf, kConfidence), what + " N (joint)");
-    // And the GM sigma lies inside the interval of the ADEV at the GM peak
+    // And the GM sigma lies inside the wider of the GM-peak ADEV's and the joint fit's interval
     expectInside(sigma, f.gm_sigma.interval, what + " GM sigma");
-    // And the +1/2 line and the joint fit's K lie inside the interval at the start of the +1/2 run
+    // And the +1/2 line and the joint fit's K lie inside the wider of the line's (bounded edf) and
+    // the joint fit's interval
     expectInside(K, f.rate_random_walk.interval, what + " rate random walk (line)");
-    expectInside(K, analysis::deviationInterval(f.joint.rrw, f.rate_random_walk.edf, kConfidence), what + " K (joint)");
+    expectInside(K, f.joint_rrw.interval, what + " K (joint)");
   }
   // And allan.json gives the same terms in datasheet units: the configured figures are inside them
   const nlohmann::json& j = a.out.json;
