@@ -2,8 +2,6 @@
 // confidence, allan.csv / allan.json / profile.yaml / allan.png (see app/allan_cmd.hpp).
 #include "app/allan_cmd.hpp"
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -85,12 +83,6 @@ analysis::NoiseTerm biasFromGm(analysis::NoiseTerm t) {
   t.interval.lo /= k;
   t.interval.hi /= k;
   return t;
-}
-
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
 }
 
 std::string number(double v, int precision = 4) {
@@ -193,28 +185,12 @@ void writeCsv(const fs::path& file, const AllanOutput& out) {
 
 // Runs the plot script; "" on success, else why it failed.
 std::string plot(const AllanConfig& cfg, const fs::path& dir) {
-  const fs::path script = sourceDir() / "analysis" / "report" / "allan_plot.py";
-  const fs::path log = dir / ".allan_plot.log";
-  const std::string cmd = shellQuote(cfg.python) + " " + shellQuote(script.string()) + " --csv " +
-                          shellQuote((dir / "allan.csv").string()) + " --json " +
-                          shellQuote((dir / "allan.json").string()) + " --out " +
-                          shellQuote((dir / "allan.png").string()) + " > " + shellQuote(log.string()) + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  std::string text;
-  {
-    std::ifstream in(log);
-    std::ostringstream os;
-    os << in.rdbuf();
-    text = os.str();
-  }
-  std::error_code ec;
-  fs::remove(log, ec);
-  if (rc == 0 && fs::exists(dir / "allan.png")) return "";
-  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-  const std::size_t nl = text.rfind('\n');
-  const int status = rc != -1 && WIFEXITED(rc) ? WEXITSTATUS(rc) : rc;
-  return script.string() + " failed (exit status " + std::to_string(status) + ")" +
-         (text.empty() ? std::string() : ": " + text.substr(nl == std::string::npos ? 0 : nl + 1));
+  const std::string error = runReportScript(cfg.python, "allan_plot.py",
+                                            {"--csv", (dir / "allan.csv").string(), "--json", (dir / "allan.json").string(),
+                                             "--out", (dir / "allan.png").string()});
+  if (!error.empty()) return error;
+  if (!fs::exists(dir / "allan.png")) return "allan_plot.py exited 0 but wrote no allan.png";
+  return "";
 }
 
 }  // namespace

@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/allan.hpp"
+#include "app/results_io.hpp"
 #include "replay/imu_log.hpp"
 #include "sim/scenario.hpp"
 
@@ -41,7 +42,7 @@ struct AllanConfig {
   int points_per_decade = 10;
   std::string base_profile = "mpu6050";  // the profile the noise terms override
   bool plot = true;
-  std::string python = "/usr/bin/python3";
+  std::string python = reportPython();  // for allan_plot.py (app/results_io.hpp)
 };
 
 struct AllanAxis {

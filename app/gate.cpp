@@ -143,7 +143,7 @@ struct TrialValues {
 nlohmann::json perTrialJson(const TrialValues& tv, const std::vector<double>& v) {
   nlohmann::json a = nlohmann::json::array();
   for (std::size_t k = 0; k < v.size(); ++k)
-    a.push_back({{"trial", tv.trial[k]}, {"seed", tv.seed[k]}, {"value", std::isfinite(v[k]) ? nlohmann::json(v[k]) : nlohmann::json(nullptr)}});
+    a.push_back({{"trial", tv.trial[k]}, {"seed", tv.seed[k]}, {"value", jsonNumber(v[k])}});
   return a;
 }
 
@@ -415,7 +415,7 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
     nlohmann::json ja = nlohmann::json::array();
     for (const auto& r : rs)
       ja.push_back({{"assertion", r.assertion},
-                    {"figure", std::isfinite(r.figure) ? nlohmann::json(r.figure) : nlohmann::json(nullptr)},
+                    {"figure", jsonNumber(r.figure)},
                     {"bound", r.bound},
                     {"unit", r.unit},
                     {"pass", r.pass},

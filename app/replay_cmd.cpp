@@ -27,12 +27,11 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-nlohmann::json jnum(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json errorStatsJson(const replay::ErrorStats& s) {
-  return {{"reference_epochs", s.count}, {"h_rms_m", jnum(s.h_rms)},     {"h_p50_m", jnum(s.h_p50)},
-          {"h_p95_m", jnum(s.h_p95)},    {"h_max_m", jnum(s.h_max)},     {"v_rms_m", jnum(s.v_rms)},
-          {"v_max_m", jnum(s.v_max)},    {"vel_rms_mps", jnum(s.vel_rms)}, {"att_rms_deg", jnum(s.att_rms_deg)}};
+  return {{"reference_epochs", s.count}, {"h_rms_m", jsonNumber(s.h_rms)},     {"h_p50_m", jsonNumber(s.h_p50)},
+          {"h_p95_m", jsonNumber(s.h_p95)},    {"h_max_m", jsonNumber(s.h_max)},     {"v_rms_m", jsonNumber(s.v_rms)},
+          {"v_max_m", jsonNumber(s.v_max)},    {"vel_rms_mps", jsonNumber(s.vel_rms)}, {"att_rms_deg", jsonNumber(s.att_rms_deg)}};
 }
 
 nlohmann::json fileJson(const std::string& path) { return {{"path", path}, {"fnv1a64", fileFnv1a64Hex(path)}}; }
@@ -115,11 +114,11 @@ CommandAction addReplayCommand(CLI::App& root) {
         drift.push_back({{"start_s", d.start},
                          {"duration_s", d.duration},
                          {"reference_epochs", d.reference_epochs},
-                         {"end_h_err_m", jnum(d.end_h_err_m)},
-                         {"max_h_err_m", jnum(d.max_h_err_m)},
-                         {"end_v_err_m", jnum(d.end_v_err_m)}});
+                         {"end_h_err_m", jsonNumber(d.end_h_err_m)},
+                         {"max_h_err_m", jsonNumber(d.max_h_err_m)},
+                         {"end_v_err_m", jsonNumber(d.end_v_err_m)}});
       j["outage_drift"] = drift;
-      j["rms_max_h_drift_m"] = jnum(r.rms_max_drift_m);
+      j["rms_max_h_drift_m"] = jsonNumber(r.rms_max_drift_m);
       // The Monte Carlo's per-estimator blocks, from one "trial" against the reference.
       nlohmann::json e;
       if (r.epochs) e["epochs"] = epochSummaryJson(*r.epochs);

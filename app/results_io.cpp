@@ -1,5 +1,9 @@
 #include "app/results_io.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "mc/cluster.hpp"
 
 #include <algorithm>
@@ -8,6 +12,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
+#include <cstring>
+#include <cerrno>
 #include <iomanip>
 #include <numbers>
 #include <sstream>
@@ -37,8 +44,6 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 [[noreturn]] void ioFail(const fs::path& p, const std::string& what) {
   throw std::runtime_error(p.string() + ": " + what);
 }
-
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace
 
@@ -87,6 +92,33 @@ std::string gitCommit(const fs::path& dir) {
 fs::path sourceDir() {
   if (const char* e = std::getenv("INSMC_SOURCE_DIR"); e && *e) return e;
   return INSMC_SOURCE_DIR;
+}
+
+std::string reportPython() {
+  if (const char* e = std::getenv("INSMC_PYTHON"); e && *e) return e;
+  return "/usr/bin/python3";
+}
+
+std::string runReportScript(const std::string& python, const std::string& script, const std::vector<std::string>& args) {
+  const fs::path path = sourceDir() / "analysis" / "report" / script;
+  std::vector<std::string> words = {python, path.string()};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  // What this process printed so far comes before what the script prints.
+  std::cout.flush();
+  std::fflush(stdout);
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) return "cannot start " + python + " for " + path.string() + ": " + std::strerror(rc);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return path.string() + ": waitpid: " + std::strerror(errno);
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
+  return path.string() + " failed (" +
+         (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : "signal " + std::to_string(WTERMSIG(status))) +
+         ")";
 }
 
 // ---- Atomic files ----
@@ -140,6 +172,8 @@ std::string fmt(double v) {
   const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
   return std::string(buf.data(), r.ptr);
 }
+
+nlohmann::json jsonNumber(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string csvLine(const std::vector<std::string>& fields) {
   std::string s;
@@ -326,7 +360,7 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
 
 nlohmann::json insideFractionsJson(const analysis::InsideFractions& f) {
   const auto one = [](const analysis::InsideFraction& x) {
-    return nlohmann::json{{"epochs", x.epochs}, {"inside", x.inside}, {"fraction", num(x.fraction)}};
+    return nlohmann::json{{"epochs", x.epochs}, {"inside", x.inside}, {"fraction", jsonNumber(x.fraction)}};
   };
   return {{"all", one(f.all)}, {"in_outage", one(f.in_outage)}, {"gps_available", one(f.gps_available)}};
 }
@@ -354,8 +388,8 @@ nlohmann::json epochSummaryJson(const analysis::EpochStatisticsSummary& s) {
       if (std::isfinite(e.channels[c].sigma_rms)) ssum += e.channels[c].sigma_rms, ++sn;
     }
     const std::string name = analysis::toString(static_cast<Channel>(c));
-    rms[name] = num(n > 0 ? sum / static_cast<double>(n) : analysis::kNaN);
-    sig[name] = num(sn > 0 ? ssum / static_cast<double>(sn) : analysis::kNaN);
+    rms[name] = jsonNumber(n > 0 ? sum / static_cast<double>(n) : analysis::kNaN);
+    sig[name] = jsonNumber(sn > 0 ? ssum / static_cast<double>(sn) : analysis::kNaN);
   }
   j["mean_rms_over_epochs"] = rms;
   j["mean_sigma_rms_over_epochs"] = sig;
@@ -383,11 +417,11 @@ nlohmann::json outageSummaryJson(const analysis::OutageSummary& s) {
     nlohmann::json cps = nlohmann::json::array();
     for (const auto& c : w.checkpoints) {
       const auto pct = [](const analysis::PercentileStats& p) {
-        return nlohmann::json{{"count", p.count}, {"p50_m", num(p.p50)}, {"p95_m", num(p.p95)}, {"max_m", num(p.max)}};
+        return nlohmann::json{{"count", p.count}, {"p50_m", jsonNumber(p.p50)}, {"p95_m", jsonNumber(p.p95)}, {"max_m", jsonNumber(p.max)}};
       };
       cps.push_back({{"checkpoint", std::isnan(c.nominal_offset) ? std::string("end") : fmt(c.nominal_offset) + " s"},
-                     {"nominal_offset_s", num(c.nominal_offset)},
-                     {"offset_s", num(c.offset)},
+                     {"nominal_offset_s", jsonNumber(c.nominal_offset)},
+                     {"offset_s", jsonNumber(c.offset)},
                      {"epoch", c.epoch},
                      {"horizontal", pct(c.horizontal)},
                      {"vertical", pct(c.vertical)}});
@@ -399,16 +433,16 @@ nlohmann::json outageSummaryJson(const analysis::OutageSummary& s) {
     for (const auto& p : w.curve) {
       off.push_back(p.offset);
       cnt.push_back(p.horizontal.count);
-      p50.push_back(num(p.horizontal.p50));
-      p95.push_back(num(p.horizontal.p95));
-      mx.push_back(num(p.horizontal.max));
+      p50.push_back(jsonNumber(p.horizontal.p50));
+      p95.push_back(jsonNumber(p.horizontal.p95));
+      mx.push_back(jsonNumber(p.horizontal.max));
     }
     wj["curve"] = {{"offset_s", off}, {"count", cnt}, {"p50_m", p50}, {"p95_m", p95}, {"max_m", mx}};
     nlohmann::json mn, rec;
     for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
       const std::string name = analysis::toString(static_cast<NeesGroup>(g));
-      mn[name] = {{"count", w.mean_nees[g].count}, {"mean", num(w.mean_nees[g].mean)}, {"mean_dof", num(w.mean_nees[g].mean_dof)}};
-      rec[name] = {{"time_s", num(w.recovery[g].time)}, {"epoch", w.recovery[g].epoch}};
+      mn[name] = {{"count", w.mean_nees[g].count}, {"mean", jsonNumber(w.mean_nees[g].mean)}, {"mean_dof", jsonNumber(w.mean_nees[g].mean_dof)}};
+      rec[name] = {{"time_s", jsonNumber(w.recovery[g].time)}, {"epoch", w.recovery[g].epoch}};
     }
     wj["mean_nees"] = mn;
     wj["recovery"] = rec;
@@ -423,12 +457,12 @@ nlohmann::json table1Json(const std::vector<Table1Row>& rows) {
   for (const auto& r : rows)
     a.push_back({{"estimator", r.estimator},
                  {"rate", r.rate},
-                 {"start_lat_deg", num(r.start_lat_deg)},
-                 {"start_lon_deg", num(r.start_lon_deg)},
-                 {"median_end_lat_deg", num(r.median_end_lat_deg)},
-                 {"median_end_lon_deg", num(r.median_end_lon_deg)},
-                 {"median_end_err_m", num(r.median_end_err_m)},
-                 {"median_rms_err_m", num(r.median_rms_err_m)}});
+                 {"start_lat_deg", jsonNumber(r.start_lat_deg)},
+                 {"start_lon_deg", jsonNumber(r.start_lon_deg)},
+                 {"median_end_lat_deg", jsonNumber(r.median_end_lat_deg)},
+                 {"median_end_lon_deg", jsonNumber(r.median_end_lon_deg)},
+                 {"median_end_err_m", jsonNumber(r.median_end_err_m)},
+                 {"median_rms_err_m", jsonNumber(r.median_rms_err_m)}});
   return a;
 }
 

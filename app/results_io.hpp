@@ -48,6 +48,17 @@ std::string gitCommit(const std::filesystem::path& dir);
 // The project's source directory: $INSMC_SOURCE_DIR if set, else the one this was built from.
 std::filesystem::path sourceDir();
 
+// ---- The Python scripts of analysis/report/ ----
+
+// The interpreter that sees the python3-numpy and python3-matplotlib scripts/deps installs:
+// $INSMC_PYTHON if set, else Debian's /usr/bin/python3 (a python3 earlier on PATH, from pyenv or a
+// venv, may not see them).
+std::string reportPython();
+// Runs `python <source dir>/analysis/report/<script> args...` without a shell (so paths need no
+// quoting) and waits; its output and errors go to this process's. Returns "" on success, else
+// "<script path> failed (exit N)" (or "cannot start ...", "signal N").
+std::string runReportScript(const std::string& python, const std::string& script, const std::vector<std::string>& args);
+
 // ---- Atomic files ----
 
 // A file being written: the text goes to DIR/.NAME.tmp; commit() flushes, closes and renames it to
@@ -76,6 +87,8 @@ void writeFileAtomic(const std::filesystem::path& target, std::string_view conte
 
 // Shortest text that reads back to the same double; "nan", "inf", "-inf" for the rest.
 std::string fmt(double v);
+// A double for JSON: itself if finite, else null (JSON has no NaN or infinity).
+nlohmann::json jsonNumber(double v);
 
 // ---- epochs.csv ----
 

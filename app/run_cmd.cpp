@@ -1,17 +1,12 @@
 // insmc run and insmc trial: the Monte Carlo of a scenario, and one of its trials alone.
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
-#include <stdexcept>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
-#include <vector>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
@@ -22,30 +17,16 @@ namespace app {
 
 namespace {
 
-// Runs `/usr/bin/python3 <source>/analysis/report/report.py <out dir>` (no shell, so no quoting
-// trouble with paths) and waits for it. Throws std::runtime_error if it cannot start or fails;
-// the results it reads are already complete on disk either way.
+// Builds report.html from the results in out_dir (analysis/report/report.py). Throws
+// std::runtime_error if the script fails; the results it reads are already complete either way.
 void runReport(const std::filesystem::path& out_dir) {
-  const std::filesystem::path script = sourceDir() / "analysis" / "report" / "report.py";
-  std::vector<std::string> args = {"/usr/bin/python3", script.string(), out_dir.string()};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
   // A report of the previous run in this directory would describe results that are gone.
   std::error_code ec;
   std::filesystem::remove(out_dir / "report.html", ec);
-  std::cout.flush();
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error("--report: cannot start " + args[0] + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) throw std::runtime_error(std::string("--report: waitpid: ") + std::strerror(errno));
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw std::runtime_error("--report: " + script.string() + " failed (" +
-                             (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
-                                                : "signal " + std::to_string(WTERMSIG(status))) +
-                             "); the results in " + out_dir.string() + " are complete, only the report is missing");
+  const std::string error = runReportScript(reportPython(), "report.py", {out_dir.string()});
+  if (!error.empty())
+    throw std::runtime_error("--report: " + error + "; the results in " + out_dir.string() +
+                             " are complete, only the report is missing");
 }
 
 }  // namespace

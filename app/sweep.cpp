@@ -153,7 +153,6 @@ std::string csvField(const std::string& s) {
   return q + "\"";
 }
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace
 
@@ -539,25 +538,25 @@ nlohmann::json rowJson(const SweepSpec& spec, const SweepRow& r) {
                                                                        : nlohmann::json(r.value_text[i]);
   nlohmann::json outs = nlohmann::json::array();
   for (const auto& o : r.outages)
-    outs.push_back({{"start_s", o.start_s}, {"duration_s", o.duration_s}, {"end_p50_m", num(o.end_p50_m)},
-                    {"end_p95_m", num(o.end_p95_m)}, {"end_max_m", num(o.end_max_m)}});
+    outs.push_back({{"start_s", o.start_s}, {"duration_s", o.duration_s}, {"end_p50_m", jsonNumber(o.end_p50_m)},
+                    {"end_p95_m", jsonNumber(o.end_p95_m)}, {"end_max_m", jsonNumber(o.end_max_m)}});
   return {{"point", r.index},
           {"values", values},
           {"trials", r.trials},
           {"seed", r.seed},
           {"state_dof", r.state_dof},
-          {"anees_mean", num(r.anees_mean)},
-          {"anees_inside_fraction", num(r.anees_inside)},
+          {"anees_mean", jsonNumber(r.anees_mean)},
+          {"anees_inside_fraction", jsonNumber(r.anees_inside)},
           {"anees_epochs", r.anees_epochs},
-          {"anis_mean", num(r.anis_mean)},
-          {"anis_inside_fraction", num(r.anis_inside)},
+          {"anis_mean", jsonNumber(r.anis_mean)},
+          {"anis_inside_fraction", jsonNumber(r.anis_inside)},
           {"anis_epochs", r.anis_epochs},
           {"min_inside_fraction_anees", r.min_fraction_anees},
           {"min_inside_fraction_anis", r.min_fraction_anis},
           {"consistent", r.consistent},
-          {"rms_h_m", num(r.rms_h_m)},
+          {"rms_h_m", jsonNumber(r.rms_h_m)},
           {"outages", outs},
-          {"score_m", num(r.score_m)},
+          {"score_m", jsonNumber(r.score_m)},
           {"wall_s", r.wall_s}};
 }
 

@@ -1,11 +1,9 @@
 // insmc sweep: the Monte Carlo of every point of a sweep file, one row per point (app/sweep.hpp).
-#include <unistd.h>
-
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "app/commands.hpp"
@@ -14,16 +12,6 @@
 #include "mc/cluster.hpp"
 
 namespace app {
-
-namespace {
-
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-}  // namespace
 
 CommandAction addSweepCommand(CLI::App& root) {
   struct Options {
@@ -64,14 +52,8 @@ CommandAction addSweepCommand(CLI::App& root) {
     const SweepOutput out = writeSweep(spec, rows, dir);
     std::cout << out.report;
     if (o->report) {
-      const std::filesystem::path script = sourceDir() / "analysis" / "report" / "sweep_report.py";
-      // scripts/deps installs matplotlib as a Debian package, so prefer Debian's interpreter over
-      // whatever python3 comes first on PATH (a pyenv or venv python does not see it).
-      const char* env = std::getenv("INSMC_PYTHON");
-      const std::string python = env ? env : std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-      const std::string cmd = shellQuote(python) + " " + shellQuote(script.string()) + " " + shellQuote(dir.string());
-      const int rc = std::system(cmd.c_str());
-      if (rc != 0) throw std::runtime_error("sweep report failed (" + cmd + "), exit status " + std::to_string(rc));
+      const std::string error = runReportScript(reportPython(), "sweep_report.py", {dir.string()});
+      if (!error.empty()) throw std::runtime_error("--report: " + error + "; sweep.csv and sweep.json are complete");
       std::cout << "report: " << (dir / "report.html").string() << "\n";
     }
     return 0;
