@@ -30,13 +30,13 @@
 #include "sim/imu_model.hpp"
 #include "sim/imu_profiles.hpp"
 #include "sim/scenario_io.hpp"
+#include "tests/sim/static_truth.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kG0 = 9.80665;  // standard gravity: the g of mg and of the CSV's g unit
-constexpr double kLat = 0.5252232, kH = 101.4;  // the paper's start point [rad, m]
 constexpr int kChecks = 30;
 constexpr double kConfidence = 1.0 - 0.01 / kChecks;
 
@@ -76,22 +76,7 @@ sim::ImuConfig knownImu() {
   return c;
 }
 
-// At rest at the paper's start point, level, facing north: Earth rate and the reaction to gravity.
-sim::Trajectory staticTrajectory(double dt, double duration) {
-  const auto n = static_cast<std::size_t>(std::llround(duration / dt));
-  const Eigen::Vector3d w_b = nav::earth::omegaIeL(kLat);
-  const Eigen::Vector3d f_b(0.0, 0.0, nav::earth::normalGravity(kLat, kH).g);
-  std::vector<sim::TruthSample> s(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    s[k].state.t = t;
-    s[k].state.lat = kLat;
-    s[k].state.h = kH;
-    s[k].imu.t = t;
-    if (k > 0) s[k].imu = nav::incrementFromRates(t, dt, w_b, f_b);
-  }
-  return sim::Trajectory(dt, std::move(s));
-}
+using testtruth::staticTrajectory;  // at rest at the paper's start point, level, facing north
 
 // A fresh directory per process (ctest runs each test in its own process, possibly in parallel),
 // removed when the process ends.

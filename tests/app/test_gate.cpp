@@ -4,8 +4,6 @@
 // process noise ten times too large, mc::TrialOptions::fault_q_scale, test-only).
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,21 +15,15 @@
 #include "app/results_io.hpp"
 #include "sim/scenario_io.hpp"
 
+#include "tests/app/test_files.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("insmc_gate_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path freshDir(const std::string& tag) { return testfiles::freshDir("gate_" + tag); }
 
-fs::path writeFile(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p;
-}
+using testfiles::writeFile;
 
 std::string urban() { return (app::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
 

@@ -17,16 +17,13 @@
 #include "nav/earth.hpp"
 #include "sim/scenario_io.hpp"
 
+#include "tests/app/test_files.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("insmc_test_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path freshDir(const std::string& tag) { return testfiles::freshDir("test_" + tag); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -3,8 +3,6 @@
 // evaluation as a pure function of (file, index), the consistency rule and the recommendation.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,21 +15,15 @@
 #include "app/sweep.hpp"
 #include "sim/scenario_io.hpp"
 
+#include "tests/app/test_files.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("insmc_sweep_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path freshDir(const std::string& tag) { return testfiles::freshDir("sweep_" + tag); }
 
-fs::path writeFile(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p;
-}
+using testfiles::writeFile;
 
 std::string base() { return (app::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
 

@@ -21,12 +21,15 @@
 #include "sim/gps_model.hpp"
 #include "sim/imu_model.hpp"
 #include "sim/random.hpp"
+#include "tests/sim/static_truth.hpp"
 
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kG0 = 9.80665;  // standard gravity, for datasheet figures in g [m/s^2]
-constexpr double kLat = 0.5252232, kLon = 0.5476144, kH = 101.4;  // the paper's start point
+using testtruth::kH;
+using testtruth::kLat;
+using testtruth::kLon;
 
 struct Interval {
   double lo, hi;
@@ -43,35 +46,8 @@ Interval fInterval(double d1, double d2, double p = 0.999) {
   return {boost::math::quantile(d, 0.5 * (1.0 - p)), boost::math::quantile(d, 1.0 - 0.5 * (1.0 - p))};
 }
 
-// Constant body rate and specific force at the paper's start point, with attitude q_lb (only the
-// increments matter to the IMU model; the state is what the GPS model and the tests read).
-sim::Trajectory constantIncrements(double dt, std::size_t n, const Eigen::Vector3d& w_b, const Eigen::Vector3d& f_b,
-                                   const Eigen::Quaterniond& q_lb = Eigen::Quaterniond::Identity()) {
-  std::vector<sim::TruthSample> s(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    s[k].state.t = t;
-    s[k].state.lat = kLat;
-    s[k].state.lon = kLon;
-    s[k].state.h = kH;
-    s[k].state.q_lb = q_lb;
-    s[k].omega_ib_b = w_b;
-    s[k].f_ib_b = f_b;
-    s[k].imu.t = t;
-    if (k > 0) s[k].imu = nav::incrementFromRates(t, dt, w_b, f_b);
-  }
-  return sim::Trajectory(dt, std::move(s));
-}
-
-// A vehicle at rest at the paper's start point: the increments are the Earth rate and the
-// reaction to normal gravity, resolved in the body frame.
-sim::Trajectory staticTrajectory(double dt, double duration, const nav::EulerAngles& att = {0.0, 0.0, 0.0}) {
-  const auto n = static_cast<std::size_t>(std::llround(duration / dt));
-  const Eigen::Matrix3d R_lb = nav::rotationLbFromEuler(att);
-  const Eigen::Vector3d omega_ib_b = R_lb.transpose() * nav::earth::omegaIeL(kLat);
-  const Eigen::Vector3d f_ib_b = R_lb.transpose() * Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(kLat, kH).g);
-  return constantIncrements(dt, n, omega_ib_b, f_ib_b, Eigen::Quaterniond(R_lb));
-}
+using testtruth::constantIncrements;
+using testtruth::staticTrajectory;
 
 // White noise densities of the MPU-6050 (PS-MPU-6000A-00 rev 3.4): rate noise spectral density
 // 0.005 deg/s/sqrt(Hz), accelerometer noise power spectral density 400 ug/sqrt(Hz).
