@@ -49,8 +49,9 @@ endif()
 if(INSMC_BUILD_SIM AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/replay/CMakeLists.txt")
   add_subdirectory(replay)  # insmc replay: recorded logs through the flight code (issue 6)
 endif()
-if(INSMC_BUILD_SIM AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt")
-  add_subdirectory(app)
+if(INSMC_BUILD_SIM)
+  add_subdirectory(study)  # runs, sweeps, gates, Allan studies and their result files
+  add_subdirectory(app)    # the insmc command line
 endif()
 if(INSMC_BUILD_SIM)
   add_subdirectory(bench)  # Google Benchmark: bench_insmc (issue 4, speed)

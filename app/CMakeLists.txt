@@ -1,19 +1,14 @@
-# The insmc command line and its result writers (library insmc_app, shared with the tests).
+# The insmc command line: one thin file per subcommand (options, progress, exit codes) over study/.
 add_library(insmc_app STATIC
   allan_cmd.cpp
-  results_io.cpp
   progress.cpp
   run_cmd.cpp
-  sweep.cpp
   sweep_cmd.cpp
-  gate.cpp
   gate_cmd.cpp
   replay_cmd.cpp
 )
 target_include_directories(insmc_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(insmc_app PUBLIC mc sim analysis nav nlohmann_json::nlohmann_json CLI11::CLI11)
-target_link_libraries(insmc_app PUBLIC replay)  # insmc allan reads logs with replay::ImuLogReader
-target_compile_definitions(insmc_app PRIVATE INSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(insmc_app PUBLIC study CLI11::CLI11)
 target_compile_options(insmc_app PRIVATE ${INSMC_WARNINGS})
 
 add_executable(insmc insmc.cpp)

@@ -1,13 +1,15 @@
-// insmc gate: the statistical regression gates of a gates file (app/gate.hpp); exit 3 when any fails.
+// insmc gate: the statistical regression gates of a gates file (study/gate.hpp); exit 3 when any fails.
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "app/commands.hpp"
-#include "app/gate.hpp"
+#include "study/gate.hpp"
 
 namespace app {
+
+using namespace study;
 
 CommandAction addGateCommand(CLI::App& root) {
   struct Options {

@@ -17,11 +17,13 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
-#include "app/results_io.hpp"
+#include "study/run_files.hpp"
 #include "replay/replay.hpp"
 #include "sim/scenario_io.hpp"
 
 namespace app {
+
+using namespace study;
 namespace {
 
 namespace fs = std::filesystem;

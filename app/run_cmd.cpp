@@ -10,10 +10,12 @@
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
-#include "app/results_io.hpp"
+#include "study/run.hpp"
 #include "mc/cluster.hpp"
 
 namespace app {
+
+using namespace study;
 
 namespace {
 

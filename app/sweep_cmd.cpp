@@ -1,4 +1,4 @@
-// insmc sweep: the Monte Carlo of every point of a sweep file, one row per point (app/sweep.hpp).
+// insmc sweep: the Monte Carlo of every point of a sweep file, one row per point (study/sweep.hpp).
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -7,11 +7,13 @@
 #include <string>
 
 #include "app/commands.hpp"
-#include "app/results_io.hpp"
-#include "app/sweep.hpp"
+#include "study/files.hpp"
+#include "study/sweep.hpp"
 #include "mc/cluster.hpp"
 
 namespace app {
+
+using namespace study;
 
 CommandAction addSweepCommand(CLI::App& root) {
   struct Options {

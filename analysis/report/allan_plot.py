@@ -2,7 +2,7 @@
 """allan.png for `insmc allan`: the overlapping Allan deviation of each IMU axis, log-log.
 
 Reads allan.csv (tau_s and, per axis, adev / adev_lo / adev_hi in SI: rad/s, m/s^2) and allan.json
-(the fits, app/allan_cmd.hpp) and draws two panels, gyro in deg/h and accel in mg, each axis with
+(the fits, study/allan.hpp) and draws two panels, gyro in deg/h and accel in mg, each axis with
 its confidence band and the fitted IEEE Std 952 lines: slope -1/2 (random walk, read at 1 s), the
 flicker floor 0.664 B (slope 0) and slope +1/2 (rate random walk, read at 3 s), each over the tau
 range it was fitted on, plus the joint white + Gauss-Markov + rate-random-walk model.

@@ -1,4 +1,4 @@
-// insmc allan (app/allan_cmd.hpp): a synthetic static record from sim::ImuSynthesizer with known
+// insmc allan (study/allan.hpp): a synthetic static record from sim::ImuSynthesizer with known
 // noise terms, written as a configurable CSV, read back through replay::ImuLogReader and analysed,
 // recovers every term inside its interval: the chi-square interval of the ADEV where the term is
 // read (edf of Howe's formula for that record length), for K and the GM sigma widened by the joint
@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "app/allan_cmd.hpp"
+#include "study/allan.hpp"
 #include "mc/trial.hpp"
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
@@ -134,7 +134,7 @@ fs::path writeKnownRecord(const fs::path& dir) {
 // One analysis of the known record, shared by the tests below (it takes a few seconds).
 struct Analysed {
   fs::path dir, log;
-  app::AllanOutput out;
+  study::AllanOutput out;
 };
 
 const Analysed& analysed() {
@@ -142,12 +142,12 @@ const Analysed& analysed() {
     Analysed r;
     r.dir = scratch("known");
     r.log = writeKnownRecord(r.dir);
-    app::AllanConfig cfg;
+    study::AllanConfig cfg;
     cfg.imu_file = r.log;
     cfg.format = csvFormat();
     cfg.out_dir = r.dir / "out";
     cfg.confidence = kConfidence;
-    r.out = app::runAllan(cfg);
+    r.out = study::runAllan(cfg);
     return r;
   }();
   return a;
@@ -175,7 +175,7 @@ TEST(AllanCommand, RecoversKnownNoiseTermsWithinTheirEdfIntervals) {
   ASSERT_EQ(a.out.samples, static_cast<std::size_t>(kHours * 3600.0 * kRateHz));
   EXPECT_NEAR(a.out.dt, 1.0 / kRateHz, 1e-9);
   for (std::size_t k = 0; k < 6; ++k) {
-    const app::AllanAxis& ax = a.out.axes[k];
+    const study::AllanAxis& ax = a.out.axes[k];
     const auto i = static_cast<Eigen::Index>(k % 3);
     const bool gyro = k < 3;
     const std::string what = ax.sensor + " " + ax.axis;
@@ -323,7 +323,7 @@ TEST(AllanCommand, MalformedOrBrokenLogIsRefusedWithItsLineAndNoResults) {
   };
   for (const auto& [name, bad, skip, kind] :
        {std::tuple{"bad_field.csv", 6, 0, "malformed"}, std::tuple{"missing_sample.csv", 0, 9, "gap"}}) {
-    app::AllanConfig cfg;
+    study::AllanConfig cfg;
     cfg.imu_file = write(name, bad, skip);
     cfg.format = csvFormat();
     cfg.out_dir = dir / ("out_" + std::string(name));
@@ -332,7 +332,7 @@ TEST(AllanCommand, MalformedOrBrokenLogIsRefusedWithItsLineAndNoResults) {
     // Then it throws the file error (exit 2) naming FILE:LINE and the kind, and writes nothing
     std::string msg = "(no error)";
     try {
-      app::runAllan(cfg);
+      study::runAllan(cfg);
     } catch (const sim::ScenarioError& e) {
       msg = e.what();
     }

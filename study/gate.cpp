@@ -1,4 +1,4 @@
-#include "app/gate.hpp"
+#include "study/gate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,12 +14,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include "analysis/consistency.hpp"
-#include "app/results_io.hpp"
+#include "study/files.hpp"
+#include "study/run.hpp"
 #include "mc/montecarlo.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
 
-namespace app {
+namespace study {
 
 namespace fs = std::filesystem;
 using sim::yamlio::MapReader;
@@ -453,4 +454,4 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
   return out;
 }
 
-}  // namespace app
+}  // namespace study

@@ -1,4 +1,4 @@
-// Tests of the regression gates (app/gate.hpp): the bootstrap interval's coverage, the paired test
+// Tests of the regression gates (study/gate.hpp): the bootstrap interval's coverage, the paired test
 // against table values, FILE:LINE errors, and the proof that the gates can fail: a small gates file
 // passes on the correct filter and fails with a deliberate fault (the filter's velocity and attitude
 // process noise ten times too large, mc::TrialOptions::fault_q_scale, test-only).
@@ -11,11 +11,11 @@
 #include <random>
 #include <string>
 
-#include "app/gate.hpp"
-#include "app/results_io.hpp"
+#include "study/gate.hpp"
+#include "study/run.hpp"
 #include "sim/scenario_io.hpp"
 
-#include "tests/app/test_files.hpp"
+#include "tests/study/test_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,9 +25,9 @@ fs::path freshDir(const std::string& tag) { return testfiles::freshDir("gate_" +
 
 using testfiles::writeFile;
 
-std::string urban() { return (app::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
+std::string urban() { return (study::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
 
-const app::AssertionResult* find(const app::GateOutput& out, const std::string& prefix) {
+const study::AssertionResult* find(const study::GateOutput& out, const std::string& prefix) {
   for (const auto& r : out.results)
     if (r.assertion.rfind(prefix, 0) == 0) return &r;
   return nullptr;
@@ -46,7 +46,7 @@ TEST(GateBootstrap, GivenSamplesOfAKnownDistributionWhenTheP95IntervalIsBootstra
   for (int rep = 0; rep < 100; ++rep) {
     std::vector<double> v(200);
     for (auto& x : v) x = ex(rng);
-    const app::BootstrapInterval b = app::bootstrapPercentile(v, 0.95, 2000, 1000 + static_cast<std::uint64_t>(rep));
+    const study::BootstrapInterval b = study::bootstrapPercentile(v, 0.95, 2000, 1000 + static_cast<std::uint64_t>(rep));
     EXPECT_LE(b.lower, b.estimate);
     EXPECT_GE(b.upper, b.estimate);
     if (b.upper >= truth) ++covered;
@@ -56,7 +56,7 @@ TEST(GateBootstrap, GivenSamplesOfAKnownDistributionWhenTheP95IntervalIsBootstra
 
 TEST(GateBootstrap, GivenTheSameSeedWhenBootstrappedTwiceThenTheIntervalIsIdenticalAndNonFiniteValuesAreDropped) {
   std::vector<double> v = {1, 5, 2, 8, 3, std::nan(""), 4, 9, 7, 6};
-  const app::BootstrapInterval a = app::bootstrapPercentile(v, 0.95, 2000, 42), b = app::bootstrapPercentile(v, 0.95, 2000, 42);
+  const study::BootstrapInterval a = study::bootstrapPercentile(v, 0.95, 2000, 42), b = study::bootstrapPercentile(v, 0.95, 2000, 42);
   EXPECT_EQ(a.upper, b.upper);
   EXPECT_EQ(a.lower, b.lower);
   EXPECT_EQ(a.n, 9u);
@@ -66,26 +66,26 @@ TEST(GateBootstrap, GivenTheSameSeedWhenBootstrappedTwiceThenTheIntervalIsIdenti
 // d = {1, 2, 3, 4, 5}, margin 0: mean 3, sd sqrt(2.5), t = 3 / (sqrt(2.5) / sqrt 5) = 4.243 with 4 dof;
 // Student t tables: t(0.99, 4) = 3.747, t(0.995, 4) = 4.604, so 0.005 < p < 0.01.
 TEST(GatePairedTest, GivenATableExampleWhenTestedThenTAndPMatchTheStudentTTables) {
-  const app::PairedTest t = app::pairedWorseningTest({2, 4, 6, 8, 10}, {1, 2, 3, 4, 5}, 0.0);
+  const study::PairedTest t = study::pairedWorseningTest({2, 4, 6, 8, 10}, {1, 2, 3, 4, 5}, 0.0);
   EXPECT_NEAR(t.t, 3.0 / (std::sqrt(2.5) / std::sqrt(5.0)), 1e-12);
   EXPECT_GT(t.p, 0.005);
   EXPECT_LT(t.p, 0.01);
   // The margin is subtracted: a worsening of 3 against a margin of 3 is not significant.
-  EXPECT_GT(app::pairedWorseningTest({2, 4, 6, 8, 10}, {1, 2, 3, 4, 5}, 3.0).p, 0.4);
+  EXPECT_GT(study::pairedWorseningTest({2, 4, 6, 8, 10}, {1, 2, 3, 4, 5}, 3.0).p, 0.4);
 }
 
 TEST(GatePairedTest, GivenIdenticalValuesWhenTestedThenNoWorseningAndAConstantShiftAboveTheMarginIsOne) {
   const std::vector<double> base = {1.0, 2.0, 3.0};
-  EXPECT_EQ(app::pairedWorseningTest(base, base, 0.0).p, 1.0);
-  EXPECT_EQ(app::pairedWorseningTest({1.5, 2.5, 3.5}, base, 0.1).p, 0.0);
-  EXPECT_EQ(app::pairedWorseningTest({1.05, 2.05, 3.05}, base, 0.1).p, 1.0);
+  EXPECT_EQ(study::pairedWorseningTest(base, base, 0.0).p, 1.0);
+  EXPECT_EQ(study::pairedWorseningTest({1.5, 2.5, 3.5}, base, 0.1).p, 0.0);
+  EXPECT_EQ(study::pairedWorseningTest({1.05, 2.05, 3.05}, base, 0.1).p, 1.0);
 }
 
 TEST(GateLoad, GivenBadGatesFilesWhenLoadedThenTheErrorNamesFileLineAndKey) {
   const fs::path d = freshDir("bad");
   const auto err = [](const fs::path& f) -> std::string {
     try {
-      app::loadGates(f);
+      study::loadGates(f);
     } catch (const sim::ScenarioError& e) {
       return e.what();
     }
@@ -126,20 +126,20 @@ TEST(GateCanFail, GivenTheCorrectFilterThenTheGatesPassAndGivenAProcessNoiseFaul
                                "      - {outage: 2, at_s: 30, max_m: 41.6}\n"
                                "      - {outage: 2, at_s: 60, max_m: 187}\n"
                                "    baseline: {file: small_baseline.json, margin_pct: 5, alpha: 0.01}\n");
-  const app::GateSpec spec = app::loadGates(f);
-  app::GateOptions opt;
+  const study::GateSpec spec = study::loadGates(f);
+  study::GateOptions opt;
   opt.threads = 2;
   opt.update_baseline = true;
-  const app::GateOutput made = app::runGates(spec, opt, d / "made");
+  const study::GateOutput made = study::runGates(spec, opt, d / "made");
   ASSERT_TRUE(made.passed) << made.table;
   ASSERT_EQ(made.baselines_written.size(), 1u);
   ASSERT_TRUE(fs::exists(d / "small_baseline.json"));
 
   opt.update_baseline = false;
-  const app::GateOutput ok = app::runGates(spec, opt, d / "ok");
+  const study::GateOutput ok = study::runGates(spec, opt, d / "ok");
   EXPECT_TRUE(ok.passed) << ok.table;
   // Identical code, identical trials: no difference at all against the baseline.
-  const app::AssertionResult* rms = find(ok, "no worsening of rms_h_m");
+  const study::AssertionResult* rms = find(ok, "no worsening of rms_h_m");
   ASSERT_NE(rms, nullptr);
   EXPECT_EQ(rms->figure, 1.0);  // p
   // The 30 s point of the 60 s outage is not an outage end: it came from the probe pass.
@@ -154,27 +154,27 @@ TEST(GateCanFail, GivenTheCorrectFilterThenTheGatesPassAndGivenAProcessNoiseFaul
     for (auto& [name, list] : j["metrics"].items())
       for (auto& e : list)
         if (!e["value"].is_null()) e["value"] = e["value"].get<double>() * factor;
-    app::writeFileAtomic(d / "small_baseline.json", j.dump());
+    study::writeFileAtomic(d / "small_baseline.json", j.dump());
   };
   const std::string original = [&] {
     std::ifstream in(d / "small_baseline.json");
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   scaledBaseline(0.9);
-  const app::GateOutput worse = app::runGates(spec, opt, d / "worse");
+  const study::GateOutput worse = study::runGates(spec, opt, d / "worse");
   EXPECT_FALSE(worse.passed);
   ASSERT_NE(find(worse, "no worsening of rms_h_m"), nullptr);
   EXPECT_FALSE(find(worse, "no worsening of rms_h_m")->pass) << worse.table;
-  app::writeFileAtomic(d / "small_baseline.json", original);
+  study::writeFileAtomic(d / "small_baseline.json", original);
   scaledBaseline(0.99);
-  const app::GateOutput slight = app::runGates(spec, opt, d / "slight");
+  const study::GateOutput slight = study::runGates(spec, opt, d / "slight");
   EXPECT_TRUE(slight.passed) << slight.table;
-  app::writeFileAtomic(d / "small_baseline.json", original);
+  study::writeFileAtomic(d / "small_baseline.json", original);
 
   opt.fault_q_scale = 10.0;
-  const app::GateOutput bad = app::runGates(spec, opt, d / "bad");
+  const study::GateOutput bad = study::runGates(spec, opt, d / "bad");
   EXPECT_FALSE(bad.passed) << bad.table;
-  const app::AssertionResult* anees = find(bad, "ANEES(state) inside");
+  const study::AssertionResult* anees = find(bad, "ANEES(state) inside");
   ASSERT_NE(anees, nullptr);
   EXPECT_FALSE(anees->pass) << bad.table;
   std::ifstream js(d / "bad" / "gate.json");
@@ -184,5 +184,5 @@ TEST(GateCanFail, GivenTheCorrectFilterThenTheGatesPassAndGivenAProcessNoiseFaul
 
   // A baseline is never written from a faulty run.
   opt.update_baseline = true;
-  EXPECT_THROW(app::runGates(spec, opt, d / "bad2"), std::runtime_error);
+  EXPECT_THROW(study::runGates(spec, opt, d / "bad2"), std::runtime_error);
 }

@@ -29,7 +29,7 @@
 
 #include "sim/scenario.hpp"
 
-namespace app {
+namespace study {
 
 // One replacement of scenario keys. `paths` are dotted scenario key paths ("filter.q_scale_velocity",
 // "gps.outages[1].duration_s", "gps.outages[*].duration_s" for every outage); all get `value`.
@@ -154,4 +154,4 @@ struct SweepOutput {
 // Writes DIR/sweep.csv and DIR/sweep.json atomically (csv first; sweep.json says it completed).
 SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows, const std::filesystem::path& dir);
 
-}  // namespace app
+}  // namespace study

@@ -1,4 +1,4 @@
-// Tests of the sweep (app/sweep.hpp): expansion of a sweep file into point scenarios through the
+// Tests of the sweep (study/sweep.hpp): expansion of a sweep file into point scenarios through the
 // scenario loader (units, ranges), FILE:LINE errors, common random numbers across points, point
 // evaluation as a pure function of (file, index), the consistency rule and the recommendation.
 #include <gtest/gtest.h>
@@ -11,11 +11,11 @@
 
 #include <boost/math/distributions/binomial.hpp>
 
-#include "app/results_io.hpp"
-#include "app/sweep.hpp"
+#include "study/run.hpp"
+#include "study/sweep.hpp"
 #include "sim/scenario_io.hpp"
 
-#include "tests/app/test_files.hpp"
+#include "tests/study/test_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,11 +25,11 @@ fs::path freshDir(const std::string& tag) { return testfiles::freshDir("sweep_" 
 
 using testfiles::writeFile;
 
-std::string base() { return (app::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
+std::string base() { return (study::sourceDir() / "scenarios" / "urban_outages.yaml").string(); }
 
 std::string errorOf(const fs::path& sweep) {
   try {
-    app::loadSweep(sweep);
+    study::loadSweep(sweep);
   } catch (const sim::ScenarioError& e) {
     return e.what();
   }
@@ -45,14 +45,14 @@ TEST(SweepLoad, GivenATwoByThreeGridWhenLoadedThenSixPointsFirstParameterOutermo
                                                  "grid:\n"
                                                  "  filter.gyro_gm_tau_h: [1, 2]\n"
                                                  "  filter.q_scale_velocity,filter.q_scale_attitude: [0.5, 1, 4]\n");
-  const app::SweepSpec s = app::loadSweep(f);
+  const study::SweepSpec s = study::loadSweep(f);
   ASSERT_EQ(s.points.size(), 6u);
   EXPECT_EQ(s.name, "g");
   EXPECT_EQ(s.estimator, "ekf15_full");  // the base's first estimator
   const double tau[] = {3600, 3600, 3600, 7200, 7200, 7200};
   const double q[] = {0.5, 1, 4, 0.5, 1, 4};
   for (int i = 0; i < 6; ++i) {
-    const sim::Scenario sc = app::pointScenario(s, i);
+    const sim::Scenario sc = study::pointScenario(s, i);
     ASSERT_TRUE(sc.filter.gyro_gm_tau.has_value());
     EXPECT_DOUBLE_EQ((*sc.filter.gyro_gm_tau)(0), tau[i]) << "point " << i;  // _h converted by the scenario loader
     EXPECT_DOUBLE_EQ(sc.filter.q_scale_velocity, q[i]);
@@ -65,9 +65,9 @@ TEST(SweepLoad, GivenATwoByThreeGridWhenLoadedThenSixPointsFirstParameterOutermo
 TEST(SweepLoad, GivenAListWildcardWhenLoadedThenEveryOutageGetsTheValue) {
   const fs::path d = freshDir("wild");
   const fs::path f = writeFile(d / "w.yaml", "base: " + base() + "\npoints:\n  - {\"gps.outages[*].duration_s\": 5}\n  - {\"gps.outages[*].duration_s\": 8}\n");
-  const app::SweepSpec s = app::loadSweep(f);
+  const study::SweepSpec s = study::loadSweep(f);
   ASSERT_EQ(s.points.size(), 2u);
-  const sim::Scenario sc = app::pointScenario(s, 1);
+  const sim::Scenario sc = study::pointScenario(s, 1);
   ASSERT_EQ(sc.gps.outages.size(), 3u);
   for (const auto& w : sc.gps.outages) EXPECT_DOUBLE_EQ(w.duration, 8.0);
   EXPECT_DOUBLE_EQ(sc.gps.outages[2].start, 490.0);  // the rest of the window untouched
@@ -115,8 +115,8 @@ TEST(SweepEvaluate, GivenPointsWithTheSameFilterWhenEvaluatedThenTheirFiguresAre
   const fs::path f = writeFile(d / "crn.yaml", "base: " + base() +
                                                    "\ntrials: 4\nset: {filter.estimators: [ekf15_full]}\n"
                                                    "grid:\n  filter.q_scale_velocity: [1, 1, 4]\n");
-  const app::SweepSpec s = app::loadSweep(f);
-  const app::SweepRow r0 = app::evaluatePoint(s, 0, 1), r1 = app::evaluatePoint(s, 1, 2), r2 = app::evaluatePoint(s, 2, 2);
+  const study::SweepSpec s = study::loadSweep(f);
+  const study::SweepRow r0 = study::evaluatePoint(s, 0, 1), r1 = study::evaluatePoint(s, 1, 2), r2 = study::evaluatePoint(s, 2, 2);
   EXPECT_EQ(r0.anees_mean, r1.anees_mean);
   EXPECT_EQ(r0.anis_mean, r1.anis_mean);
   EXPECT_EQ(r0.rms_h_m, r1.rms_h_m);
@@ -131,18 +131,18 @@ TEST(SweepEvaluate, GivenPointsWithTheSameFilterWhenEvaluatedThenTheirFiguresAre
 
 TEST(SweepRule, GivenEpochCountsWhenTheBinomialLimitIsComputedThenAConsistentFilterFallsBelowItAtMostTwoAndAHalfPercentOfTheTime) {
   for (const std::int64_t n : {50, 498, 599, 3600}) {
-    const double f = app::binomialLowerFraction(n, 0.95);
+    const double f = study::binomialLowerFraction(n, 0.95);
     const double k = std::round(f * static_cast<double>(n));
     const boost::math::binomial_distribution<double> b(static_cast<double>(n), 0.95);
     // P(inside < k) <= 2.5 % and k is the largest such count (P(inside < k + 1) > 2.5 %).
     EXPECT_LE(k < 1 ? 0.0 : boost::math::cdf(b, k - 1), 0.025) << n;
     EXPECT_GT(boost::math::cdf(b, k), 0.025) << n;
   }
-  EXPECT_EQ(app::binomialLowerFraction(0, 0.95), 1.0);
+  EXPECT_EQ(study::binomialLowerFraction(0, 0.95), 1.0);
 }
 
 TEST(SweepRule, GivenRowsWhenRecommendingThenTheConsistentPointWithTheLowestScoreWinsAndNoneWhenNoneIsConsistent) {
-  std::vector<app::SweepRow> rows(4);
+  std::vector<study::SweepRow> rows(4);
   const double score[] = {30.0, 10.0, 20.0, 15.0};
   const bool consistent[] = {true, false, true, true};
   for (int i = 0; i < 4; ++i) {
@@ -150,10 +150,10 @@ TEST(SweepRule, GivenRowsWhenRecommendingThenTheConsistentPointWithTheLowestScor
     rows[static_cast<std::size_t>(i)].score_m = score[i];
     rows[static_cast<std::size_t>(i)].consistent = consistent[i];
   }
-  ASSERT_TRUE(app::recommend(rows).has_value());
-  EXPECT_EQ(*app::recommend(rows), 3);  // point 1 has the lowest score but is not consistent
+  ASSERT_TRUE(study::recommend(rows).has_value());
+  EXPECT_EQ(*study::recommend(rows), 3);  // point 1 has the lowest score but is not consistent
   for (auto& r : rows) r.consistent = false;
-  EXPECT_FALSE(app::recommend(rows).has_value());
+  EXPECT_FALSE(study::recommend(rows).has_value());
 }
 
 TEST(SweepWrite, GivenEvaluatedRowsWhenWrittenThenCsvRowsMatchTheHeaderAndJsonNamesTheRecommendation) {
@@ -161,10 +161,10 @@ TEST(SweepWrite, GivenEvaluatedRowsWhenWrittenThenCsvRowsMatchTheHeaderAndJsonNa
   const fs::path f = writeFile(d / "w.yaml", "base: " + base() +
                                                  "\nname: wsweep\ntrials: 3\nset: {filter.estimators: [ekf15_full]}\n"
                                                  "grid:\n  filter.r_scale_position,filter.r_scale_velocity: [0.25, 1]\n");
-  const app::SweepSpec s = app::loadSweep(f);
-  std::vector<app::SweepRow> rows;
-  for (int i = 0; i < 2; ++i) rows.push_back(app::evaluatePoint(s, i, 2));
-  const app::SweepOutput out = app::writeSweep(s, rows, d / "out");
+  const study::SweepSpec s = study::loadSweep(f);
+  std::vector<study::SweepRow> rows;
+  for (int i = 0; i < 2; ++i) rows.push_back(study::evaluatePoint(s, i, 2));
+  const study::SweepOutput out = study::writeSweep(s, rows, d / "out");
   std::ifstream csv(d / "out" / "sweep.csv");
   std::string header, line;
   std::getline(csv, header);

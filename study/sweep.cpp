@@ -1,4 +1,4 @@
-#include "app/sweep.hpp"
+#include "study/sweep.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,13 +14,14 @@
 #include <boost/math/distributions/binomial.hpp>
 
 #include "analysis/consistency.hpp"
-#include "app/results_io.hpp"
+#include "study/files.hpp"
+#include "study/run.hpp"
 #include "mc/cluster.hpp"
 #include "mc/montecarlo.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
 
-namespace app {
+namespace study {
 
 namespace fs = std::filesystem;
 using sim::yamlio::MapReader;
@@ -663,4 +664,4 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
   return out;
 }
 
-}  // namespace app
+}  // namespace study

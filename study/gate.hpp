@@ -5,7 +5,7 @@
 // asserts on it:
 //   anees_inside_min / anis_inside_min: whole-state ANEES and ANIS inside their 95 % chi-square
 //     bounds (Bar-Shalom et al. 2001, sec. 5.4) on at least this fraction of epochs ('binomial':
-//     the binomial 2.5 % limit of app/sweep.hpp, with anees_effective_epochs as the ANEES's n);
+//     the binomial 2.5 % limit of study/sweep.hpp, with anees_effective_epochs as the ANEES's n);
 //   outage_p95: horizontal drift at `at_s` into an outage, the upper end of a percentile-bootstrap
 //     95 % confidence interval of its P95 over the trials below max_m (B resamples of the per-trial
 //     values, std::mt19937_64 with a fixed seed: deterministic);
@@ -29,9 +29,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "app/sweep.hpp"
+#include "study/sweep.hpp"
 
-namespace app {
+namespace study {
 
 struct OutageAssertion {
   int outage = 0;       // window index in the scenario's gps.outages
@@ -121,4 +121,4 @@ struct GateOutput {
 // Runs every check; writes gate.json into out_dir (atomic) and, with update_baseline, the baselines.
 GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const std::filesystem::path& out_dir);
 
-}  // namespace app
+}  // namespace study

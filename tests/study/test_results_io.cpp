@@ -1,5 +1,5 @@
-// Tests of the insmc result writers (app/results_io.hpp): atomic files, the FNV-1a content hash,
-// the CSV / JSON columns, and an end-to-end run of a tiny scenario through app::runScenario (the
+// Tests of the insmc result writers (study/run.hpp): atomic files, the FNV-1a content hash,
+// the CSV / JSON columns, and an end-to-end run of a tiny scenario through study::runScenario (the
 // function `insmc run` calls) on 1 and 2 threads, whose files must be byte-identical.
 #include <gtest/gtest.h>
 
@@ -13,11 +13,11 @@
 #include <unistd.h>
 #include <vector>
 
-#include "app/results_io.hpp"
+#include "study/run.hpp"
 #include "nav/earth.hpp"
 #include "sim/scenario_io.hpp"
 
-#include "tests/app/test_files.hpp"
+#include "tests/study/test_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -57,7 +57,7 @@ TEST(AtomicFile, GivenAnOpenFileWhenNotYetCommittedThenTheTargetDoesNotExistAndA
   const fs::path dir = freshDir("atomic1");
   const fs::path target = dir / "data.csv";
   {
-    app::AtomicFile f(target);
+    study::AtomicFile f(target);
     f.stream() << "a,b\n";
     f.stream().flush();
     // The half-written content lives only in the hidden temporary.
@@ -74,9 +74,9 @@ TEST(AtomicFile, GivenAnOpenFileWhenNotYetCommittedThenTheTargetDoesNotExistAndA
 TEST(AtomicFile, GivenAnExistingTargetWhenANewVersionIsBeingWrittenThenReadersStillSeeTheOldCompleteOne) {
   const fs::path dir = freshDir("atomic2");
   const fs::path target = dir / "summary.json";
-  app::writeFileAtomic(target, "old\n");
+  study::writeFileAtomic(target, "old\n");
   {
-    app::AtomicFile f(target);
+    study::AtomicFile f(target);
     f.stream() << "new, partial";
     f.stream().flush();
     EXPECT_EQ(slurp(target), "old\n");
@@ -91,7 +91,7 @@ TEST(AtomicFile, GivenAWriteAbandonedByAnExceptionThenNoFileIsLeft) {
   const fs::path dir = freshDir("atomic3");
   const fs::path target = dir / "trials.csv";
   try {
-    app::AtomicFile f(target);
+    study::AtomicFile f(target);
     f.stream() << "trial,seed\n0,1\n";
     throw std::runtime_error("trial failed");
   } catch (const std::runtime_error&) {
@@ -106,7 +106,7 @@ TEST(AtomicFile, GivenARenameThatFailsWhenCommittingThenItThrowsAndLeavesNoFileT
   const fs::path target = dir / "epochs.csv";
   fs::create_directories(target / "occupied");  // a non-empty directory cannot be renamed over
   {
-    app::AtomicFile f(target);
+    study::AtomicFile f(target);
     f.stream() << "t_s\n";
     EXPECT_THROW(f.commit(), std::runtime_error);
   }
@@ -117,9 +117,9 @@ TEST(AtomicFile, GivenARenameThatFailsWhenCommittingThenItThrowsAndLeavesNoFileT
 
 TEST(AtomicFile, GivenAnUnwritableDirectoryThenOpeningThrowsAndNothingIsCreated) {
   const fs::path dir = freshDir("atomic5");
-  app::writeFileAtomic(dir / "plainfile", "x");
+  study::writeFileAtomic(dir / "plainfile", "x");
   // The parent "directory" is a regular file.
-  EXPECT_THROW(app::AtomicFile(dir / "plainfile" / "out.csv"), std::runtime_error);
+  EXPECT_THROW(study::AtomicFile(dir / "plainfile" / "out.csv"), std::runtime_error);
   EXPECT_EQ(slurp(dir / "plainfile"), "x");
   fs::remove_all(dir);
 }
@@ -128,33 +128,33 @@ TEST(AtomicFile, GivenAnUnwritableDirectoryThenOpeningThrowsAndNothingIsCreated)
 
 TEST(ContentHash, GivenThePublishedFnv1a64VectorsThenTheHashMatchesThem) {
   // Test vectors of the FNV reference (Fowler, Noll, Vo; isthe.com/chongo/tech/comp/fnv).
-  EXPECT_EQ(app::hex64(app::fnv1a64("")), "cbf29ce484222325");
-  EXPECT_EQ(app::hex64(app::fnv1a64("a")), "af63dc4c8601ec8c");
-  EXPECT_EQ(app::hex64(app::fnv1a64("foobar")), "85944171f73967e8");
+  EXPECT_EQ(study::hex64(study::fnv1a64("")), "cbf29ce484222325");
+  EXPECT_EQ(study::hex64(study::fnv1a64("a")), "af63dc4c8601ec8c");
+  EXPECT_EQ(study::hex64(study::fnv1a64("foobar")), "85944171f73967e8");
 }
 
 TEST(ContentHash, GivenAFileThenItsHashIsThatOfItsBytesStableAndChangesWithOneByte) {
   const fs::path dir = freshDir("hash");
   const std::string text = "name: x\nseed: 1\n";
-  app::writeFileAtomic(dir / "a.yaml", text);
-  const std::string h1 = app::fileFnv1a64Hex(dir / "a.yaml");
-  EXPECT_EQ(h1, app::fileFnv1a64Hex(dir / "a.yaml"));
-  EXPECT_EQ(h1, app::hex64(app::fnv1a64(text)));
-  app::writeFileAtomic(dir / "a.yaml", "name: x\nseed: 2\n");
-  EXPECT_NE(h1, app::fileFnv1a64Hex(dir / "a.yaml"));
-  EXPECT_THROW(app::fileFnv1a64Hex(dir / "missing.yaml"), std::runtime_error);
+  study::writeFileAtomic(dir / "a.yaml", text);
+  const std::string h1 = study::fileFnv1a64Hex(dir / "a.yaml");
+  EXPECT_EQ(h1, study::fileFnv1a64Hex(dir / "a.yaml"));
+  EXPECT_EQ(h1, study::hex64(study::fnv1a64(text)));
+  study::writeFileAtomic(dir / "a.yaml", "name: x\nseed: 2\n");
+  EXPECT_NE(h1, study::fileFnv1a64Hex(dir / "a.yaml"));
+  EXPECT_THROW(study::fileFnv1a64Hex(dir / "missing.yaml"), std::runtime_error);
   fs::remove_all(dir);
 }
 
 // ---- Formatting and columns ----
 
 TEST(Format, GivenDoublesThenTheTextReadsBackToTheSameValue) {
-  for (const double v : {0.1, 1.0 / 3.0, -2.5e-300, 6378137.0, 30.093283}) EXPECT_EQ(std::stod(app::fmt(v)), v);
-  EXPECT_EQ(app::fmt(std::nan("")), "nan");
+  for (const double v : {0.1, 1.0 / 3.0, -2.5e-300, 6378137.0, 30.093283}) EXPECT_EQ(std::stod(study::fmt(v)), v);
+  EXPECT_EQ(study::fmt(std::nan("")), "nan");
 }
 
 TEST(Columns, GivenTwoEstimatorsAndTwoOutagesThenTrialsCsvHasTrialSeedAndSevenColumnsPerEstimator) {
-  const std::vector<std::string> cols = app::trialsCsvColumns({"ekf15_full", "ins_only"}, 2);
+  const std::vector<std::string> cols = study::trialsCsvColumns({"ekf15_full", "ins_only"}, 2);
   const std::vector<std::string> expected = {
       "trial", "seed",
       "ekf15_full.end_h_err_m", "ekf15_full.end_v_err_m", "ekf15_full.rms_h_err_m", "ekf15_full.mean_nees",
@@ -169,7 +169,7 @@ TEST(Columns, GivenTwoEstimatorsAndTwoOutagesThenTrialsCsvHasTrialSeedAndSevenCo
   row.estimators.resize(2);
   for (auto& e : row.estimators) e.outage_end_h_err_m = {1.5, 2.5};
   row.estimators[0].end_h_err_m = 0.25;
-  const std::vector<std::string> f = splitLine(lines(app::trialsCsvRow(row)).at(0));
+  const std::vector<std::string> f = splitLine(lines(study::trialsCsvRow(row)).at(0));
   ASSERT_EQ(f.size(), cols.size());
   EXPECT_EQ(f[0], "3");
   EXPECT_EQ(f[1], "9");
@@ -178,7 +178,7 @@ TEST(Columns, GivenTwoEstimatorsAndTwoOutagesThenTrialsCsvHasTrialSeedAndSevenCo
 }
 
 TEST(Columns, GivenTheEpochsCsvHeaderThenEveryRequiredColumnIsThereWithItsUnit) {
-  const auto& c = app::epochsCsvColumns();
+  const auto& c = study::epochsCsvColumns();
   for (const char* name : {"t_s", "estimator", "trials", "rms_pos_h_m", "rms_pos_v_m", "mean_pos_e_m", "mean_pos_n_m",
                            "mean_pos_u_m", "sigma_pos_h_m", "rms_vel_mps", "rms_att_deg", "anees_state", "anees_state_lo",
                            "anees_state_hi", "anees_pos", "anees_vel", "anees_att", "anis", "anis_lo", "anis_hi", "in_outage"})
@@ -220,14 +220,14 @@ nlohmann::json withoutMachineFields(nlohmann::json j) {
 
 TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteIdentical) {
   const fs::path dir = freshDir("e2e");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
 
-  app::RunConfig cfg;
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.threads = 1;
   cfg.out_dir = dir / "t1";
   int last_done = 0;
-  const app::RunOutput r1 = app::runScenario(cfg, [&](int done, int total) {
+  const study::RunOutput r1 = study::runScenario(cfg, [&](int done, int total) {
     EXPECT_EQ(total, 4);
     EXPECT_GT(done, last_done);
     last_done = done;
@@ -235,7 +235,7 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
   EXPECT_EQ(last_done, 4);
   cfg.threads = 2;
   cfg.out_dir = dir / "t2";
-  const app::RunOutput r2 = app::runScenario(cfg, {});
+  const study::RunOutput r2 = study::runScenario(cfg, {});
 
   for (const char* f : {"epochs.csv", "trials.csv"}) {
     ASSERT_TRUE(fs::exists(dir / "t1" / f)) << f;
@@ -250,7 +250,7 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
 
   // Provenance and contents.
   EXPECT_EQ(j1["scenario"]["name"], "tiny");
-  EXPECT_EQ(j1["scenario"]["content_hash"], app::hex64(app::fnv1a64(kTinyScenario)));
+  EXPECT_EQ(j1["scenario"]["content_hash"], study::hex64(study::fnv1a64(kTinyScenario)));
   EXPECT_EQ(j1["trials"], 4);
   EXPECT_EQ(j1["seed"], 7);
   ASSERT_EQ(j1["estimators"].size(), 3u);
@@ -265,10 +265,10 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
   // no record at an epoch (it then has no row); the trials column counts all 4 trials.
   const std::vector<std::string> el = lines(slurp(dir / "t1" / "epochs.csv"));
   ASSERT_GE(el.size(), 2u);
-  EXPECT_EQ(splitLine(el[0]), app::epochsCsvColumns());
+  EXPECT_EQ(splitLine(el[0]), study::epochsCsvColumns());
   for (std::size_t i = 1; i < el.size(); ++i) {
     const auto f = splitLine(el[i]);
-    ASSERT_EQ(f.size(), app::epochsCsvColumns().size()) << el[i];
+    ASSERT_EQ(f.size(), study::epochsCsvColumns().size()) << el[i];
     EXPECT_EQ(f[2], "4");
   }
   const auto last = splitLine(el.back());
@@ -277,7 +277,7 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
   // trials.csv: one row per trial in trial order.
   const std::vector<std::string> tl = lines(slurp(dir / "t1" / "trials.csv"));
   ASSERT_EQ(tl.size(), 5u);
-  EXPECT_EQ(splitLine(tl[0]), app::trialsCsvColumns({"ekf15_full", "ins_only", "gps_only"}, 1));
+  EXPECT_EQ(splitLine(tl[0]), study::trialsCsvColumns({"ekf15_full", "ins_only", "gps_only"}, 1));
   for (int k = 0; k < 4; ++k) EXPECT_EQ(splitLine(tl[static_cast<std::size_t>(k) + 1])[0], std::to_string(k));
 
   // No temporaries left behind.
@@ -287,20 +287,20 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
 
 TEST(EndToEnd, GivenTrialKRunAloneAtEveryImuEpochThenItsEndErrorIsTheOneTheRunRecorded) {
   const fs::path dir = freshDir("trialk");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
-  app::RunConfig cfg;
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.threads = 2;
   cfg.out_dir = dir / "run";
-  app::runScenario(cfg, {});
+  study::runScenario(cfg, {});
   const std::vector<std::string> tl = lines(slurp(dir / "run" / "trials.csv"));
   const double run_end_h = std::stod(splitLine(tl.at(3))[2]);  // trial 2, ekf15_full.end_h_err_m
 
-  const sim::Scenario sc = app::loadWithOverrides(dir / "tiny.yaml", std::nullopt, std::nullopt);
-  app::runSingleTrial(sc, 2, 0, dir / "trial_2.csv");
+  const sim::Scenario sc = study::loadWithOverrides(dir / "tiny.yaml", std::nullopt, std::nullopt);
+  study::runSingleTrial(sc, 2, 0, dir / "trial_2.csv");
   const std::vector<std::string> rl = lines(slurp(dir / "trial_2.csv"));
   const std::vector<std::string> head = splitLine(rl.at(0));
-  EXPECT_EQ(head, app::trialCsvColumns());
+  EXPECT_EQ(head, study::trialCsvColumns());
   // The last ekf15_full row, at t = 60 s (the last output epoch of the run).
   std::vector<std::string> f;
   for (const auto& l : rl)
@@ -353,17 +353,17 @@ Csv readCsv(const fs::path& p) {
 TEST(ReportInputs, GivenARunThenTrajectoryCsvIsTrialZeroOfTheRunForEveryEstimator) {
   // Given the tiny scenario run with 4 trials on 2 threads.
   const fs::path dir = freshDir("traj");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
-  app::RunConfig cfg;
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.threads = 2;
   cfg.out_dir = dir / "run";
-  const app::RunOutput out = app::runScenario(cfg, {});
+  const study::RunOutput out = study::runScenario(cfg, {});
   const Csv traj = readCsv(dir / "run" / "trajectory.csv");
   const Csv trials = readCsv(dir / "run" / "trials.csv");
   // Then it has the documented columns and one row per output epoch from the end of the 20 s
   // alignment (the estimators' first epoch) to 60 s, and per estimator.
-  EXPECT_EQ(traj.header, app::trajectoryCsvColumns());
+  EXPECT_EQ(traj.header, study::trajectoryCsvColumns());
   EXPECT_EQ(out.summary["trajectory_trial"], 0);
   for (const std::string est : {"ekf15_full", "ins_only", "gps_only"}) {
     const auto rows = traj.where("estimator", est);
@@ -397,12 +397,12 @@ TEST(ReportInputs, GivenOneTrialThenTrajectorySensorErrorsAndSigmasAreTheEpochSt
   // Given a run of a single trial: its epochs.csv mean (RMS sigma) of each sensor channel is that
   // trial's value, so the rerun's per-epoch columns must equal them digit for digit.
   const fs::path dir = freshDir("traj1");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
-  app::RunConfig cfg;
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.trials = 1;
   cfg.out_dir = dir / "run";
-  app::runScenario(cfg, {});
+  study::runScenario(cfg, {});
   const Csv traj = readCsv(dir / "run" / "trajectory.csv");
   const Csv ep = readCsv(dir / "run" / "epochs.csv");
   const auto tr = traj.where("estimator", "ekf15_full");
@@ -429,14 +429,14 @@ TEST(ReportInputs, GivenOneTrialThenTrajectorySensorErrorsAndSigmasAreTheEpochSt
 
 TEST(ReportInputs, GivenARunThenGpsFixesAreTrialZerosFixesOutsideTheOutageInTheTrajectorysFrame) {
   const fs::path dir = freshDir("fixes");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
-  app::RunConfig cfg;
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.out_dir = dir / "run";
-  app::runScenario(cfg, {});
+  study::runScenario(cfg, {});
   const Csv fx = readCsv(dir / "run" / "gps_fixes.csv");
   const Csv traj = readCsv(dir / "run" / "trajectory.csv");
-  EXPECT_EQ(fx.header, app::gpsFixesCsvColumns());
+  EXPECT_EQ(fx.header, study::gpsFixesCsvColumns());
   // Then: 1 Hz fixes valid at 1 .. 60 s except the 8 inside the outage [35, 43) s.
   ASSERT_EQ(fx.rows.size(), 52u);
   std::size_t compared = 0;
@@ -465,13 +465,13 @@ TEST(ReportInputs, GivenARunThenGpsFixesAreTrialZerosFixesOutsideTheOutageInTheT
 
 TEST(ReportInputs, GivenARunThenOutageCurvesHoldEveryOutageEpochAndMatchTheCheckpointsInSummaryJson) {
   const fs::path dir = freshDir("curves");
-  app::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
-  app::RunConfig cfg;
+  study::writeFileAtomic(dir / "tiny.yaml", kTinyScenario);
+  study::RunConfig cfg;
   cfg.scenario = dir / "tiny.yaml";
   cfg.out_dir = dir / "run";
-  const app::RunOutput out = app::runScenario(cfg, {});
+  const study::RunOutput out = study::runScenario(cfg, {});
   const Csv cv = readCsv(dir / "run" / "outage_curves.csv");
-  EXPECT_EQ(cv.header, app::outageCurvesCsvColumns());
+  EXPECT_EQ(cv.header, study::outageCurvesCsvColumns());
   const auto& ests = out.summary["estimators"];
   ASSERT_EQ(ests.size(), 3u);
   for (const auto& e : ests) {
@@ -486,13 +486,13 @@ TEST(ReportInputs, GivenARunThenOutageCurvesHoldEveryOutageEpochAndMatchTheCheck
       EXPECT_EQ(std::stod(rows[j].at(cv.col("t_s"))), 35.0 + static_cast<double>(j));
       EXPECT_EQ(rows[j].at(cv.col("count")), "4");
       // And summary.json's curve is the CSV's.
-      EXPECT_EQ(app::fmt(curve["p95_m"][j].get<double>()), rows[j].at(cv.col("p95_m")));
+      EXPECT_EQ(study::fmt(curve["p95_m"][j].get<double>()), rows[j].at(cv.col("p95_m")));
     }
     // And its last epoch is the "end" checkpoint of summary.json.
     const auto& c = w["checkpoints"].back();
     ASSERT_EQ(c["checkpoint"], "end");
-    EXPECT_EQ(app::fmt(c["horizontal"]["p50_m"].get<double>()), rows.back().at(cv.col("p50_m")));
-    EXPECT_EQ(app::fmt(c["horizontal"]["max_m"].get<double>()), rows.back().at(cv.col("max_m")));
+    EXPECT_EQ(study::fmt(c["horizontal"]["p50_m"].get<double>()), rows.back().at(cv.col("p50_m")));
+    EXPECT_EQ(study::fmt(c["horizontal"]["max_m"].get<double>()), rows.back().at(cv.col("max_m")));
   }
   fs::remove_all(dir);
 }

@@ -1,5 +1,5 @@
-// insmc allan: the noise terms of an IMU from a static log, as the function the command line and
-// the tests share.
+// The Allan study behind `insmc allan`: the noise terms of an IMU from a static log, as the function
+// the command line and the tests share.
 //
 // Model: each of the six sensor axes (gyro x y z, accel x y z, the log's own sensor axes s) is
 // white noise + first-order Gauss-Markov drift + rate random walk, the error model of
@@ -9,7 +9,7 @@
 // from the edf of the ADEV where it is read. Units: SI inside (rad/s, m/s^2, s); the JSON, the
 // profile and the table add datasheet units (deg/sqrt(h), deg/h, m/s/sqrt(h), ug/sqrt(Hz), mg).
 //
-// Output directory (default results/allan_<log stem>/), every file atomic (app::AtomicFile):
+// Output directory (default results/allan_<log stem>/), every file atomic (study::AtomicFile):
 //   allan.csv     tau and, per axis, ADEV with its confidence bounds and edf (units in the names)
 //   allan.json    the fits with their intervals per axis, in SI and datasheet units
 //   profile.yaml  an `imu:` block in the scenario keys (sim/scenario_io.cpp): the joint fit's
@@ -28,11 +28,11 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/allan.hpp"
-#include "app/results_io.hpp"
+#include "study/files.hpp"
 #include "replay/imu_log.hpp"
 #include "sim/scenario.hpp"
 
-namespace app {
+namespace study {
 
 struct AllanConfig {
   std::filesystem::path imu_file;
@@ -42,7 +42,7 @@ struct AllanConfig {
   int points_per_decade = 10;
   std::string base_profile = "mpu6050";  // the profile the noise terms override
   bool plot = true;
-  std::string python = reportPython();  // for allan_plot.py (app/results_io.hpp)
+  std::string python = reportPython();  // for allan_plot.py (study/files.hpp)
 };
 
 struct AllanAxis {
@@ -74,4 +74,4 @@ AllanOutput runAllan(const AllanConfig& cfg);
 // The profile.yaml text for `errors` (only the noise keys; the rest comes from `base_profile`).
 std::string allanProfileYaml(const sim::ImuErrors& errors, const std::string& base_profile, const std::string& header);
 
-}  // namespace app
+}  // namespace study

@@ -1,0 +1,14 @@
+# What is built from many runs: a Monte Carlo run and its result files, sweeps, gates, the Allan
+# study of a static log; result directories with their provenance (library study, used by app/).
+add_library(study STATIC
+  files.cpp
+  run_files.cpp
+  run.cpp
+  sweep.cpp
+  gate.cpp
+  allan.cpp
+)
+target_include_directories(study PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(study PUBLIC mc replay sim analysis nav nlohmann_json::nlohmann_json)
+target_compile_definitions(study PRIVATE INSMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(study PRIVATE ${INSMC_WARNINGS})

@@ -1,0 +1,284 @@
+#include "study/run.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "analysis/consistency.hpp"
+#include "mc/cluster.hpp"
+#include "nav/nav.hpp"
+#include "sim/scenario_io.hpp"
+#include "sim/truth.hpp"
+
+namespace study {
+
+namespace fs = std::filesystem;
+using analysis::NeesGroup;
+using analysis::index;
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+}  // namespace
+
+// ---- The run ----
+
+sim::Scenario loadWithOverrides(const fs::path& file, std::optional<int> trials, std::optional<std::uint64_t> seed) {
+  sim::Scenario sc = sim::loadScenario(file.string());
+  if (trials) {
+    if (*trials < 1) throw std::runtime_error("--trials must be at least 1");
+    sc.trials = *trials;
+  }
+  if (seed) sc.seed = *seed;
+  return sc;
+}
+
+namespace {
+
+std::string rateText(double hz) {
+  const double ms = 1000.0 / hz;
+  if (ms < 1000.0) return fmt(std::round(ms * 1000.0) / 1000.0) + " ms";
+  return fmt(std::round(ms) / 1000.0) + " s";
+}
+
+std::string outageReport(const std::string& name, const analysis::EpochStatisticsSummary& es,
+                         const analysis::OutageSummary& os) {
+  std::ostringstream s;
+  char line[256];
+  const auto frac = [](const analysis::InsideFraction& f) {
+    char b[32];
+    if (f.epochs == 0) return std::string("  -  ");
+    std::snprintf(b, sizeof b, "%5.1f%%", 100.0 * f.fraction);
+    return std::string(b);
+  };
+  const auto& st = es.anees[index(NeesGroup::kState)];
+  std::snprintf(line, sizeof line, "%-12s ANEES(state) inside: all %s outage %s GPS %s | ANIS inside: all %s outage %s GPS %s\n",
+                name.c_str(), frac(st.all).c_str(), frac(st.in_outage).c_str(), frac(st.gps_available).c_str(),
+                frac(es.anis.all).c_str(), frac(es.anis.in_outage).c_str(), frac(es.anis.gps_available).c_str());
+  s << line;
+  for (const auto& w : os.windows) {
+    std::snprintf(line, sizeof line, "    outage %g s at %g s, horizontal P50/P95/max [m]:", w.duration, w.start);
+    s << line;
+    for (const auto& c : w.checkpoints) {
+      const std::string label = std::isnan(c.nominal_offset) ? "end" : fmt(c.nominal_offset) + "s";
+      std::snprintf(line, sizeof line, "  %s %.2f/%.2f/%.2f", label.c_str(), c.horizontal.p50, c.horizontal.p95,
+                    c.horizontal.max);
+      s << line;
+    }
+    s << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace
+
+RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>& progress) {
+  if (cfg.threads < 1) throw std::runtime_error("--threads must be at least 1");
+  if (cfg.decimation < 0) throw std::runtime_error("--decimation must be >= 0");
+  const sim::Scenario sc = loadWithOverrides(cfg.scenario, cfg.trials, cfg.seed);
+  const std::string hash = fileFnv1a64Hex(cfg.scenario);
+  RunOutput res;
+  res.out_dir = cfg.out_dir ? *cfg.out_dir : fs::path("results") / sc.name;
+
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
+  std::vector<std::string> names;
+  for (const auto& s : specs) names.push_back(s.name);
+
+  mc::RunOptions opt;
+  opt.trials = sc.trials;
+  opt.threads = cfg.threads;
+  opt.trial.output_dt = 1.0 / sc.filter.output_rate_hz;
+  opt.trial.covariance_decimation = cfg.decimation;
+  opt.progress = progress;
+
+  // An MPI worker rank runs its share of the trials, hands them to rank 0 and writes nothing.
+  if (!mc::Cluster::world().isRoot()) {
+    mc::runMonteCarlo(sc, truth, opt, {});
+    return res;
+  }
+
+  const bool paper = sc.name == "paper_drive";
+  // Table 1 needs, per trial and estimator, the end lat/lon and the two errors: 4 doubles.
+  std::vector<std::vector<std::array<double, 4>>> ends(specs.size());
+
+  AtomicFile trials_csv(res.out_dir / "trials.csv");
+  trials_csv.stream() << csvLine(trialsCsvColumns(names, sc.gps.outages.size()));
+  const mc::MonteCarloResult mcr = mc::runMonteCarlo(sc, truth, opt, [&](const mc::TrialRow& row) {
+    trials_csv.stream() << trialsCsvRow(row);
+    if (paper)
+      for (std::size_t i = 0; i < row.estimators.size(); ++i) {
+        const auto& e = row.estimators[i];
+        ends[i].push_back({e.end_estimate.lat, e.end_estimate.lon, e.end_h_err_m, e.rms_h_err_m});
+      }
+  });
+
+  std::vector<analysis::EpochStatisticsSummary> esum;
+  std::vector<analysis::OutageSummary> osum;
+  for (const auto& e : mcr.estimators) {
+    esum.push_back(e.epochs.summary());
+    osum.push_back(e.outages.summary(e.epochs, cfg.recovery_hold_epochs));
+  }
+
+  AtomicFile epochs_csv(res.out_dir / "epochs.csv");
+  writeEpochsCsv(epochs_csv.stream(), names, esum);
+
+  nlohmann::json j;
+  j["scenario"] = {{"name", sc.name},
+                   {"source_path", sc.source_path},
+                   {"content_hash", hash},
+                   {"content_hash_algorithm", "FNV-1a 64-bit of the file's bytes, hex"}};
+  j["git_commit"] = gitCommit(sourceDir());
+  j["seed"] = sc.seed;
+  j["trials"] = mcr.trials;
+  j["output_dt_s"] = opt.trial.output_dt;
+  j["covariance_decimation"] = cfg.decimation > 0 ? cfg.decimation : sc.filter.covariance_decimation;
+  j["imu_epochs"] = mcr.imu_epochs;
+  // Machine-dependent: excluded when comparing runs.
+  j["run"] = {{"threads", mcr.threads},
+              {"ranks", mcr.ranks},
+              {"wall_s", mcr.wall_s},
+              {"cpu_s", mcr.cpu_s},
+              {"imu_epochs_per_s_per_core", mcr.cpu_s > 0 ? static_cast<double>(mcr.imu_epochs) / mcr.cpu_s : 0.0}};
+  j["truth"] = {{"start_lat_deg", mcr.truth_start.lat * kRadToDeg},
+                {"start_lon_deg", mcr.truth_start.lon * kRadToDeg},
+                {"start_h_m", mcr.truth_start.h},
+                {"end_lat_deg", mcr.truth_end.lat * kRadToDeg},
+                {"end_lon_deg", mcr.truth_end.lon * kRadToDeg},
+                {"end_h_m", mcr.truth_end.h},
+                {"duration_s", truth.duration()}};
+  nlohmann::json est = nlohmann::json::array();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    nlohmann::json e = {{"name", names[i]}, {"states", specs[i].states()}};
+    e["epochs"] = epochSummaryJson(esum[i]);
+    e["outages"] = outageSummaryJson(osum[i]);
+    est.push_back(e);
+  }
+  j["estimators"] = est;
+
+  std::string report;
+  if (paper) {
+    std::vector<Table1Row> rows;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      Table1Row r;
+      r.estimator = names[i];
+      const std::string imu = "IMU " + rateText(sc.imu.rate_hz), gps = "GPS " + rateText(sc.gps.rate_hz);
+      r.rate = specs[i].kind == mc::EstimatorKind::kInsOnly ? imu
+               : specs[i].kind == mc::EstimatorKind::kGpsOnly ? gps
+                                                              : imu + " / " + gps;
+      r.start_lat_deg = mcr.truth_start.lat * kRadToDeg;
+      r.start_lon_deg = mcr.truth_start.lon * kRadToDeg;
+      std::array<std::vector<double>, 4> cols;
+      for (const auto& v : ends[i])
+        for (std::size_t c = 0; c < 4; ++c)
+          if (std::isfinite(v[c])) cols[c].push_back(v[c]);
+      r.median_end_lat_deg = analysis::percentile(cols[0], 0.5) * kRadToDeg;
+      r.median_end_lon_deg = analysis::percentile(cols[1], 0.5) * kRadToDeg;
+      r.median_end_err_m = analysis::percentile(cols[2], 0.5);
+      r.median_rms_err_m = analysis::percentile(cols[3], 0.5);
+      rows.push_back(r);
+    }
+    j["table1"] = table1Json(rows);
+    report += table1Text(rows);
+  }
+
+  AtomicFile curves_csv(res.out_dir / "outage_curves.csv");
+  writeOutageCurvesCsv(curves_csv.stream(), names, osum);
+  // Trial 0 once more, for the report's trajectory and sensor-error figures (cheap: one trial).
+  constexpr std::uint32_t kTrajectoryTrial = 0;
+  j["trajectory_trial"] = kTrajectoryTrial;
+
+  // Write order: trials, epochs, curves, trajectory, fixes, then summary.json, whose presence
+  // says the run completed.
+  trials_csv.commit();
+  epochs_csv.commit();
+  curves_csv.commit();
+  writeTrialTrajectory(sc, truth, opt.trial, kTrajectoryTrial, res.out_dir);
+  writeFileAtomic(res.out_dir / "summary.json", j.dump(2) + "\n");
+
+  std::ostringstream s;
+  char line[256];
+  std::snprintf(line, sizeof line, "%s: %d trials, seed %llu, %d threads, %.2f s wall, %.3g IMU epochs/s/core\n",
+                sc.name.c_str(), mcr.trials, static_cast<unsigned long long>(sc.seed), mcr.threads, mcr.wall_s,
+                mcr.cpu_s > 0 ? static_cast<double>(mcr.imu_epochs) / mcr.cpu_s : 0.0);
+  s << line;
+  for (std::size_t i = 0; i < specs.size(); ++i) s << outageReport(names[i], esum[i], osum[i]);
+  s << report;
+  s << "results: " << (res.out_dir / "summary.json").string() << ", " << (res.out_dir / "epochs.csv").string() << ", "
+    << (res.out_dir / "trials.csv").string() << ", outage_curves.csv, trajectory.csv, gps_fixes.csv\n";
+  res.report = s.str();
+  res.summary = std::move(j);
+  return res;
+}
+
+// ---- insmc trial ----
+
+const std::vector<std::string>& trialCsvColumns() {
+  static const std::vector<std::string> cols = {
+      "t_s", "estimator", "in_outage",
+      "true_lat_deg", "true_lon_deg", "true_h_m", "true_vE_mps", "true_vN_mps", "true_vU_mps",
+      "true_pitch_deg", "true_roll_deg", "true_azimuth_deg",
+      "est_lat_deg", "est_lon_deg", "est_h_m", "est_vE_mps", "est_vN_mps", "est_vU_mps",
+      "est_pitch_deg", "est_roll_deg", "est_azimuth_deg",
+      "sigma_pos_e_m", "sigma_pos_n_m", "sigma_pos_u_m", "sigma_vel_e_mps", "sigma_vel_n_mps", "sigma_vel_u_mps",
+      "sigma_att_e_deg", "sigma_att_n_deg", "sigma_att_u_deg",
+      "gps_update", "gps_accepted", "gps_dim",
+      "innov_pos_n_m", "innov_pos_e_m", "innov_pos_u_m", "innov_vel_e_mps", "innov_vel_n_mps", "innov_vel_u_mps",
+      "nis"};
+  return cols;
+}
+
+std::size_t runSingleTrial(const sim::Scenario& sc, std::uint32_t k, int decimation, const fs::path& file) {
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
+  mc::TrialOptions opt;
+  opt.output_dt = 0.0;
+  opt.covariance_decimation = decimation;
+  AtomicFile f(file);
+  std::ostream& out = f.stream();
+  out << csvLine(trialCsvColumns());
+  std::size_t rows = 0;
+  const auto nav = [](const nav::NavState& s, std::vector<std::string>& v) {
+    const nav::EulerAngles e = nav::eulerFromRotationLb(s.q_lb.toRotationMatrix());
+    v.push_back(fmt(s.lat * kRadToDeg));
+    v.push_back(fmt(s.lon * kRadToDeg));
+    v.push_back(fmt(s.h));
+    for (int i = 0; i < 3; ++i) v.push_back(fmt(s.v_l(i)));
+    v.push_back(fmt(e.pitch * kRadToDeg));
+    v.push_back(fmt(e.roll * kRadToDeg));
+    v.push_back(fmt(e.azimuth * kRadToDeg));
+  };
+  mc::runTrial(sc, truth, specs, k, opt, [&](const mc::TrialEpoch& ep) {
+    std::vector<std::string> v = {fmt(ep.t), specs[static_cast<std::size_t>(ep.estimator)].name, ep.in_outage ? "1" : "0"};
+    v.reserve(trialCsvColumns().size());
+    nav(ep.truth, v);
+    nav(ep.estimate, v);
+    // 1-sigma from diag(P): position rows are dlat, dlon, dh, converted to N, E metres.
+    const int n = std::min(ep.states, 9);
+    const Eigen::VectorXd scale = analysis::errorStateToMetresScale(9, ep.truth.lat, ep.truth.h);
+    const auto sig = [&](int i, double to_unit) {
+      return i < n && ep.P(i, i) >= 0.0 ? fmt(scale(i) * std::sqrt(ep.P(i, i)) * to_unit) : std::string("nan");
+    };
+    v.push_back(sig(1, 1.0));
+    v.push_back(sig(0, 1.0));
+    v.push_back(sig(2, 1.0));
+    for (int i = 3; i < 6; ++i) v.push_back(sig(i, 1.0));
+    for (int i = 6; i < 9; ++i) v.push_back(sig(i, kRadToDeg));
+    v.push_back(ep.has_nis ? "1" : "0");
+    v.push_back(ep.has_nis ? (ep.gps.accepted ? "1" : "0") : "");
+    v.push_back(ep.has_nis ? std::to_string(ep.gps.dim) : "");
+    for (int i = 0; i < 6; ++i) v.push_back(ep.has_nis && i < ep.gps.dim ? fmt(ep.gps.innovation_m(i)) : std::string(""));
+    v.push_back(ep.has_nis ? fmt(ep.gps.nis) : "");
+    out << csvLine(v);
+    ++rows;
+  });
+  f.commit();
+  return rows;
+}
+
+}  // namespace study

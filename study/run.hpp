@@ -1,0 +1,53 @@
+// A Monte Carlo run as one function the command line and the tests share: load the scenario, make
+// the truth once, run the trials and write every result file of study/run_files.hpp; and one trial
+// alone at every IMU epoch (`insmc trial`).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/run_files.hpp"
+
+namespace study {
+
+// ---- The run ----
+
+struct RunConfig {
+  std::filesystem::path scenario;
+  std::optional<int> trials;            // overrides the scenario's trials
+  int threads = 1;
+  std::optional<std::uint64_t> seed;    // overrides the scenario's seed
+  std::optional<std::filesystem::path> out_dir;  // default results/<scenario name>
+  int decimation = 0;                   // covariance decimation override (> 0)
+  int recovery_hold_epochs = 5;         // ANEES inside for this many epochs = recovered
+};
+
+struct RunOutput {
+  std::filesystem::path out_dir;
+  nlohmann::json summary;
+  std::string report;  // the short text summary for stdout
+};
+
+// Loads the scenario (sim::ScenarioError propagates), generates the truth once, runs the Monte
+// Carlo and writes trials.csv, epochs.csv, outage_curves.csv, trajectory.csv, gps_fixes.csv and
+// summary.json (in that order) into the out dir.
+// `progress` (may be empty) is called after every folded block.
+RunOutput runScenario(const RunConfig& cfg, const std::function<void(int done, int total)>& progress);
+
+// The scenario with the overrides applied, as runScenario and runSingleTrial see it.
+sim::Scenario loadWithOverrides(const std::filesystem::path& file, std::optional<int> trials,
+                                std::optional<std::uint64_t> seed);
+
+// ---- insmc trial ----
+
+const std::vector<std::string>& trialCsvColumns();
+// Runs trial k alone at every IMU epoch and writes its CSV to `file` (atomic). Returns the rows.
+std::size_t runSingleTrial(const sim::Scenario& sc, std::uint32_t k, int decimation, const std::filesystem::path& file);
+
+}  // namespace study
