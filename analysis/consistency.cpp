@@ -242,6 +242,8 @@ const char* toString(NeesGroup g) {
     case NeesGroup::kPosition: return "position";
     case NeesGroup::kVelocity: return "velocity";
     case NeesGroup::kAttitude: return "attitude";
+    case NeesGroup::kGyro: return "gyro";
+    case NeesGroup::kAccel: return "accel";
   }
   return "unknown";
 }
@@ -310,9 +312,12 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
   const int n = static_cast<int>(e.size());
   r.nees[index(NeesGroup::kState)] = value(nees(e, P), n);
   const std::pair<NeesGroup, nav::StateBlock> blocks[] = {
-      {NeesGroup::kPosition, nav::state::kPos}, {NeesGroup::kVelocity, nav::state::kVel}, {NeesGroup::kAttitude, nav::state::kAtt}};
+      {NeesGroup::kPosition, nav::state::kPos},       {NeesGroup::kVelocity, nav::state::kVel},
+      {NeesGroup::kAttitude, nav::state::kAtt},       {NeesGroup::kGyro, nav::state::kGyroDrift},
+      {NeesGroup::kAccel, nav::state::kAccelBias}};
   for (const auto& [g, b] : blocks)
-    r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
+    if (b.index + b.dof <= n)
+      r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -93,10 +93,11 @@ Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
 // ---------------------------------------------------------------------------------------------
 // Per-epoch records.
 
-// The NEES / NIS groups.
-enum class NeesGroup : int { kState = 0, kPosition, kVelocity, kAttitude };
-inline constexpr std::size_t kNeesGroups = 4;
-const char* toString(NeesGroup g);  // "state", "position", "velocity", "attitude"
+// The NEES groups: the whole error state and its blocks (nav/error_state.hpp); the gyro-drift and
+// accelerometer-bias blocks exist only for the 15-state filters.
+enum class NeesGroup : int { kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel };
+inline constexpr std::size_t kNeesGroups = 6;
+const char* toString(NeesGroup g);  // "state", "position", "velocity", "attitude", "gyro", "accel"
 
 // A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).
 struct ChiSquareValue {
@@ -139,8 +140,9 @@ struct EpochRecord {
   std::array<double, 3> gyro_sigma_b_dph{kNaN, kNaN, kNaN};
   std::array<double, 3> accel_sigma_b_mg{kNaN, kNaN, kNaN};
 
-  // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude blocks
-  // (dof 3 each), indexed by NeesGroup. A failed solve: dof > 0 with value NaN (counted as failed).
+  // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude, gyro and
+  // accel blocks (dof 3 each; the last two only with 15 states), indexed by NeesGroup. A failed
+  // solve: dof > 0 with value NaN (counted as failed).
   std::array<ChiSquareValue, kNeesGroups> nees{};
   // NIS of the GPS update at this epoch, if one was attempted (dof 6 or 3). Include gated-out
   // innovations too: leaving them out would bias the ANIS low.
@@ -157,7 +159,7 @@ struct EpochRecord {
 // Fills the error fields of r from the error state e (estimate minus truth, nav/error_state.hpp
 // order, size >= 9) at geodetic lat [rad], h [m]. Sigmas and NEES are left absent.
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h);
-// The same, plus sigmas from diag(P) and the NEES of the whole state and the three 3-blocks.
+// The same, plus sigmas from diag(P) and the NEES of the whole state and of each 3-block it has.
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,
                         const Eigen::Ref<const Eigen::MatrixXd>& P, double lat, double h);
 

@@ -78,7 +78,8 @@ long envTrial(const char* name) {
 
 // Trial `trial`: its records per estimator and its row, or the error it raised.
 TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
-                        int trial, const RunOptions& opt, double out_dt, std::size_t expected) {
+                        int trial, const RunOptions& opt, double out_dt, std::size_t expected,
+                        const std::vector<analysis::TimeWindow>& windows) {
   const TrialOptions& topt = opt.trial;
   TrialOutput out;
   try {
@@ -95,6 +96,7 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     out.row.estimators.assign(specs.size(), {});
     std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
     std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
+    std::vector<analysis::TrialWindowSums> window_sums(specs.size(), analysis::TrialWindowSums(windows));
     for (auto& r : out.row.estimators) {
       r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
       r.probe_h_err_m.assign(opt.probe_times.size(), analysis::kNaN);
@@ -123,12 +125,14 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       row.end_h_err_m = herr;
       row.end_v_err_m = rec.verticalError();
       row.end_estimate = ep.estimate;
+      window_sums[i].add(rec);
       out.records[i].push_back(rec);
     });
     for (std::size_t i = 0; i < specs.size(); ++i) {
       TrialEstimatorRow& row = out.row.estimators[i];
       if (n_h[i] > 0) row.rms_h_err_m = std::sqrt(sum_h2[i] / n_h[i]);
       if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
+      row.windows = window_sums[i].values();
     }
     out.cpu_s = threadCpuSeconds() - c0;
   } catch (const std::exception& e) {
@@ -141,17 +145,18 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
 
 // The trials [first, first + n) on OpenMP threads.
 void runBlock(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& specs,
-              const RunOptions& opt, double out_dt, std::size_t expected, int first, int n,
-              std::vector<TrialOutput>& outputs) {
+              const RunOptions& opt, double out_dt, std::size_t expected, const std::vector<analysis::TimeWindow>& windows,
+              int first, int n, std::vector<TrialOutput>& outputs) {
   outputs.assign(static_cast<std::size_t>(n), TrialOutput{});
 #pragma omp parallel for num_threads(opt.threads) schedule(dynamic, 1)
   for (int j = 0; j < n; ++j)
-    outputs[static_cast<std::size_t>(j)] = runOneTrial(sc, truth, specs, first + j, opt, out_dt, expected);
+    outputs[static_cast<std::size_t>(j)] = runOneTrial(sc, truth, specs, first + j, opt, out_dt, expected, windows);
 }
 
 // A block's outputs as one message from a worker rank to rank 0. Records are trivially copyable
 // and travel as their bytes (the ranks run the same binary); the rest field by field.
 static_assert(std::is_trivially_copyable_v<analysis::EpochRecord>);
+static_assert(std::is_trivially_copyable_v<analysis::TrialWindowValues>);
 
 void putState(ByteWriter& w, const nav::NavState& s) {
   for (double v : {s.t, s.lat, s.lon, s.h, s.v_l.x(), s.v_l.y(), s.v_l.z(), s.q_lb.w(), s.q_lb.x(), s.q_lb.y(), s.q_lb.z()})
@@ -187,6 +192,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put(e.mean_nees);
       w.putVector(e.outage_end_h_err_m);
       w.putVector(e.probe_h_err_m);
+      w.putVector(e.windows);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -212,6 +218,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.mean_nees = r.get<double>();
       e.outage_end_h_err_m = r.getVector<double>();
       e.probe_h_err_m = r.getVector<double>();
+      e.windows = r.getVector<analysis::TrialWindowValues>();
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -243,8 +250,10 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
   res.seed = sc.seed;
   res.truth_start = truth[0].state;
   res.truth_end = truth[truth.size() - 1].state;
+  const std::vector<analysis::TimeWindow> windows = analysis::consistencyWindows(outageSpans(sc), opt.after_outage_window_s);
   for (const EstimatorSpec& s : specs)
-    res.estimators.push_back({s, analysis::EpochStatistics(grid, 0.95, expected), analysis::OutageStatistics(outageSpans(sc), grid)});
+    res.estimators.push_back({s, analysis::EpochStatistics(grid, 0.95, expected), analysis::OutageStatistics(outageSpans(sc), grid),
+                              analysis::TrialMeanStatistics(windows)});
 
   // Blocks of trials go round-robin to the ranks: block b to rank b mod R. The block size must be
   // the same on every rank; the results do not depend on it (the fold is in trial order).
@@ -259,7 +268,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
     // its block, and rank 0 ends the run with its message.
     for (int b = cluster.rank(); b < blocks; b += ranks) {
       const int first = b * block;
-      runBlock(sc, truth, specs, opt, out_dt, expected, first, std::min(block, opt.trials - first), outputs);
+      runBlock(sc, truth, specs, opt, out_dt, expected, windows, first, std::min(block, opt.trials - first), outputs);
       cluster.send(0, kBlockTag, encodeBlock(outputs));
     }
     res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -271,7 +280,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
     const int n = std::min(block, opt.trials - first);
     const int owner = b % ranks;
     if (owner == 0) {
-      runBlock(sc, truth, specs, opt, out_dt, expected, first, n, outputs);
+      runBlock(sc, truth, specs, opt, out_dt, expected, windows, first, n, outputs);
     } else {
       outputs = decodeBlock(cluster.receive(owner, kBlockTag));
       if (outputs.size() != static_cast<std::size_t>(n))
@@ -288,6 +297,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
           res.estimators[i].epochs.add(r);
           res.estimators[i].outages.add(r);
         }
+        res.estimators[i].trial_means.addTrial(out.row.estimators[i].windows);
       }
       res.imu_epochs += out.imu_epochs;
       res.cpu_s += out.cpu_s;

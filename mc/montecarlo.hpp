@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "analysis/consistency.hpp"
+#include "analysis/trial_consistency.hpp"
 #include "mc/trial.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
@@ -33,6 +34,9 @@ struct RunOptions {
   // Output epochs [s from the scenario start] at which each trial row records the horizontal error
   // (TrialEstimatorRow::probe_h_err_m), for per-trial statistics at chosen times (insmc gate).
   std::vector<double> probe_times;
+  // The trial-mean consistency windows (analysis/trial_consistency.hpp) close this long after each
+  // outage ends [s].
+  double after_outage_window_s = 40.0;
   // Run every trial in this process even in an MPI run (a sweep hands whole points to ranks).
   bool local_only = false;
   // Called after each folded block with the number of trials done (from the calling thread).
@@ -47,6 +51,9 @@ struct TrialEstimatorRow {
   double mean_nees = analysis::kNaN;     // mean whole-state NEES over the output epochs
   std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
   std::vector<double> probe_h_err_m;       // horizontal error at each RunOptions::probe_times (NaN: no epoch there)
+  // The trial's NEES / NIS sums per consistency window (analysis/trial_consistency.hpp), in the
+  // order of consistencyWindows(scenario outages, RunOptions::after_outage_window_s).
+  std::vector<analysis::TrialWindowValues> windows;
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
@@ -60,6 +67,7 @@ struct EstimatorResult {
   EstimatorSpec spec;
   analysis::EpochStatistics epochs;
   analysis::OutageStatistics outages;
+  analysis::TrialMeanStatistics trial_means;  // per window: the whole run, each outage, after each
 };
 
 struct MonteCarloResult {

@@ -41,21 +41,19 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
   return out;
 }
 
-nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model) {
+nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model, const sim::DriveMotion& motion) {
   const sim::FilterSettings& f = sc.filter;
   const sim::ImuErrors& e = sc.imu.errors;
   nav::FilterConfig c;
   c.model = model;
   c.imu.gyro_arw = f.gyro_arw.value_or(e.gyro_arw);
   c.imu.accel_vrw = f.accel_vrw.value_or(e.accel_vrw);
-  // The filter's Gauss-Markov sigma covers the in-run drift and, since the filter starts with no
-  // bias estimate, the turn-on bias too (root-sum-square), unless the scenario sets it.
-  const Eigen::Vector3d g_sig = (e.gyro_gm_sigma.array().square() + e.gyro_turn_on.array().square()).sqrt();
-  const Eigen::Vector3d a_sig = (e.accel_gm_sigma.array().square() + e.accel_turn_on.array().square()).sqrt();
-  c.imu.gyro_drift.sigma = f.gyro_gm_sigma.value_or(g_sig);
-  c.imu.gyro_drift.tau = f.gyro_gm_tau.value_or(e.gyro_gm_tau);
-  c.imu.accel_bias.sigma = f.accel_gm_sigma.value_or(a_sig);
-  c.imu.accel_bias.tau = f.accel_gm_tau.value_or(e.accel_gm_tau);
+  // The bias states carry every error the compensated measurement still has (sim/effective_error.hpp).
+  const sim::MatchedBiasModels rule = sim::matchedBiasModel(e, sim::mountingRotation(sc.imu.mounting_rpy), motion);
+  c.imu.gyro_drift.sigma = f.gyro_gm_sigma.value_or(rule.gyro.sigma);
+  c.imu.gyro_drift.tau = f.gyro_gm_tau.value_or(rule.gyro.tau);
+  c.imu.accel_bias.sigma = f.accel_gm_sigma.value_or(rule.accel.sigma);
+  c.imu.accel_bias.tau = f.accel_gm_tau.value_or(rule.accel.tau);
   c.q_scale_velocity = f.q_scale_velocity;
   c.q_scale_attitude = f.q_scale_attitude;
   c.q_scale_gyro = f.q_scale_gyro;
@@ -202,8 +200,9 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
   const double dt = truth.dt();
   const std::size_t k_level = static_cast<std::size_t>(std::llround(sc.alignment_duration / dt));
 
-  nav::FilterConfig cfg_full = filterConfigOf(sc, nav::ErrorModel::kFull);
-  nav::FilterConfig cfg_paper = filterConfigOf(sc, nav::ErrorModel::kPaper);
+  const sim::DriveMotion motion = sim::driveMotion(truth);
+  nav::FilterConfig cfg_full = filterConfigOf(sc, nav::ErrorModel::kFull, motion);
+  nav::FilterConfig cfg_paper = filterConfigOf(sc, nav::ErrorModel::kPaper, motion);
   for (nav::FilterConfig* c : {&cfg_full, &cfg_paper}) {
     if (opt.covariance_decimation > 0) c->covariance_decimation = opt.covariance_decimation;
     c->q_scale_velocity *= opt.fault_q_scale;
@@ -338,8 +337,8 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
       ep.t = t;
       ep.in_outage = outage;
       ep.truth = T;
-      ep.gyro_drift_true = es.gyro_bias_b;
-      ep.accel_bias_true = es.accel_bias_b;
+      ep.gyro_drift_true = es.gyro_error_b;
+      ep.accel_bias_true = es.accel_error_b;
       if (rn.spec.kind == EstimatorKind::kGpsOnly) {
         const nav::GpsFix& f = rn.last_fix;
         ep.estimate.t = t;

@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "nav/nav.hpp"
+#include "sim/effective_error.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
 
@@ -41,9 +42,11 @@ struct EstimatorSpec {
 std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc);
 
 // The flight-code configuration the scenario's filter settings describe, for the given state set
-// and error model: noise from the filter keys or (unset) the IMU truth, tuning scales, chi-square
-// gates from gate_probability (Boost.Math), the lever arm, covariance decimation.
-nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model);
+// and error model: noise from the filter keys or, where a key is unset, from the IMU truth by the
+// rule of sim/effective_error.hpp (the bias states' sigma and tau cover the turn-on, Gauss-Markov,
+// g-sensitivity, scale-factor and misalignment terms at the drive's `motion`), tuning scales,
+// chi-square gates from gate_probability (Boost.Math), the lever arm, covariance decimation.
+nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model, const sim::DriveMotion& motion);
 
 // ---- Alignment pieces shared with `insmc replay` (replay/replay.cpp) ----
 

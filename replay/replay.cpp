@@ -365,7 +365,10 @@ ReplayResult Engine<N>::run() {
   const std::clock_t cpu0 = std::clock();
   const sim::Scenario view = scenarioView(c_);
   const std::string& est = c_.filter.estimators.front();
-  cfg_ = mc::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull);
+  // A log has no truth to take the drive's rates from: the bias rule sees the vehicle at rest, so
+  // its sigma carries the g-sensitivity at 1 g but no rate-dependent scale or misalignment term.
+  cfg_ = mc::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull,
+                            sim::DriveMotion::atRest());
   R_bs_ = sim::mountingRotation(c_.imu.mounting_rpy);
   interval_ = o_.output_interval.value_or(c_.output_interval);
 

@@ -5,6 +5,7 @@ add_library(sim STATIC
   truth.cpp
   truth_profile.cpp
   imu_model.cpp
+  effective_error.cpp
   gps_model.cpp
 )
 target_include_directories(sim PUBLIC ${PROJECT_SOURCE_DIR})

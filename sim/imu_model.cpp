@@ -1,5 +1,7 @@
 #include "sim/imu_model.hpp"
 
+#include "sim/effective_error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <source_location>
@@ -194,10 +196,10 @@ nav::ImuIncrement ImuSynthesizer::next() {
   ++k_;
   const TruthSample& s = (*trajectory_)[k_];
   const double inv_dt = 1.0 / dt_;
-  const Eigen::Vector3d w_b = s.imu.dtheta_b * inv_dt;
-  const Eigen::Vector3d f_b = s.imu.dvel_b * inv_dt;
-  gyro_raw_ = A_g_ * w_b + G_b_ * f_b + gyro_.step();
-  accel_raw_ = A_a_ * f_b + accel_.step();
+  omega_ib_b_ = s.imu.dtheta_b * inv_dt;
+  f_ib_b_ = s.imu.dvel_b * inv_dt;
+  gyro_raw_ = A_g_ * omega_ib_b_ + G_b_ * f_ib_b_ + gyro_.step();
+  accel_raw_ = A_a_ * f_ib_b_ + accel_.step();
   nav::ImuIncrement out;
   out.t = s.state.t;
   out.dt = dt_;
@@ -217,6 +219,9 @@ ImuErrorState ImuSynthesizer::errorState() const {
   st.accel_bias_s = constants_.accel_turn_on_s + st.accel_gm_s + st.accel_rw_s;
   st.gyro_bias_b = R_bs_ * st.gyro_bias_s;
   st.accel_bias_b = R_bs_ * st.accel_bias_s;
+  const EffectiveSensorError eff = effectiveSensorError(constants_, R_bs_, st.gyro_bias_s, st.accel_bias_s, omega_ib_b_, f_ib_b_);
+  st.gyro_error_b = eff.gyro_b;
+  st.accel_error_b = eff.accel_b;
   return st;
 }
 

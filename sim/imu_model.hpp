@@ -54,6 +54,12 @@ struct ImuTrialConstants {
 // The true sensor-error state at the current sample time t_k (end values of the processes).
 struct ImuErrorState {
   double t = 0.0;
+  // What the filter's sensor-error states stand for (sim/effective_error.hpp): the whole bias plus
+  // the scale-factor, misalignment and g-sensitivity error at the last sample's true rate and
+  // specific force, body axes. The truth of nav/error_state.hpp's gyro-drift and accel-bias states.
+  Eigen::Vector3d gyro_error_b = Eigen::Vector3d::Zero();   // [rad/s]
+  Eigen::Vector3d accel_error_b = Eigen::Vector3d::Zero();  // [m/s^2]
+  // The bias alone (no motion-dependent part):
   Eigen::Vector3d gyro_bias_b = Eigen::Vector3d::Zero();   // R_bs (turn-on + GM + RRW) [rad/s]
   Eigen::Vector3d accel_bias_b = Eigen::Vector3d::Zero();  // [m/s^2]
   Eigen::Vector3d gyro_bias_s = Eigen::Vector3d::Zero();
@@ -119,6 +125,7 @@ class ImuSynthesizer {
   Eigen::Matrix3d G_b_;  // G R_sb: body specific force -> gyro error
   Eigen::Matrix3d A_a_;  // (I + S_a + M_a) R_sb
   ImuTrialConstants constants_;
+  Eigen::Vector3d omega_ib_b_ = Eigen::Vector3d::Zero(), f_ib_b_ = Eigen::Vector3d::Zero();  // last sample's truth
   Channel gyro_, accel_;
   Eigen::Vector3d gyro_raw_ = Eigen::Vector3d::Zero(), accel_raw_ = Eigen::Vector3d::Zero();
 };

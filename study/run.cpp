@@ -47,7 +47,7 @@ std::string rateText(double hz) {
 }
 
 std::string outageReport(const std::string& name, const analysis::EpochStatisticsSummary& es,
-                         const analysis::OutageSummary& os) {
+                         const analysis::OutageSummary& os, const std::vector<analysis::TrialMeanWindowSummary>& tm) {
   std::ostringstream s;
   char line[256];
   const auto frac = [](const analysis::InsideFraction& f) {
@@ -61,6 +61,20 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
                 name.c_str(), frac(st.all).c_str(), frac(st.in_outage).c_str(), frac(st.gps_available).c_str(),
                 frac(es.anis.all).c_str(), frac(es.anis.in_outage).c_str(), frac(es.anis.gps_available).c_str());
   s << line;
+  // The trial-mean NEES of each block over the whole run (analysis/trial_consistency.hpp): mean of
+  // each trial's time average, +- its standard error, and t against the dof.
+  if (!tm.empty()) {
+    s << "    trial-mean NEES (whole run) +- s.e. [t]:";
+    for (std::size_t g = 0; g < analysis::kTrialMeanGroups; ++g) {
+      const analysis::TrialMeanStats& t = tm.front().groups[g];
+      if (t.trials == 0) continue;
+      const double scale = t.mean_dof;  // ratio -> NEES (NIS) in its own dof
+      std::snprintf(line, sizeof line, "  %s %.3g +- %.2g [%.1f]", analysis::trialMeanGroupName(g), t.mean_ratio * scale,
+                    t.standard_error * scale, t.t);
+      s << line;
+    }
+    s << "\n";
+  }
   for (const auto& w : os.windows) {
     std::snprintf(line, sizeof line, "    outage %g s at %g s, horizontal P50/P95/max [m]:", w.duration, w.start);
     s << line;
@@ -120,9 +134,11 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
 
   std::vector<analysis::EpochStatisticsSummary> esum;
   std::vector<analysis::OutageSummary> osum;
+  std::vector<std::vector<analysis::TrialMeanWindowSummary>> tsum;
   for (const auto& e : mcr.estimators) {
     esum.push_back(e.epochs.summary());
     osum.push_back(e.outages.summary(e.epochs, cfg.recovery_hold_epochs));
+    tsum.push_back(e.trial_means.summary());
   }
 
   AtomicFile epochs_csv(res.out_dir / "epochs.csv");
@@ -157,6 +173,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     nlohmann::json e = {{"name", names[i]}, {"states", specs[i].states()}};
     e["epochs"] = epochSummaryJson(esum[i]);
     e["outages"] = outageSummaryJson(osum[i]);
+    e["trial_mean_consistency"] = trialMeanJson(tsum[i]);
     est.push_back(e);
   }
   j["estimators"] = est;
@@ -207,7 +224,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                 sc.name.c_str(), mcr.trials, static_cast<unsigned long long>(sc.seed), mcr.threads, mcr.wall_s,
                 mcr.cpu_s > 0 ? static_cast<double>(mcr.imu_epochs) / mcr.cpu_s : 0.0);
   s << line;
-  for (std::size_t i = 0; i < specs.size(); ++i) s << outageReport(names[i], esum[i], osum[i]);
+  for (std::size_t i = 0; i < specs.size(); ++i) s << outageReport(names[i], esum[i], osum[i], tsum[i]);
   s << report;
   s << "results: " << (res.out_dir / "summary.json").string() << ", " << (res.out_dir / "epochs.csv").string() << ", "
     << (res.out_dir / "trials.csv").string() << ", outage_curves.csv, trajectory.csv, gps_fixes.csv\n";

@@ -38,6 +38,8 @@ const std::vector<std::string>& epochsCsvColumns() {
       "anees_pos", "anees_pos_lo", "anees_pos_hi",
       "anees_vel", "anees_vel_lo", "anees_vel_hi",
       "anees_att", "anees_att_lo", "anees_att_hi",
+      "anees_gyro", "anees_gyro_lo", "anees_gyro_hi",
+      "anees_accel", "anees_accel_lo", "anees_accel_hi",
       "anis", "anis_dof", "anis_lo", "anis_hi",
       "mean_gyro_x_dph", "mean_gyro_y_dph", "mean_gyro_z_dph", "rms_gyro_x_dph", "rms_gyro_y_dph", "rms_gyro_z_dph",
       "sigma_gyro_x_dph", "sigma_gyro_y_dph", "sigma_gyro_z_dph",
@@ -64,6 +66,8 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
       const auto& po = e.nees[index(NeesGroup::kPosition)];
       const auto& ve = e.nees[index(NeesGroup::kVelocity)];
       const auto& at = e.nees[index(NeesGroup::kAttitude)];
+      const auto& gy = e.nees[index(NeesGroup::kGyro)];
+      const auto& ac = e.nees[index(NeesGroup::kAccel)];
       const std::string outage = e.inOutage() ? "1" : (e.gpsAvailable() ? "0" : "mixed");
       out << csvLine({fmt(e.t), names[i], std::to_string(e.records), outage,
                       fmt(ch[index(Channel::kPosHorizontal)].rms), fmt(ch[index(Channel::kPosU)].rms),
@@ -76,6 +80,8 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
                       fmt(po.average), fmt(po.lower), fmt(po.upper),
                       fmt(ve.average), fmt(ve.lower), fmt(ve.upper),
                       fmt(at.average), fmt(at.lower), fmt(at.upper),
+                      fmt(gy.average), fmt(gy.lower), fmt(gy.upper),
+                      fmt(ac.average), fmt(ac.lower), fmt(ac.upper),
                       fmt(e.nis.average), dofPerRun(e.nis), fmt(e.nis.lower), fmt(e.nis.upper),
                       fmt(ch[index(Channel::kGyroX)].mean), fmt(ch[index(Channel::kGyroY)].mean),
                       fmt(ch[index(Channel::kGyroZ)].mean), fmt(ch[index(Channel::kGyroX)].rms),
@@ -291,6 +297,37 @@ nlohmann::json outageSummaryJson(const analysis::OutageSummary& s) {
   }
   j["windows"] = windows;
   return j;
+}
+
+nlohmann::json trialMeanJson(const std::vector<analysis::TrialMeanWindowSummary>& s, double alpha) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& w : s) {
+    nlohmann::json groups = nlohmann::json::object();
+    for (std::size_t g = 0; g < analysis::kTrialMeanGroups; ++g) {
+      const analysis::TrialMeanStats& t = w.groups[g];
+      if (t.trials == 0 && t.failed == 0) continue;  // the estimator has no such group
+      const analysis::ChiSquareInterval band = t.interval(alpha);
+      groups[analysis::trialMeanGroupName(g)] = {
+          {"trials", t.trials},
+          {"values", t.values},
+          {"failed", t.failed},
+          {"mean_dof", jsonNumber(t.mean_dof)},
+          {"mean", jsonNumber(t.mean_ratio * t.mean_dof)},
+          {"mean_ratio", jsonNumber(t.mean_ratio)},
+          {"sd_ratio", jsonNumber(t.sd_ratio)},
+          {"standard_error", jsonNumber(t.standard_error)},
+          {"t", jsonNumber(t.t)},
+          {"p", jsonNumber(t.pValue())},
+          {"band_ratio", {jsonNumber(band.lower), jsonNumber(band.upper)}},
+          {"consistent", t.trials >= 2 && band.contains(t.mean_ratio)}};
+    }
+    a.push_back({{"window", w.window.name},
+                 {"start_s", jsonNumber(w.window.start)},
+                 {"end_s", jsonNumber(w.window.end)},
+                 {"alpha", alpha},
+                 {"groups", groups}});
+  }
+  return a;
 }
 
 nlohmann::json table1Json(const std::vector<Table1Row>& rows) {

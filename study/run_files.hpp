@@ -28,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/trial_consistency.hpp"
 #include "mc/montecarlo.hpp"
 #include "sim/scenario.hpp"
 #include "study/files.hpp"
@@ -72,6 +73,9 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
 nlohmann::json insideFractionsJson(const analysis::InsideFractions& f);
 nlohmann::json epochSummaryJson(const analysis::EpochStatisticsSummary& s);  // aggregates only
 nlohmann::json outageSummaryJson(const analysis::OutageSummary& s);
+// The trial-mean consistency of every window and group (analysis/trial_consistency.hpp), each with
+// its two-sided band at `alpha` (one test; a gate of m tests divides its alpha by m).
+nlohmann::json trialMeanJson(const std::vector<analysis::TrialMeanWindowSummary>& s, double alpha = 0.05);
 
 // The paper's Table 1 (Marei & Ibrahim): per estimator its data rate, the truth start, the median
 // end point over the trials and the median end-point / RMS horizontal errors.

@@ -271,12 +271,23 @@ TEST(AllanCommand, ProfileYamlRoundTripsThroughTheScenarioLoaderAndReachesTheFil
   // And a scenario key overrides the file's value, leaving the others
   EXPECT_NEAR(over.imu.errors.gyro_arw[1], 0.2 * kDeg / 60.0, 1e-18);
   EXPECT_EQ(over.imu.errors.accel_vrw, by_file.imu.errors.accel_vrw);
-  // And with no filter keys the filter's noise is the profile's (the matched-filter default)
-  const nav::FilterConfig fc = mc::filterConfigOf(by_file, nav::ErrorModel::kFull);
-  EXPECT_EQ(fc.imu.gyro_arw, by_file.imu.errors.gyro_arw);
-  EXPECT_EQ(fc.imu.accel_vrw, by_file.imu.errors.accel_vrw);
-  EXPECT_EQ(fc.imu.gyro_drift.tau, by_file.imu.errors.gyro_gm_tau);
-  EXPECT_EQ(fc.imu.accel_bias.tau, by_file.imu.errors.accel_gm_tau);
+  // And with no filter keys the filter's noise is the profile's by the rule of sim/effective_error.hpp
+  // (the matched-filter default): the white noise itself, and bias states whose driving noise is the
+  // fitted Gauss-Markov and rate-random-walk PSD while their sigma also covers the base profile's
+  // turn-on and g-sensitivity terms
+  const nav::FilterConfig fc = mc::filterConfigOf(by_file, nav::ErrorModel::kFull, sim::DriveMotion::atRest());
+  const sim::ImuErrors& fe = by_file.imu.errors;
+  EXPECT_EQ(fc.imu.gyro_arw, fe.gyro_arw);
+  EXPECT_EQ(fc.imu.accel_vrw, fe.accel_vrw);
+  for (int i = 0; i < 3; ++i) {
+    const double q_gyro = 2.0 * std::pow(fe.gyro_gm_sigma[i], 2) / fe.gyro_gm_tau[i] + std::pow(fe.gyro_rrw[i], 2);
+    const double q_accel = 2.0 * std::pow(fe.accel_gm_sigma[i], 2) / fe.accel_gm_tau[i] + std::pow(fe.accel_rrw[i], 2);
+    EXPECT_NEAR(2.0 * std::pow(fc.imu.gyro_drift.sigma[i], 2) / fc.imu.gyro_drift.tau[i] / q_gyro, 1.0, 1e-12);
+    EXPECT_NEAR(2.0 * std::pow(fc.imu.accel_bias.sigma[i], 2) / fc.imu.accel_bias.tau[i] / q_accel, 1.0, 1e-12);
+    const double var_gyro = std::pow(fe.gyro_turn_on[i], 2) + std::pow(fe.gyro_gm_sigma[i], 2) +
+                            std::pow(fe.gyro_g_sensitivity * 9.80665, 2);
+    EXPECT_NEAR(fc.imu.gyro_drift.sigma[i] / std::sqrt(var_gyro), 1.0, 1e-12);
+  }
 }
 
 TEST(AllanCommand, ProfileFileErrorsNameTheFileLineAndKey) {
