@@ -56,6 +56,7 @@ void TrialWindowSums::add(const EpochRecord& r) {
       }
       x.value_sum += v.value;
       x.dof_sum += v.dof;
+      x.dof_min = x.values == 0 ? v.dof : std::min<std::int64_t>(x.dof_min, v.dof);
       ++x.values;
     }
   }
@@ -79,6 +80,7 @@ void TrialMeanStatistics::addTrial(const std::vector<TrialWindowValues>& trial) 
       a.failed += r.failed;
       if (r.values == 0) continue;
       const double ratio = r.ratio();
+      a.dof_min = a.trials == 0 ? r.dof_min : std::min(a.dof_min, r.dof_min);
       ++a.trials;
       a.values += r.values;
       a.dof_sum += r.dof_sum;
@@ -104,7 +106,8 @@ std::vector<TrialMeanWindowSummary> TrialMeanStatistics::summary() const {
       s.mean_ratio = a.mean;
       if (a.trials < 2) continue;
       s.sd_ratio = std::sqrt(a.m2 / (n - 1.0));
-      s.standard_error = s.sd_ratio / std::sqrt(n);
+      s.sd_limit = std::sqrt(2.0 / static_cast<double>(a.dof_min));
+      s.standard_error = std::min(s.sd_ratio, s.sd_limit) / std::sqrt(n);
       s.t = s.standard_error > 0.0 ? (s.mean_ratio - 1.0) / s.standard_error
                                    : (s.mean_ratio == 1.0 ? 0.0 : std::copysign(std::numeric_limits<double>::infinity(), s.mean_ratio - 1.0));
     }

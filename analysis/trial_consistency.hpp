@@ -17,8 +17,15 @@
 // i.i.d. and their mean M over N trials has the standard error s / sqrt(N), with s the
 // trial-to-trial standard deviation: the spread of the data itself measures the effect of the
 // correlation, which no chi-square dof count N x epochs x dof / (correlation length) could without
-// knowing that length. The test of H0: E[r] = 1 is Student's t with N - 1 dof:
-//   t = (M - 1) / (s / sqrt(N)),  consistent at level alpha when |t| <= t_{1 - alpha/2, N-1}
+// knowing that length. But s is also what a diverging trial inflates: a few trials with NEES 1e6
+// would widen the band until a grossly inconsistent filter passed. Under H0 the spread has a hard
+// upper limit whatever the correlation: each NEES value has variance 2 dof, and the variance of an
+// average of correlated values is at most the largest single variance (Cauchy-Schwarz), so
+// sd(r_i) <= sqrt(2 / dof_min). The test therefore uses s* = min(s, sqrt(2 / dof_min)): when s is
+// below the limit it is the ordinary t test; when it is above, the limit is itself at least the
+// true sd under H0, so the test stays conservative there while a diverging filter fails by far.
+// The test of H0: E[r] = 1 is Student's t with N - 1 dof:
+//   t = (M - 1) / (s* / sqrt(N)),  consistent at level alpha when |t| <= t_{1 - alpha/2, N-1}
 // (two-sided: a filter too pessimistic, M < 1, fails as surely as an optimistic one). The
 // per-trial averages over hundreds of epochs are near Gaussian, and with N >= 30 the t test holds
 // to well within its level (central limit theorem); `interval` gives the band [lower, upper]
@@ -62,6 +69,7 @@ struct TrialWindowValue {
   std::int64_t dof_sum = 0;
   std::int64_t values = 0;
   std::int64_t failed = 0;  // NEES solves that failed (dof > 0, no value): counted, never skipped silently
+  std::int64_t dof_min = 0;  // smallest dof of a value (0: none)
   double ratio() const { return values > 0 ? value_sum / static_cast<double>(dof_sum) : kNaN; }
 };
 using TrialWindowValues = std::array<TrialWindowValue, kTrialMeanGroups>;
@@ -86,7 +94,8 @@ struct TrialMeanStats {
   double mean_dof = kNaN;        // mean dof per value: mean_ratio x mean_dof is the time-averaged NEES
   double mean_ratio = kNaN;      // M, the mean over trials of r_i (1 for a consistent filter)
   double sd_ratio = kNaN;        // s, the trial-to-trial standard deviation of r_i
-  double standard_error = kNaN;  // s / sqrt(N)
+  double sd_limit = kNaN;        // sqrt(2 / dof_min): the largest sd(r_i) a consistent filter can have
+  double standard_error = kNaN;  // min(s, sd_limit) / sqrt(N)
   double t = kNaN;               // (M - 1) / standard_error
 
   // The band [1 - c se, 1 + c se] with c = t_{1 - alpha/2, N - 1} (Boost.Math); empty (NaN) for N < 2.
@@ -116,7 +125,7 @@ class TrialMeanStatistics {
 
  private:
   struct Across {  // the ratio's mean and squared deviations by Welford's update
-    std::int64_t trials = 0, values = 0, failed = 0, dof_sum = 0;
+    std::int64_t trials = 0, values = 0, failed = 0, dof_sum = 0, dof_min = 0;
     double mean = 0.0, m2 = 0.0;
   };
   std::vector<TimeWindow> windows_;

@@ -46,8 +46,14 @@ nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model,
   const sim::ImuErrors& e = sc.imu.errors;
   nav::FilterConfig c;
   c.model = model;
-  c.imu.gyro_arw = f.gyro_arw.value_or(e.gyro_arw);
-  c.imu.accel_vrw = f.accel_vrw.value_or(e.accel_vrw);
+  // White noise: the sensor's density and its quantisation, white with variance LSB^2 / 12 per
+  // sample, i.e. density LSB sqrt(dt / 12) (sim/effective_error.hpp).
+  const double dt = 1.0 / sc.imu.rate_hz;
+  const auto withLsb = [&](const Eigen::Vector3d& n, double lsb) {
+    return (n.array().square() + lsb * lsb * dt / 12.0).sqrt().matrix().eval();
+  };
+  c.imu.gyro_arw = f.gyro_arw.value_or(withLsb(e.gyro_arw, e.gyro_lsb));
+  c.imu.accel_vrw = f.accel_vrw.value_or(withLsb(e.accel_vrw, e.accel_lsb));
   // The bias states carry every error the compensated measurement still has (sim/effective_error.hpp).
   const sim::MatchedBiasModels rule = sim::matchedBiasModel(e, sim::mountingRotation(sc.imu.mounting_rpy), motion);
   c.imu.gyro_drift.sigma = f.gyro_gm_sigma.value_or(rule.gyro.sigma);

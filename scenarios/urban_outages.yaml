@@ -19,6 +19,11 @@
 # published bias instability (4-16 deg/h, references.md), and through the 60 s outage it drives the
 # position-velocity error into a direction the linearised filter tracks 15 % too optimistically
 # (measured: whole-state ANEES 16-18 against a 95 % upper bound of 15.8 for 200 trials).
+# That case is not hidden: urban_outages_mpu6050.yaml is this file with the profile's 0.16 deg/s,
+# the target the filter does not yet meet (its figures are in the README). This file stays the
+# reference for "a correct filter on a truth it models": at 0.05 deg/s the same second-order
+# effect is smaller but still measurable after the 60 s outage (whole-state trial-mean NEES
+# +7 +- 2 % over its dof in the 40 s after GPS returns, 200 trials; README).
 # The filter: section leaves the noise keys unset, so the filter copies these truth values (matched).
 #
 # Timing (from the scenario start; the drive is 60 s alignment + 600 s): outages on a straight

@@ -5,8 +5,17 @@
 # cross-axis misalignment and g-sensitivity residuals, quantisation at +-250 deg/s / +-2 g and
 # saturation, rate random walk, and the NEO-6 receiver's time-correlated position error.
 #
-# The filter is the same as in urban_outages.yaml: its noise keys are set explicitly to that file's
-# truth values, so only the truth differs between the two files.
+# The filter is told what this truth is, by the documented rule of sim/effective_error.hpp (no
+# filter noise keys): its white noise is the profile's density with the quantisation added, and its
+# Gauss-Markov bias states have the root-sum-square of every error they absorb as their sigma (gyro:
+# the 0.16 deg/s turn-on residual, the 10 deg/h instability, the 0.1 deg/s/g g-sensitivity at the
+# drive's specific force and the 0.2 % scale / 1 mrad misalignment at its rates, about 0.19 deg/s
+# per axis; accelerometer: the 1.1-1.3 mg turn-on, 0.1 mg instability and 0.1 % scale / 1 mrad
+# misalignment at 1 g, about 1.2-1.6 mg) and the truth's in-run driving noise as their Q, which
+# makes tau = 2 sigma^2 / q long (days): the turn-on parts are constants. What the filter cannot
+# follow is the part that moves with the motion (scale factor in turns, g-sensitivity and
+# misalignment as the attitude changes against gravity) and the NEO-6's correlated position error,
+# which the receiver's reported sigma treats as white: this file measures what that costs.
 # Work: 33 000 IMU epochs x 5 estimators x 200 trials = 33 M estimator-epochs.
 name: urban_outages_full_errors
 description: >-
@@ -74,10 +83,3 @@ seed: 4
 filter:
   estimators: [ekf15_full, ekf15_paper, ekf9_paper, ins_only, gps_only]
   azimuth: gps
-  # urban_outages.yaml's truth noise model (see that file).
-  gyro_arw_dps_rthz: 0.005
-  accel_vrw_ug_rthz: 400
-  gyro_gm_sigma_dps: 0.05
-  gyro_gm_tau_s: 3600
-  accel_gm_sigma_mg: [1.12, 1.12, 1.32]
-  accel_gm_tau_s: 3600

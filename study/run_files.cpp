@@ -315,6 +315,7 @@ nlohmann::json trialMeanJson(const std::vector<analysis::TrialMeanWindowSummary>
           {"mean", jsonNumber(t.mean_ratio * t.mean_dof)},
           {"mean_ratio", jsonNumber(t.mean_ratio)},
           {"sd_ratio", jsonNumber(t.sd_ratio)},
+          {"sd_limit", jsonNumber(t.sd_limit)},
           {"standard_error", jsonNumber(t.standard_error)},
           {"t", jsonNumber(t.t)},
           {"p", jsonNumber(t.pValue())},

@@ -240,7 +240,7 @@ TEST(ScenarioLibrary, GivenEveryFileInScenarios_WhenLoaded_ThenItLoadsAndOpensWi
     EXPECT_FALSE(sc.description.empty());
     stems.push_back(entry.path().stem().string());
   }
-  for (const char* required : {"paper_drive", "urban_outages", "urban_outages_full_errors", "highway", "figure_eight",
+  for (const char* required : {"paper_drive", "urban_outages", "urban_outages_full_errors", "urban_outages_mpu6050", "highway", "figure_eight",
                                "static_1h", "tunnel_120s"}) {
     EXPECT_NE(std::find(stems.begin(), stems.end(), required), stems.end()) << required << ".yaml is missing";
   }

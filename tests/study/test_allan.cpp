@@ -277,9 +277,11 @@ TEST(AllanCommand, ProfileYamlRoundTripsThroughTheScenarioLoaderAndReachesTheFil
   // turn-on and g-sensitivity terms
   const nav::FilterConfig fc = mc::filterConfigOf(by_file, nav::ErrorModel::kFull, sim::DriveMotion::atRest());
   const sim::ImuErrors& fe = by_file.imu.errors;
-  EXPECT_EQ(fc.imu.gyro_arw, fe.gyro_arw);
-  EXPECT_EQ(fc.imu.accel_vrw, fe.accel_vrw);
+  const double dt = 1.0 / by_file.imu.rate_hz;
   for (int i = 0; i < 3; ++i) {
+    // the quantisation counts as white noise of variance LSB^2 / 12 per sample
+    EXPECT_NEAR(fc.imu.gyro_arw[i], std::sqrt(std::pow(fe.gyro_arw[i], 2) + fe.gyro_lsb * fe.gyro_lsb * dt / 12.0), 1e-18);
+    EXPECT_NEAR(fc.imu.accel_vrw[i], std::sqrt(std::pow(fe.accel_vrw[i], 2) + fe.accel_lsb * fe.accel_lsb * dt / 12.0), 1e-15);
     const double q_gyro = 2.0 * std::pow(fe.gyro_gm_sigma[i], 2) / fe.gyro_gm_tau[i] + std::pow(fe.gyro_rrw[i], 2);
     const double q_accel = 2.0 * std::pow(fe.accel_gm_sigma[i], 2) / fe.accel_gm_tau[i] + std::pow(fe.accel_rrw[i], 2);
     EXPECT_NEAR(2.0 * std::pow(fc.imu.gyro_drift.sigma[i], 2) / fc.imu.gyro_drift.tau[i] / q_gyro, 1.0, 1e-12);

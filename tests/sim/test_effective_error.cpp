@@ -1,0 +1,116 @@
+// The effective sensor error (sim/effective_error.hpp): the truth of the filter's gyro-drift and
+// accelerometer-bias states is exactly what the compensated measurement still carries, and the
+// filter-noise rule reduces to the truth's own model where that model is a Gauss-Markov process.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sim/effective_error.hpp"
+#include "sim/imu_model.hpp"
+#include "tests/sim/static_truth.hpp"
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kG0 = 9.80665;
+
+// Every error term that is not noise, at MPU-6050 sizes and larger, so that each one shows.
+sim::ImuConfig deterministicErrors() {
+  sim::ImuConfig c;
+  c.rate_hz = 100.0;
+  c.mounting_rpy = Eigen::Vector3d(3.0, -2.0, 30.0) * kDeg;  // not the identity: the rotations matter
+  sim::ImuErrors& e = c.errors;
+  e.gyro_turn_on = Eigen::Vector3d::Constant(0.16 * kDeg);
+  e.accel_turn_on = Eigen::Vector3d::Constant(1e-3 * kG0);
+  e.gyro_scale_sigma = Eigen::Vector3d::Constant(0.01);
+  e.accel_scale_sigma = Eigen::Vector3d::Constant(0.01);
+  e.gyro_misalign_sigma = 0.01;
+  e.accel_misalign_sigma = 0.01;
+  e.gyro_g_sensitivity = 0.1 * kDeg / kG0;
+  return c;
+}
+
+TEST(EffectiveError, GivenNoiselessSensorErrorsOnAMovingVehicle_WhenSampled_ThenMeasuredMinusTrueIsTheEffectiveError) {
+  // Given a vehicle turning at 20 deg/s while accelerating, and an IMU with turn-on biases, scale
+  // factor, misalignment and g-sensitivity but no noise, quantisation or saturation
+  const Eigen::Vector3d w_b(0.05, -0.02, 20.0 * kDeg), f_b(1.5, 2.4, 9.79);
+  const sim::Trajectory truth = testtruth::constantIncrements(0.01, 50, w_b, f_b);
+  sim::ImuSynthesizer imu(deterministicErrors(), truth, 42, 3);
+  for (int k = 0; k < 50; ++k) {
+    // When a sample is rotated into the body frame as the harness does
+    const nav::ImuIncrement inc = imu.next();
+    const Eigen::Vector3d w_meas_b = imu.R_bs() * inc.dtheta_b / inc.dt, f_meas_b = imu.R_bs() * inc.dvel_b / inc.dt;
+    // Then what is left after removing the truth is the effective error, and not the bias alone
+    const sim::ImuErrorState es = imu.errorState();
+    ASSERT_LT((w_meas_b - w_b - es.gyro_error_b).norm(), 1e-15);
+    ASSERT_LT((f_meas_b - f_b - es.accel_error_b).norm(), 1e-13);
+    EXPECT_GT((es.gyro_error_b - es.gyro_bias_b).norm(), 1e-4);   // scale, misalignment and G f matter here
+    EXPECT_GT((es.accel_error_b - es.accel_bias_b).norm(), 1e-2);
+  }
+}
+
+TEST(EffectiveError, GivenATruthOfGaussMarkovBiasesAlone_WhenTheRuleIsApplied_ThenItIsTheTruthsOwnModel) {
+  // Given Gauss-Markov biases only (the urban_outages truth)
+  sim::ImuErrors e;
+  e.gyro_gm_sigma = Eigen::Vector3d(0.05, 0.06, 0.07) * kDeg;
+  e.gyro_gm_tau = Eigen::Vector3d(3600.0, 100.0, 1000.0);
+  e.accel_gm_sigma = Eigen::Vector3d(1.1, 1.2, 1.3) * 1e-3 * kG0;
+  e.accel_gm_tau = Eigen::Vector3d::Constant(3600.0);
+  // When the rule derives the filter's bias model
+  const sim::MatchedBiasModels m = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), sim::DriveMotion::atRest());
+  // Then it is that model
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(m.gyro.sigma(i) / e.gyro_gm_sigma(i), 1.0, 1e-14);
+    EXPECT_NEAR(m.gyro.tau(i) / e.gyro_gm_tau(i), 1.0, 1e-12);
+    EXPECT_NEAR(m.accel.sigma(i) / e.accel_gm_sigma(i), 1.0, 1e-14);
+    EXPECT_NEAR(m.accel.tau(i) / e.accel_gm_tau(i), 1.0, 1e-12);
+  }
+}
+
+TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_ThenSigmaCoversThemAndQIsTheTruthsWander) {
+  // Given the mpu6050-like budget: turn-on residual, instability, g-sensitivity, scale, misalignment
+  sim::ImuErrors e;
+  e.gyro_turn_on = Eigen::Vector3d::Constant(0.16 * kDeg);
+  e.gyro_gm_sigma = Eigen::Vector3d::Constant(10.0 * 1.076 / 3600.0 * kDeg);
+  e.gyro_gm_tau = Eigen::Vector3d::Constant(100.0);
+  e.gyro_rrw = Eigen::Vector3d::Constant(1e-6);
+  e.gyro_g_sensitivity = 0.1 * kDeg / kG0;
+  e.gyro_scale_sigma = Eigen::Vector3d::Constant(0.002);
+  e.gyro_misalign_sigma = 1e-3;
+  e.accel_turn_on = Eigen::Vector3d::Constant(1.1e-3 * kG0);
+  e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
+  e.accel_misalign_sigma = 1e-3;
+  // and a drive with a mean-square yaw rate of (10 deg/s)^2 and gravity on z
+  sim::DriveMotion motion = sim::DriveMotion::atRest();
+  motion.omega_ib_b_sq(2, 2) = std::pow(10.0 * kDeg, 2);
+  // When the rule derives the filter's bias model
+  const sim::MatchedBiasModels m = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), motion);
+  // Then each axis' variance is the sum of every term it absorbs
+  const double g2 = kG0 * kG0, w2 = std::pow(10.0 * kDeg, 2);
+  const double base = std::pow(e.gyro_turn_on(0), 2) + std::pow(e.gyro_gm_sigma(0), 2) + std::pow(e.gyro_g_sensitivity, 2) * g2;
+  EXPECT_NEAR(m.gyro.sigma(0), std::sqrt(base + 1e-6 * w2), 1e-15);              // x: misalignment of the yaw rate
+  EXPECT_NEAR(m.gyro.sigma(2), std::sqrt(base + std::pow(0.002, 2) * w2), 1e-15);  // z: its scale factor
+  EXPECT_NEAR(m.accel.sigma(0), std::sqrt(std::pow(1.1e-3 * kG0, 2) + 1e-6 * g2), 1e-15);
+  EXPECT_NEAR(m.accel.sigma(2), std::sqrt(std::pow(1.1e-3 * kG0, 2) + 1e-6 * g2), 1e-15);
+  // And the driving noise is the truth's in-run wander (GM + rate random walk), not the turn-on
+  const double q = 2.0 * std::pow(e.gyro_gm_sigma(0), 2) / 100.0 + 1e-12;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(2.0 * std::pow(m.gyro.sigma(i), 2) / m.gyro.tau(i) / q, 1.0, 1e-12);
+  // And a bias with no in-run wander is a random constant
+  EXPECT_GE(m.accel.tau(0), 1e12);
+}
+
+TEST(EffectiveError, GivenAMountingRotation_WhenTheRuleIsApplied_ThenTheVariancesFollowTheAxesIntoTheBody) {
+  // Given a sensor whose x axis alone has a bias, mounted with its x axis along the body's forward y
+  sim::ImuErrors e;
+  e.gyro_turn_on = Eigen::Vector3d(0.2 * kDeg, 0.0, 0.0);
+  const Eigen::Matrix3d R_bs = sim::mountingRotation(Eigen::Vector3d(0.0, 0.0, 90.0) * kDeg);
+  ASSERT_NEAR((R_bs * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-12);
+  // When the rule derives the filter's bias model in body axes
+  const sim::MatchedBiasModels m = sim::matchedBiasModel(e, R_bs, sim::DriveMotion::atRest());
+  // Then the body's y axis carries it
+  EXPECT_NEAR(m.gyro.sigma(1), 0.2 * kDeg, 1e-15);
+  EXPECT_NEAR(m.gyro.sigma(0), 0.0, 1e-15);
+}
+
+}  // namespace
