@@ -19,12 +19,10 @@ using namespace study;
 
 namespace {
 
-// Builds report.html from the results in out_dir (analysis/report/report.py). Throws
-// std::runtime_error if the script fails; the results it reads are already complete either way.
+// Builds report.html from the results in out_dir (analysis/report/report.py), while the run still
+// holds the directory (RunOutput::result_dir; the previous run's report went with its results).
+// Throws std::runtime_error if the script fails; the results it reads are complete either way.
 void runReport(const std::filesystem::path& out_dir) {
-  // A report of the previous run in this directory would describe results that are gone.
-  std::error_code ec;
-  std::filesystem::remove(out_dir / "report.html", ec);
   const std::string error = runReportScript(reportPython(), "report.py", {out_dir.string()});
   if (!error.empty())
     throw std::runtime_error("--report: " + error + "; the results in " + out_dir.string() +

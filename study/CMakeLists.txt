@@ -2,6 +2,7 @@
 # study of a static log; result directories with their provenance (library study, used by app/).
 add_library(study STATIC
   files.cpp
+  result_dir.cpp
   run_files.cpp
   run.cpp
   sweep.cpp

@@ -1,5 +1,7 @@
 #include "study/files.hpp"
 
+#include "study/result_dir.hpp"
+
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +14,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -33,8 +36,7 @@ namespace {
 
 // ---- Provenance ----
 
-std::uint64_t fnv1a64(std::string_view bytes) {
-  std::uint64_t h = 14695981039346656037ull;
+std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t h) {
   for (const char c : bytes) {
     h ^= static_cast<unsigned char>(c);
     h *= 1099511628211ull;
@@ -51,10 +53,14 @@ std::string hex64(std::uint64_t v) {
 std::string fileFnv1a64Hex(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) ioFail(file, "cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::array<char, 1 << 16> buf{};
+  std::uint64_t h = kFnv1a64OffsetBasis;
+  while (in) {
+    in.read(buf.data(), buf.size());
+    h = fnv1a64(std::string_view(buf.data(), static_cast<std::size_t>(in.gcount())), h);
+  }
   if (in.bad()) ioFail(file, "read error");
-  return hex64(fnv1a64(ss.str()));
+  return hex64(h);
 }
 
 std::string gitCommit(const fs::path& dir) {
@@ -108,9 +114,21 @@ std::string runReportScript(const std::string& python, const std::string& script
 // ---- Atomic files ----
 
 AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
+  const fs::path dir = target_.parent_path().empty() ? fs::path(".") : target_.parent_path();
+  std::optional<std::string> run_id = detail::runIdOfOpenResultDir(dir);
+  of_run_ = run_id.has_value();
+  open(run_id ? *run_id : newRunId());
+}
+
+AtomicFile::AtomicFile(fs::path target, std::string id) : target_(std::move(target)) { open(id); }
+
+void AtomicFile::open(const std::string& id) {
+  id_ = id;
   const fs::path dir = target_.parent_path();
   std::string name = ".";  // appended piecewise: "." + string trips GCC 12's -Wrestrict false positive
   name += target_.filename().string();
+  name += ".";
+  name += id;
   name += ".tmp";
   tmp_ = (dir.empty() ? fs::path(".") : dir) / name;
   if (!dir.empty()) {
@@ -135,10 +153,15 @@ void AtomicFile::commit() {
   if (!out_) ioFail(tmp_, "write error");
   out_.close();
   if (out_.fail()) ioFail(tmp_, "close failed");
+  const fs::path dir = target_.parent_path().empty() ? fs::path(".") : target_.parent_path();
+  const std::string name = target_.filename().string();
+  // Journalled before the rename: a run killed right after it still leaves the name behind.
+  if (of_run_) detail::beforeCommit(dir, id_, name);
   std::error_code ec;
   fs::rename(tmp_, target_, ec);
   if (ec) ioFail(target_, "cannot rename " + tmp_.string() + ": " + ec.message());
   committed_ = true;
+  if (of_run_) detail::afterCommit(dir, id_, name);
 }
 
 void writeFileAtomic(const fs::path& target, std::string_view content) {

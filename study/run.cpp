@@ -84,6 +84,12 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   const std::string hash = fileFnv1a64Hex(cfg.scenario);
   RunOutput res;
   res.out_dir = cfg.out_dir ? *cfg.out_dir : fs::path("results") / sc.name;
+  // Rank 0 alone writes, so it alone locks the directory and clears the previous run, before any
+  // work (study/result_dir.hpp).
+  if (mc::Cluster::world().isRoot()) {
+    res.result_dir = std::make_shared<ResultDir>(res.out_dir, "summary.json", std::vector<std::string>{"report.html"});
+    res.result_dir->clean();
+  }
 
   const sim::Trajectory truth = sim::generateTruth(sc);
   const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
@@ -199,7 +205,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   epochs_csv.commit();
   curves_csv.commit();
   writeTrialTrajectory(sc, truth, opt.trial, kTrajectoryTrial, res.out_dir);
-  writeFileAtomic(res.out_dir / "summary.json", j.dump(2) + "\n");
+  res.result_dir->commitMarker(j);  // summary.json, with the run id and the manifest of the others
 
   std::ostringstream s;
   char line[256];

@@ -6,12 +6,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "study/result_dir.hpp"
 #include "study/run_files.hpp"
 
 namespace study {
@@ -32,11 +34,15 @@ struct RunOutput {
   std::filesystem::path out_dir;
   nlohmann::json summary;
   std::string report;  // the short text summary for stdout
+  // The out dir's lock (study/result_dir.hpp), held until the last copy of this goes, so the
+  // report built afterwards belongs to the run. Null on an MPI worker rank.
+  std::shared_ptr<ResultDir> result_dir;
 };
 
-// Loads the scenario (sim::ScenarioError propagates), generates the truth once, runs the Monte
-// Carlo and writes trials.csv, epochs.csv, outage_curves.csv, trajectory.csv, gps_fixes.csv and
-// summary.json (in that order) into the out dir.
+// Loads the scenario (sim::ScenarioError propagates), locks the out dir (ResultDirBusy if a live
+// run holds it) and removes the previous run's files there, generates the truth once, runs the
+// Monte Carlo and writes trials.csv, epochs.csv, outage_curves.csv, trajectory.csv, gps_fixes.csv
+// and summary.json (in that order, summary.json with the run id and manifest) into the out dir.
 // `progress` (may be empty) is called after every folded block.
 RunOutput runScenario(const RunConfig& cfg, const std::function<void(int done, int total)>& progress);
 

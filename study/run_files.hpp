@@ -9,9 +9,11 @@
 // names (_m, _mps, _deg, _s); positions are geodetic degrees / metres, errors estimate minus truth
 // in l = east, north, up.
 //
-// Atomicity: every file is written as DIR/.NAME.tmp and renamed over DIR/NAME only once it is
-// complete and flushed (std::filesystem::rename is atomic within one file system on POSIX), so a
-// reader never sees a half-written NAME and a failed write leaves no NAME at all.
+// Atomicity: every file is written as DIR/.NAME.<run id>.tmp and renamed over DIR/NAME only once
+// it is complete and flushed (std::filesystem::rename is atomic within one file system on POSIX),
+// so a reader never sees a half-written NAME and a failed write leaves no NAME at all. The run
+// holds DIR locked and writes summary.json last, with the manifest of the others
+// (study/result_dir.hpp).
 //
 // Determinism: the numbers in epochs.csv, trials.csv and summary.json come from the engine's
 // trial-ordered fold (mc/montecarlo.hpp) and are printed shortest-round-trip (std::to_chars), so

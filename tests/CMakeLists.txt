@@ -28,6 +28,7 @@ insmc_test(test_sensors sim/test_sensors.cpp LIBS sim analysis nav OpenMP::OpenM
 insmc_test(test_consistency analysis/test_consistency.cpp LIBS analysis Boost::headers OpenMP::OpenMP_CXX)
 insmc_test(test_montecarlo mc/test_montecarlo.cpp LIBS mc sim analysis nav)
 insmc_test(test_results_io study/test_results_io.cpp LIBS study mc sim analysis nav)
+insmc_test(test_result_dir study/test_result_dir.cpp LIBS study mc sim analysis nav)
 insmc_test(test_propagation nav/test_propagation.cpp LIBS nav)
 insmc_test(test_random_normal sim/test_random_normal.cpp LIBS sim nav Boost::headers)
 insmc_test(test_decimation mc/test_decimation.cpp LIBS mc sim analysis nav)

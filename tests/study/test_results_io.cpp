@@ -56,18 +56,25 @@ std::vector<std::string> lines(const std::string& text) {
 TEST(AtomicFile, GivenAnOpenFileWhenNotYetCommittedThenTheTargetDoesNotExistAndAfterCommitItIsComplete) {
   const fs::path dir = freshDir("atomic1");
   const fs::path target = dir / "data.csv";
+  fs::path tmp;
   {
     study::AtomicFile f(target);
     f.stream() << "a,b\n";
     f.stream().flush();
-    // The half-written content lives only in the hidden temporary.
+    // The half-written content lives only in the hidden temporary, DIR/.NAME.<16 hex digits>.tmp.
     EXPECT_FALSE(fs::exists(target));
-    EXPECT_TRUE(fs::exists(dir / ".data.csv.tmp"));
+    tmp = f.temporary();
+    EXPECT_TRUE(fs::exists(tmp));
+    EXPECT_EQ(tmp.parent_path(), dir);
+    const std::string name = tmp.filename().string();
+    EXPECT_EQ(name.rfind(".data.csv.", 0), 0u) << name;
+    EXPECT_EQ(name.size(), std::string(".data.csv.").size() + 16 + 4) << name;
+    EXPECT_EQ(name.substr(name.size() - 4), ".tmp") << name;
     f.stream() << "1,2\n";
     f.commit();
   }
   EXPECT_EQ(slurp(target), "a,b\n1,2\n");
-  EXPECT_FALSE(fs::exists(dir / ".data.csv.tmp"));
+  EXPECT_FALSE(fs::exists(tmp));
   fs::remove_all(dir);
 }
 
@@ -111,7 +118,7 @@ TEST(AtomicFile, GivenARenameThatFailsWhenCommittingThenItThrowsAndLeavesNoFileT
     EXPECT_THROW(f.commit(), std::runtime_error);
   }
   EXPECT_TRUE(fs::is_directory(target));
-  EXPECT_FALSE(fs::exists(dir / ".epochs.csv.tmp"));
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path(), target) << "left behind: " << e.path();
   fs::remove_all(dir);
 }
 
@@ -280,8 +287,9 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
   EXPECT_EQ(splitLine(tl[0]), study::trialsCsvColumns({"ekf15_full", "ins_only", "gps_only"}, 1));
   for (int k = 0; k < 4; ++k) EXPECT_EQ(splitLine(tl[static_cast<std::size_t>(k) + 1])[0], std::to_string(k));
 
-  // No temporaries left behind.
-  for (const auto& e : fs::directory_iterator(dir / "t1")) EXPECT_NE(e.path().filename().string()[0], '.');
+  // No temporaries left behind: the one hidden file is the lock r1 still holds (study/result_dir.hpp).
+  for (const auto& e : fs::directory_iterator(dir / "t1"))
+    if (e.path().filename() != study::ResultDir::kLockName) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
   fs::remove_all(dir);
 }
 
