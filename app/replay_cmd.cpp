@@ -2,7 +2,8 @@
 //
 // Writes OUT/solution.csv (every output epoch, units in the column names) and OUT/summary.json
 // (provenance, log problems, speed and, with a reference, the error statistics and the outage
-// table in the Monte Carlo's form), both atomically; prints the log-problem summary, the IMU
+// table in the Monte Carlo's form; its "run" names the run and lists solution.csv), both
+// atomically, into a directory locked for the replay (study/result_dir.hpp); prints the log-problem summary, the IMU
 // epochs per second and the errors.
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
+#include "study/result_dir.hpp"
 #include "study/run_files.hpp"
 #include "replay/replay.hpp"
 #include "sim/scenario_io.hpp"
@@ -69,7 +71,10 @@ CommandAction addReplayCommand(CLI::App& root) {
     }
     opt.output_interval = o->interval;
     const fs::path dir = o->out_dir ? fs::path(*o->out_dir) : fs::path("results") / "replay" / cfg.name;
-    fs::create_directories(dir);
+    // Locked, and the previous replay's files removed, before the logs are read
+    // (study/result_dir.hpp).
+    ResultDir rd(dir, "summary.json");
+    rd.clean();
 
     AtomicFile csv(dir / "solution.csv");
     std::ostream& out = csv.stream();
@@ -127,7 +132,7 @@ CommandAction addReplayCommand(CLI::App& root) {
       if (r.outage_summary) e["outages"] = outageSummaryJson(*r.outage_summary);
       j["estimators"] = {{cfg.filter.estimators.front(), e}};
     }
-    writeFileAtomic(dir / "summary.json", j.dump(2) + "\n");
+    rd.commitMarker(j);  // summary.json, last, with the run id and the manifest in "run"
 
     char line[512];
     std::cout << cfg.name << ": " << r.imu_epochs << " IMU epochs, " << r.gnss_accepted << " GNSS updates ("

@@ -8,6 +8,7 @@
 
 #include "app/commands.hpp"
 #include "study/files.hpp"
+#include "study/result_dir.hpp"
 #include "study/sweep.hpp"
 #include "mc/cluster.hpp"
 
@@ -46,12 +47,19 @@ CommandAction addSweepCommand(CLI::App& root) {
       return 0;
     }
     const std::filesystem::path dir = o->out ? std::filesystem::path(*o->out) : std::filesystem::path("results") / spec.name;
+    // Rank 0 writes, so it alone locks the directory and clears the previous sweep, before the
+    // points run; the lock lasts through the report.
+    std::optional<ResultDir> rd;
+    if (mc::Cluster::world().isRoot()) {
+      rd.emplace(dir, "sweep.json", std::vector<std::string>{"report.html"});
+      rd->clean();
+    }
     const std::vector<SweepRow> rows = runSweepPoints(spec, o->threads, [&](const SweepRow& row, std::size_t done) {
       std::fprintf(stderr, "sweep %s: point %zu/%zu done (%.1f s)\n", spec.name.c_str(), done, spec.points.size(),
                    row.wall_s);
     });
     if (!mc::Cluster::world().isRoot()) return 0;  // MPI worker: its rows went to rank 0
-    const SweepOutput out = writeSweep(spec, rows, dir);
+    const SweepOutput out = writeSweep(spec, rows, *rd);
     std::cout << out.report;
     if (o->report) {
       const std::string error = runReportScript(reportPython(), "sweep_report.py", {dir.string()});

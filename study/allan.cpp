@@ -221,10 +221,13 @@ AllanOutput runAllan(const AllanConfig& cfg) {
     throw std::runtime_error("--base-profile: unknown IMU profile '" + cfg.base_profile + "' (one of: " + names + ")");
   }
   if (!(cfg.confidence > 0.0 && cfg.confidence < 1.0)) throw std::runtime_error("--confidence must be in (0, 1)");
-  const Series s = readSeries(cfg);
-
   AllanOutput out;
   out.out_dir = cfg.out_dir ? *cfg.out_dir : fs::path("results") / ("allan_" + cfg.imu_file.stem().string());
+  // Locked at once, so a second analysis into the directory is refused before it reads its log;
+  // the previous analysis is removed only once this log has proved readable (study/result_dir.hpp).
+  ResultDir rd(out.out_dir, "allan.json", {"allan.png"});
+  const Series s = readSeries(cfg);
+  rd.clean();
   out.samples = s.y[0].size();
   out.dt = s.dt;
   analysis::AllanOptions opt;
@@ -331,10 +334,12 @@ AllanOutput runAllan(const AllanConfig& cfg) {
       << termText(a.fit.rate_random_walk, u.rate_random_walk[0]) << " " << u.rate_random_walk[0].name << "\n";
   }
 
-  // Files: the data first, so a failing plot leaves them in place.
+  // Files: the data first, allan.json (the run id and the manifest) last; then the plot, which
+  // reads them, so a failing plot leaves them in place. allan.png is the directory's report: the
+  // next analysis here removes it by name.
   writeCsv(out.out_dir / "allan.csv", out);
-  writeFileAtomic(out.out_dir / "allan.json", j.dump(2) + "\n");
   writeFileAtomic(out.out_dir / "profile.yaml", out.profile_yaml);
+  rd.commitMarker(j);
   if (cfg.plot) {
     out.plot_error = plot(cfg, out.out_dir);
     out.plot_written = out.plot_error.empty();

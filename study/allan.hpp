@@ -9,9 +9,11 @@
 // from the edf of the ADEV where it is read. Units: SI inside (rad/s, m/s^2, s); the JSON, the
 // profile and the table add datasheet units (deg/sqrt(h), deg/h, m/s/sqrt(h), ug/sqrt(Hz), mg).
 //
-// Output directory (default results/allan_<log stem>/), every file atomic (study::AtomicFile):
+// Output directory (default results/allan_<log stem>/), locked for the analysis and emptied of
+// the previous one (study/result_dir.hpp), every file atomic (study::AtomicFile):
 //   allan.csv     tau and, per axis, ADEV with its confidence bounds and edf (units in the names)
-//   allan.json    the fits with their intervals per axis, in SI and datasheet units
+//   allan.json    the fits with their intervals per axis, in SI and datasheet units; written after
+//                 allan.csv and profile.yaml, with the run id and their manifest in its "run"
 //   profile.yaml  an `imu:` block in the scenario keys (sim/scenario_io.cpp): the joint fit's
 //                 noise terms on top of a base profile; `imu: {profile_file: profile.yaml}` in a
 //                 scenario, or the block pasted into one, uses it
@@ -29,6 +31,7 @@
 
 #include "analysis/allan.hpp"
 #include "study/files.hpp"
+#include "study/result_dir.hpp"
 #include "replay/imu_log.hpp"
 #include "sim/scenario.hpp"
 

@@ -15,6 +15,7 @@
 
 #include "analysis/consistency.hpp"
 #include "study/files.hpp"
+#include "study/result_dir.hpp"
 #include "study/run.hpp"
 #include "mc/montecarlo.hpp"
 #include "sim/scenario_io.hpp"
@@ -250,6 +251,9 @@ PairedTest pairedWorseningTest(const std::vector<double>& current, const std::ve
 }
 
 GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path& out_dir) {
+  // Locked, and the previous gate.json gone, before any check runs (study/result_dir.hpp).
+  ResultDir rd(out_dir, "gate.json");
+  rd.clean();
   GateOutput out;
   nlohmann::json jchecks = nlohmann::json::array();
   for (const GateCheck& c : spec.checks) {
@@ -435,8 +439,8 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
   j["update_baseline"] = opt.update_baseline;
   j["passed"] = out.passed;
   j["checks"] = jchecks;
+  rd.commitMarker(j);  // gate.json, with the run id
   out.json = j;
-  writeFileAtomic(out_dir / "gate.json", j.dump(2) + "\n");
 
   std::ostringstream s;
   char buf[512];

@@ -118,7 +118,8 @@ struct GateOutput {
   std::string table;
 };
 
-// Runs every check; writes gate.json into out_dir (atomic) and, with update_baseline, the baselines.
+// Runs every check; writes gate.json into out_dir (atomic, the directory locked and its previous
+// gate.json removed first: study/result_dir.hpp) and, with update_baseline, the baselines.
 GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const std::filesystem::path& out_dir);
 
 }  // namespace study

@@ -562,6 +562,13 @@ nlohmann::json rowJson(const SweepSpec& spec, const SweepRow& r) {
 }
 
 SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows, const fs::path& dir) {
+  ResultDir rd(dir, "sweep.json", {"report.html"});
+  return writeSweep(spec, rows, rd);
+}
+
+SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows, ResultDir& rd) {
+  rd.clean();
+  const fs::path& dir = rd.path();
   SweepOutput out;
   out.dir = dir;
   out.recommended = recommend(rows);
@@ -621,7 +628,7 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
   j["rows"] = jr;
   j["recommended"] = out.recommended ? rowJson(spec, rows[static_cast<std::size_t>(*out.recommended)]) : nlohmann::json(nullptr);
   csv.commit();
-  writeFileAtomic(dir / "sweep.json", j.dump(2) + "\n");
+  rd.commitMarker(j);  // sweep.json
 
   // The table for stdout.
   std::ostringstream s;

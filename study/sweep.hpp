@@ -28,6 +28,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "sim/scenario.hpp"
+#include "study/result_dir.hpp"
 
 namespace study {
 
@@ -151,7 +152,11 @@ struct SweepOutput {
   std::string report;  // text table + recommendation for stdout
 };
 
-// Writes DIR/sweep.csv and DIR/sweep.json atomically (csv first; sweep.json says it completed).
+// Writes DIR/sweep.csv and DIR/sweep.json atomically (csv first; sweep.json, with the run id and
+// the manifest, says it completed) into a result directory the caller holds (locked before the
+// points ran, study/result_dir.hpp).
+SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows, ResultDir& dir);
+// The same, locking and clearing DIR itself.
 SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows, const std::filesystem::path& dir);
 
 }  // namespace study

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "study/allan.hpp"
+#include "study/result_dir.hpp"
 #include "mc/trial.hpp"
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
@@ -233,6 +234,11 @@ TEST(AllanCommand, WritesCsvJsonProfileAndPlot) {
   // And allan.json and profile.yaml are the returned texts, and no temporary file is left
   EXPECT_EQ(nlohmann::json::parse(readText(out / "allan.json")), a.out.json);
   EXPECT_EQ(readText(out / "profile.yaml"), a.out.profile_yaml);
+  // And allan.json, written last, names the run and lists the two data files, which match it
+  EXPECT_EQ(study::checkResultDir(out, "allan.json"), "");
+  ASSERT_EQ(a.out.json["run"]["files"].size(), 2u);
+  EXPECT_EQ(a.out.json["run"]["files"][0]["name"], "allan.csv");
+  EXPECT_EQ(a.out.json["run"]["files"][1]["name"], "profile.yaml");
   for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
   // And the plot was drawn (python3 and matplotlib are project dependencies, scripts/deps)
   EXPECT_TRUE(a.out.plot_written) << a.out.plot_error;

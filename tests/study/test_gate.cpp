@@ -12,6 +12,7 @@
 #include <string>
 
 #include "study/gate.hpp"
+#include "study/result_dir.hpp"
 #include "study/run.hpp"
 #include "sim/scenario_io.hpp"
 
@@ -145,6 +146,10 @@ TEST(GateCanFail, GivenTheCorrectFilterThenTheGatesPassAndGivenAProcessNoiseFaul
   // The 30 s point of the 60 s outage is not an outage end: it came from the probe pass.
   EXPECT_NE(find(ok, "outage 2 (60 s) drift P95 at 30 s"), nullptr);
   EXPECT_TRUE(fs::exists(d / "ok" / "gate.json"));
+  // gate.json is the run's marker and its only file: a run id, an empty manifest, no lock left
+  EXPECT_EQ(study::checkResultDir(d / "ok", "gate.json"), "");
+  EXPECT_EQ(ok.json["run"]["files"], nlohmann::json::array());
+  EXPECT_FALSE(fs::exists(d / "ok" / study::ResultDir::kLockName));
 
   // A real worsening against the baseline fails; one below the margin does not. The current run
   // is made 11 % worse than the baseline by scaling the baseline's values by 0.9, 1 % by 0.99.

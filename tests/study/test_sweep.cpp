@@ -11,6 +11,7 @@
 
 #include <boost/math/distributions/binomial.hpp>
 
+#include "study/result_dir.hpp"
 #include "study/run.hpp"
 #include "study/sweep.hpp"
 #include "sim/scenario_io.hpp"
@@ -179,6 +180,10 @@ TEST(SweepWrite, GivenEvaluatedRowsWhenWrittenThenCsvRowsMatchTheHeaderAndJsonNa
   std::ifstream js(d / "out" / "sweep.json");
   const nlohmann::json j = nlohmann::json::parse(js);
   EXPECT_EQ(j["rows"].size(), 2u);
+  // sweep.json, written last, names the run and lists sweep.csv with its size and hash
+  EXPECT_EQ(study::checkResultDir(d / "out", "sweep.json"), "");
+  ASSERT_EQ(j["run"]["files"].size(), 1u);
+  EXPECT_EQ(j["run"]["files"][0]["name"], "sweep.csv");
   if (out.recommended) {
     EXPECT_EQ(j["recommended"]["point"].get<int>(), *out.recommended);
   } else {
