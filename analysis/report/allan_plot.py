@@ -6,8 +6,9 @@ Reads allan.csv (tau_s and, per axis, adev / adev_lo / adev_hi in SI: rad/s, m/s
 its confidence band and the fitted IEEE Std 952 lines: slope -1/2 (random walk, read at 1 s), the
 flicker floor 0.664 B (slope 0) and slope +1/2 (rate random walk, read at 3 s), each over the tau
 range it was fitted on, plus the joint white + Gauss-Markov + rate-random-walk model.
-The PNG is written to OUT.tmp and renamed, so a reader never sees half a file.
+The PNG is written to .OUT.<16 hex>.tmp and renamed, so a reader never sees half a file.
 Usage: allan_plot.py --csv allan.csv --json allan.json --out allan.png
+Exit status: 0 done; 2 a file missing, malformed or without a row (one message names it); 1 the rest.
 """
 import argparse
 import csv
@@ -21,6 +22,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import result_files  # noqa: E402
+
+
+class InputError(RuntimeError):
+    """allan.csv or allan.json is missing or not what insmc allan writes; the message names it."""
+
 DEG = math.pi / 180.0
 G0 = 9.80665  # standard gravity: the g of mg
 # SI -> plotted unit
@@ -30,11 +38,30 @@ COLOURS = {"x": "tab:blue", "y": "tab:orange", "z": "tab:green"}
 
 
 def read_csv(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from e
     if not rows:
-        raise SystemExit(f"{path}: no rows")
-    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+        raise InputError(f"{path}: no rows: no Allan deviation point to draw")
+    try:
+        return {k: [float(r[k]) for r in rows] for k in rows[0]}
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{path}: not a number in a row ({e})") from e
+
+
+def read_json(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from e
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}:{e.lineno}: not valid JSON: {e.msg}") from e
+    if not isinstance(data, dict) or not isinstance(data.get("gyro"), dict) or not isinstance(data.get("accel"), dict):
+        raise InputError(f"{path}: no 'gyro' and 'accel' fits: not the allan.json of insmc allan")
+    return data
 
 
 def gm_avar(sigma, tc, tau):
@@ -52,10 +79,20 @@ def main():
     ap.add_argument("--json", required=True)
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
+    try:
+        return plot(args)
+    except InputError as e:
+        print(f"allan_plot.py: {e}", file=sys.stderr)
+        return 2
+    except (KeyError, IndexError, TypeError, ValueError) as e:
+        print(f"allan_plot.py: {args.csv}, {args.json}: not the files of insmc allan ({type(e).__name__}: {e})",
+              file=sys.stderr)
+        return 2
 
+
+def plot(args):
     data = read_csv(args.csv)
-    with open(args.json) as f:
-        fits = json.load(f)
+    fits = read_json(args.json)
     tau = data["tau_s"]
     conf = 100.0 * fits.get("confidence", 0.683)
 
@@ -110,9 +147,13 @@ def main():
     fig.suptitle(f"{os.path.basename(fits.get('file', ''))}: {fits.get('samples', 0)} samples, "
                  f"dt {fits.get('dt_s', 0):.4g} s")
     fig.tight_layout()
-    tmp = os.path.join(os.path.dirname(os.path.abspath(args.out)), "." + os.path.basename(args.out) + ".tmp")
-    fig.savefig(tmp, dpi=110, format="png")
-    os.replace(tmp, args.out)
+    tmp = result_files.temporary_for(args.out)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, args.out)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     return 0
 
 

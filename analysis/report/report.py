@@ -4,13 +4,20 @@
 Reads only the files in RESULTS_DIR (summary.json, epochs.csv, outage_curves.csv, trajectory.csv,
 gps_fixes.csv; results/README.md), never re-simulates, and writes RESULTS_DIR/report.html (one
 self-contained file, every image embedded as a base64 data URI) and the figures' PNGs beside it.
-Every file is written as .NAME.tmp and renamed, so a visible report.html is complete.
+Every file is written as .NAME.<16 hex>.tmp and renamed, so a visible report.html is complete, and
+entered in RESULTS_DIR/report_files.json before it is written, so the next `insmc run` into the
+directory removes exactly the report's files.
+
+The directory must hold one complete run: summary.json, and every file its manifest lists with
+the size and hash it records (report_data.py).
 
 Every number in a table cell carries data-key (its path in summary.json, e.g.
 "estimators[0].epochs.anees_inside.state.all.fraction") and data-value (the exact value), so a
 reader, or tests/report/, can check the table against summary.json.
 
-Exit status: 0 done, 2 a result file missing or malformed (the message names it), 1 anything else.
+Exit status: 0 done; 2 the directory does not hold a complete run, or a result file is missing,
+another run's, truncated, malformed or empty (one message names the directory and what); 1
+anything else (one message; INSMC_REPORT_TRACEBACK=1 shows the traceback).
 """
 
 import base64
@@ -26,6 +33,7 @@ import numpy as np  # noqa: E402
 
 import report_data  # noqa: E402
 import report_figures  # noqa: E402
+import result_files  # noqa: E402
 
 # The paper's Table 1 (Marei & Ibrahim; /work/shared/references.md "The paper"): end points.
 PAPER_TABLE1 = [
@@ -293,15 +301,15 @@ def facts_html(res, report_s):
 # ---- Page ----
 
 def write_atomic(path, text):
-    tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    result_files.write_atomic(path, text)
 
 
 def build(out_dir):
     t0 = time.monotonic()
     res = report_data.Results(out_dir)
+    # Listed before it is written, like every figure (report_figures._save).
+    res.report_files = result_files.ReportFiles(res.dir, "report.py", res.run_id)
+    res.report_files.add("report.html")
     sections = report_figures.all_figures(res)
     s = res.summary
     parts = []
@@ -317,6 +325,9 @@ def build(out_dir):
                          f'(<a href="{esc(file_name)}">{esc(file_name)}</a>)</figcaption></figure>')
     outage_words = ", ".join(f"{d:g} s at {t:g} s" for t, d in res.outages) or "none"
     desc = ""
+    if res.without_rows:
+        desc = (f"Not drawn: {', '.join(res.without_rows)}, which has no rows in epochs.csv or trajectory.csv "
+                "(it never produced an output epoch).")
     head = [f"<h1>Monte Carlo report: {esc(res.name)}</h1>",
             f'<p class="note">{s["trials"]} trials, seed {s["seed"]}; estimators: {esc(", ".join(res.estimators))}; '
             f"GPS outages: {esc(outage_words)}. Errors are estimate minus truth in east/north/up; "
@@ -348,6 +359,18 @@ def main(argv):
     except report_data.ResultsError as e:
         print(f"report.py: {e}", file=sys.stderr)
         return 2
+    except (KeyError, IndexError, TypeError, ValueError) as e:
+        # summary.json or a CSV without the shape this report reads (another insmc version?).
+        if os.environ.get("INSMC_REPORT_TRACEBACK"):
+            raise
+        print(f"report.py: {os.path.abspath(argv[1])}: the result files do not have the shape of an insmc run "
+              f"({type(e).__name__}: {e})", file=sys.stderr)
+        return 2
+    except Exception as e:  # noqa: BLE001 - one message, never a traceback
+        if os.environ.get("INSMC_REPORT_TRACEBACK"):
+            raise
+        print(f"report.py: {os.path.abspath(argv[1])}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     print(f"report: {path} ({seconds:.1f} s)")
     return 0
 

@@ -4,14 +4,20 @@ Only the files the run wrote are read: summary.json, epochs.csv, outage_curves.c
 trajectory.csv, gps_fixes.csv (trials.csv is not needed by the report). Units are those of the
 files: SI, with the unit in each column name; positions east/north/up metres from the truth's first
 sample; errors estimate minus truth.
+
+Before anything is read the directory must hold one complete run: summary.json there, and every
+file its manifest (run.files) lists matching in size and FNV-1a 64 (result_files.py). Anything
+missing, truncated, another run's or empty (no statistics epoch at all: the filters never started)
+is a ResultsError naming the directory and what is wrong.
 """
 
 import csv
-import json
 import math
 import os
 
 import numpy as np
+
+import result_files
 
 REQUIRED = ("summary.json", "epochs.csv", "outage_curves.csv", "trajectory.csv", "gps_fixes.csv")
 
@@ -81,23 +87,42 @@ class Results:
 
     def __init__(self, out_dir):
         self.dir = os.path.abspath(out_dir)
-        for name in REQUIRED:
-            if not os.path.isfile(os.path.join(self.dir, name)):
-                raise ResultsError(f"{os.path.join(self.dir, name)}: missing (run `insmc run` into this directory first)")
-        path = os.path.join(self.dir, "summary.json")
+        self.report_files = None  # result_files.ReportFiles of the report being built, if any
         try:
-            with open(path) as f:
-                self.summary = json.load(f)
-        except json.JSONDecodeError as e:
-            raise ResultsError(f"{path}:{e.lineno}: {e.msg}") from e
-        for key in ("scenario", "estimators", "trials", "seed", "run"):
-            if key not in self.summary:
-                raise ResultsError(f"{path}: key '{key}' missing")
+            self.summary = result_files.load_marker(self.dir, "summary.json", "an `insmc run`")
+            self.run_id = result_files.check_manifest(self.dir, self.summary, "summary.json")
+        except result_files.DirectoryError as e:
+            raise ResultsError(str(e)) from e
+        path = os.path.join(self.dir, "summary.json")
+        listed = result_files.listed(self.summary)
+        for name in REQUIRED[1:]:
+            if not os.path.isfile(os.path.join(self.dir, name)):
+                raise ResultsError(f"{self.dir}: {name} is missing beside summary.json: the run's files are incomplete")
+            if listed is not None and name not in listed:
+                raise ResultsError(f"{self.dir}: {name} is not in summary.json's manifest: it is not this run's file")
+        for key, kind in (("scenario", dict), ("estimators", list), ("trials", int), ("seed", int), ("run", dict)):
+            if not isinstance(self.summary.get(key), kind):
+                raise ResultsError(f"{path}: key '{key}' missing or not a{'n' if kind is int else ''} {kind.__name__}")
+        if not self.summary["estimators"] or not all(isinstance(e, dict) and "name" in e for e in self.summary["estimators"]):
+            raise ResultsError(f"{path}: 'estimators' names no estimator: nothing to report")
         self.epochs = Table(os.path.join(self.dir, "epochs.csv"))
         self.curves = Table(os.path.join(self.dir, "outage_curves.csv"))
         self.trajectory = Table(os.path.join(self.dir, "trajectory.csv"))
         self.fixes = Table(os.path.join(self.dir, "gps_fixes.csv"))
-        self.estimators = [e["name"] for e in self.summary["estimators"]]
+        for table, what in ((self.epochs, "no estimator produced a statistics epoch (did the filters ever start?)"),
+                            (self.trajectory, f"trial {self.summary.get('trajectory_trial', 0)} has no output epoch")):
+            if table.n == 0:
+                raise ResultsError(f"{self.dir}: {os.path.basename(table.path)} has no rows, only its header: {what}; "
+                                   "nothing to report")
+        names = [e["name"] for e in self.summary["estimators"]]
+        # The figures show the estimators with rows in both tables; one without (it never started)
+        # is named on the page instead of drawn empty.
+        present = set(self.epochs["estimator"].astype(str)) & set(self.trajectory["estimator"].astype(str))
+        self.estimators = [n for n in names if n in present]
+        self.without_rows = [n for n in names if n not in present]
+        if not self.estimators:
+            raise ResultsError(f"{self.dir}: no estimator of summary.json ({', '.join(names)}) has rows in both epochs.csv "
+                               "and trajectory.csv; nothing to report")
         self.by_name = {e["name"]: e for e in self.summary["estimators"]}
         # Outage windows (the scenario's, identical for every estimator).
         first = self.summary["estimators"][0] if self.summary["estimators"] else {}

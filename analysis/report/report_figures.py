@@ -8,6 +8,8 @@ east / north of the truth's first sample, errors estimate minus truth.
 import math
 import os
 
+import result_files
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -33,12 +35,19 @@ def colour(name):
 
 
 def _save(fig, res, name):
-    """Atomic: draw into .NAME.tmp, then rename over NAME."""
+    """Atomic: draw into .NAME.<16 hex>.tmp, then rename over NAME; listed in report_files.json
+    first, so the next run into the directory removes it even if the report dies here."""
     path = os.path.join(res.dir, name)
-    tmp = os.path.join(res.dir, "." + name + ".tmp")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    plt.close(fig)
-    os.replace(tmp, path)
+    if res.report_files is not None:
+        res.report_files.add(name)
+    tmp = result_files.temporary_for(path)
+    try:
+        fig.savefig(tmp, dpi=DPI, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
     return name
 
 

@@ -8,12 +8,17 @@ parameters, or a list of points: line plots against the point index. The recomme
 consistent one with the lowest longest-outage P95, chosen by insmc) is marked with a star; points
 that fail the consistency rule are marked with an x.
 
+DIR must hold one complete sweep: sweep.json, and sweep.csv as its manifest records it
+(result_files.py). report.html is written as .report.html.<16 hex>.tmp and renamed, and listed in
+DIR/report_files.json first, so the next `insmc sweep` into DIR removes it.
+
 Usage: sweep_report.py DIR
+Exit status: 0 done; 2 DIR holds no complete sweep, or sweep.json is malformed or has no rows (one
+message names DIR and what); 1 anything else.
 """
 import base64
 import html
 import io
-import json
 import math
 import os
 import sys
@@ -24,6 +29,9 @@ matplotlib.use("Agg")
 import matplotlib.colors  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import result_files  # noqa: E402
 
 
 def _num(x):
@@ -165,13 +173,21 @@ def table(sweep):
     return f"<table><tr><th>point</th>{head}</tr>{''.join(body)}</table>"
 
 
-def main(argv):
-    if len(argv) != 2:
-        print(__doc__, file=sys.stderr)
-        return 1
-    d = argv[1]
-    with open(os.path.join(d, "sweep.json"), encoding="utf-8") as f:
-        sweep = json.load(f)
+def check_shape(d, sweep):
+    """The keys the page reads, each of its kind; a sweep without rows has nothing to show."""
+    path = os.path.join(d, "sweep.json")
+    for key, kind in (("sweep", dict), ("parameters", list), ("rows", list), ("estimator", str), ("trials", int),
+                      ("seed", int), ("git_commit", str), ("consistency_rule", dict)):
+        if not isinstance(sweep.get(key), kind):
+            raise result_files.DirectoryError(f"{path}: key '{key}' missing or not a{'n' if kind is int else ''} "
+                                              f"{kind.__name__}")
+    if not sweep["rows"]:
+        raise result_files.DirectoryError(f"{path}: no rows: the sweep evaluated no point; nothing to report")
+    if "recommended" not in sweep:
+        raise result_files.DirectoryError(f"{path}: key 'recommended' missing")
+
+
+def page_html(sweep):
     params = sweep["parameters"]
     grid2 = sweep["sweep"]["kind"] == "grid" and len(params) == 2
     one = len(params) == 1
@@ -206,10 +222,33 @@ Gold star: recommended.</p>
 <h2>All points</h2>{table(sweep)}
 </body></html>
 """
-    tmp = os.path.join(d, ".report.html.tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(page)
-    os.replace(tmp, os.path.join(d, "report.html"))  # atomic, like the C++ writers
+    return page
+
+
+def main(argv):
+    if len(argv) != 2:
+        print(__doc__, file=sys.stderr)
+        return 1
+    d = os.path.abspath(argv[1])
+    try:
+        sweep = result_files.load_marker(d, "sweep.json", "an `insmc sweep`")
+        run_id = result_files.check_manifest(d, sweep, "sweep.json")
+        check_shape(d, sweep)
+        page = page_html(sweep)
+    except result_files.DirectoryError as e:
+        print(f"sweep_report.py: {e}", file=sys.stderr)
+        return 2
+    except (KeyError, IndexError, TypeError, ValueError) as e:
+        print(f"sweep_report.py: {d}: sweep.json does not have the shape of an insmc sweep ({type(e).__name__}: {e})",
+              file=sys.stderr)
+        return 2
+    try:
+        files = result_files.ReportFiles(d, "sweep_report.py", run_id)
+        files.add("report.html")
+        result_files.write_atomic(os.path.join(d, "report.html"), page)
+    except OSError as e:
+        print(f"sweep_report.py: {d}: cannot write report.html: {e}", file=sys.stderr)
+        return 1
     return 0
 
 
