@@ -9,7 +9,8 @@ entered in RESULTS_DIR/report_files.json before it is written, so the next `insm
 directory removes exactly the report's files.
 
 The directory must hold one complete run: summary.json, and every file its manifest lists with
-the size and hash it records (report_data.py).
+the size and hash it records (report_data.py). summary.json's "warnings" (code, message,
+estimator, count) are shown in a box at the top of the page; without any there is no box.
 
 Every number in a table cell carries data-key (its path in summary.json, e.g.
 "estimators[0].epochs.anees_inside.state.all.fraction") and data-value (the exact value), so a
@@ -62,6 +63,9 @@ p.note { color: #444; font-size: 13px; max-width: 1000px; margin: 4px 0 12px 0; 
 figure { margin: 12px 0 26px 0; } figcaption { font-size: 13px; color: #444; max-width: 1000px; }
 img { max-width: 100%; border: 1px solid #ddd; }
 .facts td:first-child { font-weight: bold; background: #f7f7f7; }
+div.warnings { border: 3px solid #c0392b; background: #fdecea; padding: 4px 16px 8px 16px; margin: 12px 0 16px 0; }
+div.warnings h2 { color: #a02a1e; border-bottom: none; margin-top: 8px; }
+div.warnings li { margin: 4px 0; }
 nav a { margin-right: 14px; }
 """
 
@@ -298,6 +302,27 @@ def facts_html(res, report_s):
     return table("table-run", [[th("fact"), th("value")]], rows) + f'<p class="note">{esc(note)}</p>'
 
 
+# ---- Warnings ----
+
+def warnings_html(res):
+    """summary.json's warnings, each {code, message, estimator, count}, in a box; "" without any."""
+    if not res.warnings:
+        return ""
+    items = []
+    for w in res.warnings:
+        code, message = str(w.get("code") or "warning"), str(w.get("message") or "")
+        about = []
+        if w.get("estimator"):
+            about.append(f"estimator {w['estimator']}")
+        if isinstance(w.get("count"), int) and not isinstance(w.get("count"), bool):
+            about.append(f"count {w['count']}")
+        items.append(f'<li data-code="{esc(code)}"><b>{esc(code)}</b>'
+                     + (f" ({esc('; '.join(about))})" if about else "") + f": {esc(message)}</li>")
+    n = len(res.warnings)
+    return (f'<div class="warnings" id="warnings" role="alert"><h2>{n} warning{"s" if n != 1 else ""} from the run'
+            f"</h2><ul>{''.join(items)}</ul></div>")
+
+
 # ---- Page ----
 
 def write_atomic(path, text):
@@ -328,7 +353,7 @@ def build(out_dir):
     if res.without_rows:
         desc = (f"Not drawn: {', '.join(res.without_rows)}, which has no rows in epochs.csv or trajectory.csv "
                 "(it never produced an output epoch).")
-    head = [f"<h1>Monte Carlo report: {esc(res.name)}</h1>",
+    head = [f"<h1>Monte Carlo report: {esc(res.name)}</h1>", warnings_html(res),
             f'<p class="note">{s["trials"]} trials, seed {s["seed"]}; estimators: {esc(", ".join(res.estimators))}; '
             f"GPS outages: {esc(outage_words)}. Errors are estimate minus truth in east/north/up; "
             f"trajectory and sensor-state figures show trial {s.get('trajectory_trial', 0)}. {desc}</p>",

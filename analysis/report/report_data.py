@@ -105,6 +105,9 @@ class Results:
                 raise ResultsError(f"{path}: key '{key}' missing or not a{'n' if kind is int else ''} {kind.__name__}")
         if not self.summary["estimators"] or not all(isinstance(e, dict) and "name" in e for e in self.summary["estimators"]):
             raise ResultsError(f"{path}: 'estimators' names no estimator: nothing to report")
+        self.warnings = self.summary.get("warnings") or []
+        if not isinstance(self.warnings, list) or not all(isinstance(w, dict) for w in self.warnings):
+            raise ResultsError(f"{path}: key 'warnings' must be a list of objects (code, message, estimator, count)")
         self.epochs = Table(os.path.join(self.dir, "epochs.csv"))
         self.curves = Table(os.path.join(self.dir, "outage_curves.csv"))
         self.trajectory = Table(os.path.join(self.dir, "trajectory.csv"))

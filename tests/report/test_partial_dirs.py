@@ -1,6 +1,7 @@
 """The report scripts on directories that do not hold one complete run (empty, no summary.json,
 another run's or a truncated file, no epochs at all, malformed JSON): one message naming the
-directory and what is wrong, exit 2, never a traceback. Also: report_files.json, the FNV-1a 64 of result_files.py against insmc's, and the
+directory and what is wrong, exit 2, never a traceback. Also: summary.json's warnings at the top
+of report.html, report_files.json, the FNV-1a 64 of result_files.py against insmc's, and the
 directory rules seen from the command line (a second run refused, a stale report removed)."""
 
 import json
@@ -170,6 +171,10 @@ def test_given_a_malformed_summary_json_then_the_report_names_its_line(run_dir, 
     expect_refusal(run_script(REPORT_PY, d), "summary.json:", "not valid JSON")
     (d / "summary.json").write_text('{"run": {}}')
     expect_refusal(run_script(REPORT_PY, d), "summary.json", "key 'scenario'")
+    s = json.loads(text)
+    s["warnings"] = "none"
+    save(d / "summary.json", s)
+    expect_refusal(run_script(REPORT_PY, d), "summary.json", "'warnings' must be a list")
 
 
 def test_given_a_sweep_directory_that_is_empty_malformed_or_without_rows_then_sweep_report_refuses(tmp_path):
@@ -190,6 +195,40 @@ def test_given_missing_or_empty_allan_files_then_allan_plot_refuses(tmp_path):
     expect_refusal(run_script(ALLAN_PLOT_PY, "--csv", tmp_path / "allan.csv", "--json", tmp_path / "allan.json",
                               "--out", tmp_path / "allan.png"), "allan.csv", "no rows")
     assert not (tmp_path / "allan.png").exists()
+
+
+# ---- Warnings ----
+
+def test_given_no_warnings_then_the_report_has_no_warnings_box_and_does_not_say_none(run_dir):
+    text = (run_dir / "report.html").read_text(encoding="utf-8")
+    assert 'class="warnings"' not in text
+    assert "no warning" not in text.lower()
+
+
+def test_given_two_warnings_in_summary_json_then_they_are_in_a_box_at_the_top_of_the_report(run_dir, tmp_path):
+    d = copy_run(run_dir, tmp_path / "d")
+    s = load(d / "summary.json")
+    s["warnings"] = [
+        {"code": "nees_failed", "message": "The NEES could not be solved at 3 epochs.", "estimator": "ekf15_full",
+         "count": 3},
+        {"code": "gps_resets", "message": "The filter reset to a GPS fix after gating every fix out.",
+         "estimator": None, "count": 12},
+    ]
+    save(d / "summary.json", s)  # the marker is not in its own manifest: the run stays consistent
+    proc = run_script(REPORT_PY, d)
+    assert proc.returncode == 0, proc.stderr
+    text = (d / "report.html").read_text(encoding="utf-8")
+    box = text.find('<div class="warnings"')
+    assert box >= 0, "no warnings box"
+    end = text.find("</div>", box)
+    inside = text[box:end]
+    for w in s["warnings"]:
+        assert w["code"] in inside and w["message"] in inside
+    assert "estimator ekf15_full" in inside and "count 3" in inside and "count 12" in inside
+    assert "2 warnings" in inside
+    # At the top: right after the title, before the description, every table and every figure
+    assert box < text.find('<p class="note">') and box < text.find("<table") and box < text.find("<figure")
+    assert text.find("<h1>") < box
 
 
 # ---- The result directory from the command line ----
