@@ -194,17 +194,22 @@ ResultDir::ResultDir(fs::path dir, std::string marker, std::vector<std::string> 
       ::close(fd);
     }
   }
-  // What a dead run left (its journal) becomes the first entries of ours, so it is not forgotten
-  // if this run dies too.
-  inherited_ = journalledNames(readFd(lock_fd_));
-  if (::ftruncate(lock_fd_, 0) != 0) throw std::runtime_error(lock.string() + ": ftruncate: " + std::strerror(errno));
-  std::string head = "insmc result directory lock (study/result_dir.hpp): held while a run writes here\n";
-  head += "pid " + std::to_string(::getpid()) + "\n";
-  head += "run_id " + run_id_ + "\n";
-  head += "started " + utcNow() + "\n";
-  head += "command " + commandLine() + "\n";
-  writeAll(lock_fd_, head, lock);
-  for (const std::string& n : inherited_) journal(n);
+  try {
+    // What a dead run left (its journal) becomes the first entries of ours, so it is not
+    // forgotten if this run dies too.
+    inherited_ = journalledNames(readFd(lock_fd_));
+    if (::ftruncate(lock_fd_, 0) != 0) throw std::runtime_error(lock.string() + ": ftruncate: " + std::strerror(errno));
+    std::string head = "insmc result directory lock (study/result_dir.hpp): held while a run writes here\n";
+    head += "pid " + std::to_string(::getpid()) + "\n";
+    head += "run_id " + run_id_ + "\n";
+    head += "started " + utcNow() + "\n";
+    head += "command " + commandLine() + "\n";
+    writeAll(lock_fd_, head, lock);
+    for (const std::string& n : inherited_) journal(n);
+  } catch (...) {
+    ::close(lock_fd_);  // no destructor runs for a constructor that throws: release the lock here
+    throw;
+  }
   const std::lock_guard<std::mutex> g(g_open_mutex);
   g_open[dirKey(dir_)] = this;
 }
