@@ -73,17 +73,21 @@ std::set<std::string> names(const fs::path& dir) {
   return s;
 }
 
+// A scratch directory with the scenario in it, removed afterwards (a forked child leaves by _exit,
+// so only the test's own process removes it).
 struct Fixture {
+  explicit Fixture(const std::string& tag)
+      : root(testfiles::freshDir("result_dir_" + tag)),
+        scenario(testfiles::writeFile(root / "lockdrive.yaml", kScenario)),
+        out(root / "out") {}
+  Fixture(const Fixture&) = delete;
+  Fixture& operator=(const Fixture&) = delete;
+  ~Fixture() {
+    std::error_code ec;
+    fs::remove_all(root, ec);
+  }
   fs::path root, scenario, out;
 };
-
-Fixture makeFixture(const std::string& tag) {
-  Fixture f;
-  f.root = testfiles::freshDir("result_dir_" + tag);
-  f.scenario = testfiles::writeFile(f.root / "lockdrive.yaml", kScenario);
-  f.out = f.root / "out";
-  return f;
-}
 
 study::RunOutput run(const Fixture& f, std::uint64_t seed = 5,
                      const std::function<void(int, int)>& progress = {}) {
@@ -112,7 +116,7 @@ void expectExactlyOneRun(const fs::path& dir, const std::set<std::string>& own =
 // ---- The manifest ----
 
 TEST(ResultDir, GivenARunThenSummaryJsonNamesTheRunAndListsEveryOtherFileWithItsSizeAndHash) {
-  const Fixture f = makeFixture("manifest");
+  const Fixture f("manifest");
   // When a run completes
   const study::RunOutput out = run(f);
   // Then summary.json's run object has a 16-hex-digit run id and the five data files in commit order,
@@ -135,7 +139,7 @@ TEST(ResultDir, GivenARunThenSummaryJsonNamesTheRunAndListsEveryOtherFileWithIts
 }
 
 TEST(ResultDir, GivenACompleteRunWhenReleasedThenTheDirectoryHoldsItsFilesAloneAndTwoRunsHaveDifferentIds) {
-  const Fixture f = makeFixture("release");
+  const Fixture f("release");
   std::string first_id;
   {
     const study::RunOutput out = run(f);
@@ -147,7 +151,7 @@ TEST(ResultDir, GivenACompleteRunWhenReleasedThenTheDirectoryHoldsItsFilesAloneA
 }
 
 TEST(ResultDir, GivenAManifestWhenAFileIsTruncatedOrReplacedThenTheCheckSaysWhichAndHow) {
-  const Fixture f = makeFixture("check");
+  const Fixture f("check");
   run(f);
   ASSERT_EQ(study::checkResultDir(f.out, "summary.json"), "");
   const std::string epochs = slurp(f.out / "epochs.csv");
@@ -175,7 +179,7 @@ TEST(ResultDir, GivenAManifestWhenAFileIsTruncatedOrReplacedThenTheCheckSaysWhic
 // ---- (a) Two runs at once ----
 
 TEST(ResultDir, GivenALiveRunWhenASecondRunStartsIntoItsDirectoryThenItIsRefusedWritingNothingAndTheFirstCompletes) {
-  const Fixture f = makeFixture("two_runs");
+  const Fixture f("two_runs");
   std::promise<void> running, tried;
   std::shared_future<void> tried_f = tried.get_future().share();
   bool first_block = true;
@@ -220,7 +224,7 @@ TEST(ResultDir, GivenALiveRunWhenASecondRunStartsIntoItsDirectoryThenItIsRefused
 // ---- (e) A lock whose holder died, and one whose holder lives in another process ----
 
 TEST(ResultDir, GivenAnotherProcessHoldingTheDirectoryThenARunIsRefusedAndOnceItIsKilledTheNextRunProceeds) {
-  const Fixture f = makeFixture("dead_holder");
+  const Fixture f("dead_holder");
   int ready[2];
   ASSERT_EQ(::pipe(ready), 0);
   // Given a child process that holds the directory
@@ -255,7 +259,7 @@ TEST(ResultDir, GivenAnotherProcessHoldingTheDirectoryThenARunIsRefusedAndOnceIt
 }
 
 TEST(ResultDir, GivenTwoResultDirsOfOneProcessOnOneDirectoryThenTheSecondIsRefused) {
-  const Fixture f = makeFixture("same_process");
+  const Fixture f("same_process");
   study::ResultDir first(f.out, "summary.json");
   EXPECT_THROW(study::ResultDir(f.out, "summary.json"), study::ResultDirBusy);
   EXPECT_THROW(study::ResultDir(f.out / "." / "", "sweep.json"), study::ResultDirBusy);  // the same directory
@@ -264,7 +268,7 @@ TEST(ResultDir, GivenTwoResultDirsOfOneProcessOnOneDirectoryThenTheSecondIsRefus
 // ---- (b) Killed between renames ----
 
 TEST(ResultDir, GivenARunKilledBetweenItsRenamesThenTheDirectoryDoesNotLookCompleteAndTheNextRunLeavesExactlyOne) {
-  const Fixture f = makeFixture("killed");
+  const Fixture f("killed");
   // Given a complete run (seed 1)
   run(f, 1);
   ASSERT_EQ(study::checkResultDir(f.out, "summary.json"), "");
@@ -300,7 +304,7 @@ TEST(ResultDir, GivenARunKilledBetweenItsRenamesThenTheDirectoryDoesNotLookCompl
 }
 
 TEST(ResultDir, GivenARunThatFailsAfterCommittingDataThenItsJournalStaysAndTheNextRunRemovesWhatItWrote) {
-  const Fixture f = makeFixture("failed");
+  const Fixture f("failed");
   {
     // Given a run that commits a data file of its own and then throws (no marker)
     study::ResultDir rd(f.out, "summary.json");
@@ -315,7 +319,7 @@ TEST(ResultDir, GivenARunThatFailsAfterCommittingDataThenItsJournalStaysAndTheNe
 }
 
 TEST(ResultDir, GivenARunThatWroteNothingIntoANewDirectoryThenNothingIsLeft) {
-  const Fixture f = makeFixture("nothing");
+  const Fixture f("nothing");
   { study::ResultDir rd(f.out, "gate.json"); }
   EXPECT_FALSE(fs::exists(f.out));
 }
@@ -323,7 +327,7 @@ TEST(ResultDir, GivenARunThatWroteNothingIntoANewDirectoryThenNothingIsLeft) {
 // ---- (c) A stale report, (d) a user's file ----
 
 TEST(ResultDir, GivenAReportOfThePreviousRunWhenReRunWithoutReportThenItsFilesAreGoneAndTheUsersFilesStay) {
-  const Fixture f = makeFixture("stale_report");
+  const Fixture f("stale_report");
   run(f, 1);
   // Given the report of that run, as analysis/report/report.py writes it (report_files.json lists
   // its files), and the user's own notes and figure beside it
@@ -346,7 +350,7 @@ TEST(ResultDir, GivenAReportOfThePreviousRunWhenReRunWithoutReportThenItsFilesAr
 }
 
 TEST(ResultDir, GivenAReportFromBeforeReportFilesJsonThenItsLinkedPngsAreRemovedWithItAndNoOthers) {
-  const Fixture f = makeFixture("legacy_report");
+  const Fixture f("legacy_report");
   run(f, 1);
   // Given a report.html that links the PNGs it wrote, and no report_files.json
   testfiles::writeFile(f.out / "report.html",
@@ -362,7 +366,7 @@ TEST(ResultDir, GivenAReportFromBeforeReportFilesJsonThenItsLinkedPngsAreRemoved
 }
 
 TEST(ResultDir, GivenTemporariesOfDeadRunsThenTheNextRunRemovesThemAndNoOtherHiddenFile) {
-  const Fixture f = makeFixture("stale_tmp");
+  const Fixture f("stale_tmp");
   fs::create_directories(f.out);
   testfiles::writeFile(f.out / ".trials.csv.tmp", "from before run ids");
   testfiles::writeFile(f.out / ".epochs.csv.0123456789abcdef.tmp", "a dead run's");
@@ -376,7 +380,7 @@ TEST(ResultDir, GivenTemporariesOfDeadRunsThenTheNextRunRemovesThemAndNoOtherHid
 // ---- Temporaries per run and per process ----
 
 TEST(ResultDir, GivenAnOpenResultDirThenAtomicFilesIntoItUseTheRunIdAndOthersAFreshIdEach) {
-  const Fixture f = makeFixture("tmp_names");
+  const Fixture f("tmp_names");
   study::ResultDir rd(f.out, "summary.json");
   // A file of the run: DIR/.NAME.<run id>.tmp
   study::AtomicFile a(f.out / "trials.csv");
