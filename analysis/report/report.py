@@ -4,13 +4,21 @@
 Reads only the files in RESULTS_DIR (summary.json, epochs.csv, outage_curves.csv, trajectory.csv,
 gps_fixes.csv; results/README.md), never re-simulates, and writes RESULTS_DIR/report.html (one
 self-contained file, every image embedded as a base64 data URI) and the figures' PNGs beside it.
-Every file is written as .NAME.tmp and renamed, so a visible report.html is complete.
+Every file is written as .NAME.<16 hex>.tmp and renamed, so a visible report.html is complete, and
+entered in RESULTS_DIR/report_files.json before it is written, so the next `insmc run` into the
+directory removes exactly the report's files.
+
+The directory must hold one complete run: summary.json, and every file its manifest lists with
+the size and hash it records (report_data.py). summary.json's "warnings" (code, message,
+estimator, count) are shown in a box at the top of the page; without any there is no box.
 
 Every number in a table cell carries data-key (its path in summary.json, e.g.
 "estimators[0].epochs.anees_inside.state.all.fraction") and data-value (the exact value), so a
 reader, or tests/report/, can check the table against summary.json.
 
-Exit status: 0 done, 2 a result file missing or malformed (the message names it), 1 anything else.
+Exit status: 0 done; 2 the directory does not hold a complete run, or a result file is missing,
+another run's, truncated, malformed or empty (one message names the directory and what); 1
+anything else (one message; INSMC_REPORT_TRACEBACK=1 shows the traceback).
 """
 
 import base64
@@ -26,6 +34,7 @@ import numpy as np  # noqa: E402
 
 import report_data  # noqa: E402
 import report_figures  # noqa: E402
+import result_files  # noqa: E402
 
 # The paper's Table 1 (Marei & Ibrahim; /work/shared/references.md "The paper"): end points.
 PAPER_TABLE1 = [
@@ -54,6 +63,9 @@ p.note { color: #444; font-size: 13px; max-width: 1000px; margin: 4px 0 12px 0; 
 figure { margin: 12px 0 26px 0; } figcaption { font-size: 13px; color: #444; max-width: 1000px; }
 img { max-width: 100%; border: 1px solid #ddd; }
 .facts td:first-child { font-weight: bold; background: #f7f7f7; }
+div.warnings { border: 3px solid #c0392b; background: #fdecea; padding: 4px 16px 8px 16px; margin: 12px 0 16px 0; }
+div.warnings h2 { color: #a02a1e; border-bottom: none; margin-top: 8px; }
+div.warnings li { margin: 4px 0; }
 nav a { margin-right: 14px; }
 """
 
@@ -290,18 +302,39 @@ def facts_html(res, report_s):
     return table("table-run", [[th("fact"), th("value")]], rows) + f'<p class="note">{esc(note)}</p>'
 
 
+# ---- Warnings ----
+
+def warnings_html(res):
+    """summary.json's warnings, each {code, message, estimator, count}, in a box; "" without any."""
+    if not res.warnings:
+        return ""
+    items = []
+    for w in res.warnings:
+        code, message = str(w.get("code") or "warning"), str(w.get("message") or "")
+        about = []
+        if w.get("estimator"):
+            about.append(f"estimator {w['estimator']}")
+        if isinstance(w.get("count"), int) and not isinstance(w.get("count"), bool):
+            about.append(f"count {w['count']}")
+        items.append(f'<li data-code="{esc(code)}"><b>{esc(code)}</b>'
+                     + (f" ({esc('; '.join(about))})" if about else "") + f": {esc(message)}</li>")
+    n = len(res.warnings)
+    return (f'<div class="warnings" id="warnings" role="alert"><h2>{n} warning{"s" if n != 1 else ""} from the run'
+            f"</h2><ul>{''.join(items)}</ul></div>")
+
+
 # ---- Page ----
 
 def write_atomic(path, text):
-    tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    result_files.write_atomic(path, text)
 
 
 def build(out_dir):
     t0 = time.monotonic()
     res = report_data.Results(out_dir)
+    # Listed before it is written, like every figure (report_figures._save).
+    res.report_files = result_files.ReportFiles(res.dir, "report.py", res.run_id)
+    res.report_files.add("report.html")
     sections = report_figures.all_figures(res)
     s = res.summary
     parts = []
@@ -317,7 +350,10 @@ def build(out_dir):
                          f'(<a href="{esc(file_name)}">{esc(file_name)}</a>)</figcaption></figure>')
     outage_words = ", ".join(f"{d:g} s at {t:g} s" for t, d in res.outages) or "none"
     desc = ""
-    head = [f"<h1>Monte Carlo report: {esc(res.name)}</h1>",
+    if res.without_rows:
+        desc = (f"Not drawn: {', '.join(res.without_rows)}, which has no rows in epochs.csv or trajectory.csv "
+                "(it never produced an output epoch).")
+    head = [f"<h1>Monte Carlo report: {esc(res.name)}</h1>", warnings_html(res),
             f'<p class="note">{s["trials"]} trials, seed {s["seed"]}; estimators: {esc(", ".join(res.estimators))}; '
             f"GPS outages: {esc(outage_words)}. Errors are estimate minus truth in east/north/up; "
             f"trajectory and sensor-state figures show trial {s.get('trajectory_trial', 0)}. {desc}</p>",
@@ -348,6 +384,18 @@ def main(argv):
     except report_data.ResultsError as e:
         print(f"report.py: {e}", file=sys.stderr)
         return 2
+    except (KeyError, IndexError, TypeError, ValueError) as e:
+        # summary.json or a CSV without the shape this report reads (another insmc version?).
+        if os.environ.get("INSMC_REPORT_TRACEBACK"):
+            raise
+        print(f"report.py: {os.path.abspath(argv[1])}: the result files do not have the shape of an insmc run "
+              f"({type(e).__name__}: {e})", file=sys.stderr)
+        return 2
+    except Exception as e:  # noqa: BLE001 - one message, never a traceback
+        if os.environ.get("INSMC_REPORT_TRACEBACK"):
+            raise
+        print(f"report.py: {os.path.abspath(argv[1])}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     print(f"report: {path} ({seconds:.1f} s)")
     return 0
 
