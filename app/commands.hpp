@@ -2,7 +2,9 @@
 // action main() runs when that subcommand was chosen; the action returns the process exit code.
 //
 // Exit codes shared by every command: 0 success, 1 any error, 2 a scenario or config file error
-// (the message names FILE:LINE and the key), 3 a check failed (insmc gate).
+// (the message names FILE:LINE and the key), 3 a check failed (insmc gate), 4 the results are
+// complete but carry warnings (printed on stderr, listed in summary.json: a trial whose filters
+// never started, non-finite estimates, failed NEES solves).
 #pragma once
 
 #include <functional>
@@ -12,6 +14,7 @@
 namespace app {
 
 using CommandAction = std::function<int()>;
+inline constexpr int kExitWarnings = 4;
 
 CommandAction addRunCommand(CLI::App& root);     // app/run_cmd.cpp: insmc run
 CommandAction addTrialCommand(CLI::App& root);   // app/run_cmd.cpp: insmc trial

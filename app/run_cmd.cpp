@@ -78,7 +78,9 @@ CommandAction addRunCommand(CLI::App& root) {
       runReport(out.out_dir);
       std::cout << "report: " << (out.out_dir / "report.html").string() << "\n";
     }
-    return 0;
+    // Results with warnings are complete but not clean: say so on stderr and in the exit code.
+    for (const RunWarning& w : out.warnings) std::cerr << "insmc run: warning [" << w.code << "]: " << w.message << "\n";
+    return out.warnings.empty() ? 0 : kExitWarnings;
   };
 }
 

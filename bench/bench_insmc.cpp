@@ -244,7 +244,8 @@ void BM_McRunTrialEkf15Full(benchmark::State& state) {
   std::int64_t epochs = 0;
   for (auto _ : state) {
     epochs += static_cast<std::int64_t>(
-        mc::runTrial(u.sc, u.truth, est, trial++, opt, [](const mc::TrialEpoch& e) { benchmark::DoNotOptimize(e.t); }));
+        mc::runTrial(u.sc, u.truth, est, trial++, opt, [](const mc::TrialEpoch& e) { benchmark::DoNotOptimize(e.t); })
+            .imu_epochs);
   }
   state.SetItemsProcessed(epochs);
 }

@@ -101,10 +101,14 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
       r.probe_h_err_m.assign(opt.probe_times.size(), analysis::kNaN);
     }
-    out.imu_epochs = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), topt, [&](const TrialEpoch& ep) {
+    const TrialRun run = runTrial(sc, truth, specs, static_cast<std::uint32_t>(trial), topt, [&](const TrialEpoch& ep) {
       const auto i = static_cast<std::size_t>(ep.estimator);
       analysis::EpochRecord rec = toRecord(ep, trial);
       TrialEstimatorRow& row = out.row.estimators[i];
+      const nav::NavState& x = ep.estimate;
+      const bool finite = std::isfinite(x.lat) && std::isfinite(x.lon) && std::isfinite(x.h) && x.v_l.allFinite() &&
+                          x.q_lb.coeffs().allFinite() && ep.P.allFinite();
+      if (!finite) ++row.nonfinite_epochs;
       const double herr = rec.horizontalError();
       // End of each outage: the last epoch before GPS returns.
       for (std::size_t w = 0; w < sc.gps.outages.size(); ++w) {
@@ -134,6 +138,10 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
       row.windows = window_sums[i].values();
     }
+    out.imu_epochs = run.imu_epochs;
+    out.row.started = run.started;
+    out.row.start_t = run.start_t;
+    out.row.not_started_reason = run.not_started_reason;
     out.cpu_s = threadCpuSeconds() - c0;
   } catch (const std::exception& e) {
     out.error = "trial " + std::to_string(trial) + ": " + e.what();
@@ -184,6 +192,9 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
     w.put(o.cpu_s);
     w.put<std::int64_t>(o.row.trial);
     w.put<std::uint64_t>(o.row.seed);
+    w.put<std::uint8_t>(o.row.started ? 1 : 0);
+    w.put(o.row.start_t);
+    w.putString(o.row.not_started_reason);
     w.put<std::uint64_t>(o.row.estimators.size());
     for (const TrialEstimatorRow& e : o.row.estimators) {
       w.put(e.end_h_err_m);
@@ -193,6 +204,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.putVector(e.outage_end_h_err_m);
       w.putVector(e.probe_h_err_m);
       w.putVector(e.windows);
+      w.put<std::int64_t>(e.nonfinite_epochs);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -210,6 +222,9 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
     o.cpu_s = r.get<double>();
     o.row.trial = static_cast<int>(r.get<std::int64_t>());
     o.row.seed = r.get<std::uint64_t>();
+    o.row.started = r.get<std::uint8_t>() != 0;
+    o.row.start_t = r.get<double>();
+    o.row.not_started_reason = r.getString();
     o.row.estimators.resize(r.get<std::uint64_t>());
     for (TrialEstimatorRow& e : o.row.estimators) {
       e.end_h_err_m = r.get<double>();
@@ -219,6 +234,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.outage_end_h_err_m = r.getVector<double>();
       e.probe_h_err_m = r.getVector<double>();
       e.windows = r.getVector<analysis::TrialWindowValues>();
+      e.nonfinite_epochs = r.get<std::int64_t>();
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -298,8 +314,15 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
           res.estimators[i].outages.add(r);
         }
         res.estimators[i].trial_means.addTrial(out.row.estimators[i].windows);
+        res.estimators[i].nonfinite_epochs += out.row.estimators[i].nonfinite_epochs;
       }
       res.imu_epochs += out.imu_epochs;
+      if (!out.row.started) {
+        if (res.trials_not_started++ == 0) {
+          res.first_not_started = out.row.trial;
+          res.first_not_started_reason = out.row.not_started_reason;
+        }
+      }
       res.cpu_s += out.cpu_s;
       if (on_trial) on_trial(out.row);
       out = TrialOutput{};

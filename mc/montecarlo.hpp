@@ -54,12 +54,18 @@ struct TrialEstimatorRow {
   // The trial's NEES / NIS sums per consistency window (analysis/trial_consistency.hpp), in the
   // order of consistencyWindows(scenario outages, RunOptions::after_outage_window_s).
   std::vector<analysis::TrialWindowValues> windows;
+  // Output epochs whose estimate or covariance held a non-finite value: their records carry NaN,
+  // which the statistics cannot use; counted so that no statistic skips them silently.
+  std::int64_t nonfinite_epochs = 0;
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
 struct TrialRow {
   int trial = 0;
   std::uint64_t seed = 0;
+  bool started = false;             // the filters started (mc::TrialRun); a trial that did not has NaN rows
+  double start_t = analysis::kNaN;  // [s]
+  std::string not_started_reason;
   std::vector<TrialEstimatorRow> estimators;
 };
 
@@ -68,6 +74,7 @@ struct EstimatorResult {
   analysis::EpochStatistics epochs;
   analysis::OutageStatistics outages;
   analysis::TrialMeanStatistics trial_means;  // per window: the whole run, each outage, after each
+  std::int64_t nonfinite_epochs = 0;  // summed over the trials (TrialEstimatorRow::nonfinite_epochs)
 };
 
 struct MonteCarloResult {
@@ -78,6 +85,9 @@ struct MonteCarloResult {
   bool root = true;   // false on MPI worker ranks: they hold no statistics and write nothing
   std::uint64_t seed = 0;
   std::size_t imu_epochs = 0;  // IMU epochs run, summed over trials
+  int trials_not_started = 0;  // trials whose filters never started
+  int first_not_started = -1;  // the first such trial, and why
+  std::string first_not_started_reason;
   double wall_s = 0.0;         // wall time of the trials [s]
   double cpu_s = 0.0;          // thread time summed over trials [s]
   nav::NavState truth_start, truth_end;

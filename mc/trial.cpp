@@ -1,6 +1,8 @@
 #include "mc/trial.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <variant>
@@ -198,8 +200,8 @@ struct Runner {
 
 }  // namespace
 
-std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& estimators,
-                     std::uint32_t trial, const TrialOptions& opt, const std::function<void(const TrialEpoch&)>& sink) {
+TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& estimators,
+                  std::uint32_t trial, const TrialOptions& opt, const std::function<void(const TrialEpoch&)>& sink) {
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   const Eigen::Matrix3d R_bs = imu.R_bs();
@@ -262,6 +264,9 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
 
   sim::GpsMeasurement gm;
   bool have_gm = gps.next(gm);
+  TrialRun result;
+  std::size_t fixes_after_levelling = 0;
+  double fastest_fix_mps = 0.0;  // horizontal speed of the fastest fix after levelling
   const sim::ImuErrors& e = sc.imu.errors;
   const double accel_vrw = e.accel_vrw.maxCoeff();
   const double grid = opt.output_dt;
@@ -306,6 +311,8 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
                        rn.last_report.status == nav::Status::kResetToFix;
         }
       } else if (levelled) {
+        ++fixes_after_levelling;
+        if (gm.fix.has_velocity) fastest_fix_mps = std::max(fastest_fix_mps, std::hypot(gm.fix.v_l.x(), gm.fix.v_l.y()));
         // The heading the body's forward axis has now: given (the truth's plus a draw of its stated
         // error), or the GPS course once fast enough.
         double azimuth = 0.0, azimuth_sigma = 0.0;
@@ -324,6 +331,7 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
         if (have_azimuth) {
           const AzimuthAlignment al = alignToAzimuth(tilt, q_b0b, azimuth);
           start(gm.fix, t, azimuth_sigma, al.R_lb_level, al.q_lb);
+          result.start_t = t;
         }
       }
       have_gm = gps.next(gm);
@@ -387,7 +395,23 @@ std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, cons
       sink(ep);
     }
   }
-  return k - 1;
+  result.imu_epochs = k - 1;
+  result.started = started;
+  if (!started) {
+    char why[320];
+    if (!levelled)
+      std::snprintf(why, sizeof why, "the drive (%.6g s) ends before the alignment (alignment_s %.6g s) is over",
+                    truth.duration(), sc.alignment_duration);
+    else if (fixes_after_levelling == 0)
+      std::snprintf(why, sizeof why, "no GPS fix arrived after the alignment ended at %.6g s (outages or the drive's end)", t_level);
+    else
+      std::snprintf(why, sizeof why,
+                    "no GPS fix gave an azimuth: %zu fixes after the alignment, the fastest at %.3g m/s, below "
+                    "filter.alignment_speed_mps = %.3g m/s (or set filter.azimuth: given)",
+                    fixes_after_levelling, fastest_fix_mps, sc.filter.alignment_speed);
+    result.not_started_reason = why;
+  }
+  return result;
 }
 
 }  // namespace mc

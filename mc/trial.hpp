@@ -18,6 +18,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -99,9 +100,18 @@ struct TrialOptions {
   double fault_q_scale = 1.0;
 };
 
+// What a trial did: how many IMU epochs it ran and whether its filters started (alignment done and
+// a fix that gave an azimuth), and if not, why, in words a user can act on.
+struct TrialRun {
+  std::size_t imu_epochs = 0;
+  bool started = false;
+  double start_t = std::numeric_limits<double>::quiet_NaN();  // [s]
+  std::string not_started_reason;  // "" when started
+};
+
 // Runs trial `trial` of the scenario on the shared truth. `sink` receives every TrialEpoch in
-// time order (for each epoch, estimators in list order). Returns the number of IMU epochs run.
-std::size_t runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& estimators,
+// time order (for each epoch, estimators in list order), none if the filters never start.
+TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& estimators,
                      std::uint32_t trial, const TrialOptions& opt, const std::function<void(const TrialEpoch&)>& sink);
 
 }  // namespace mc

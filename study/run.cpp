@@ -91,6 +91,47 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
 
 }  // namespace
 
+std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr,
+                                    const std::vector<analysis::EpochStatisticsSummary>& esum) {
+  std::vector<RunWarning> w;
+  if (mcr.trials_not_started == mcr.trials)
+    throw std::runtime_error(sc.source_path + ": the filters never started in any of the " + std::to_string(mcr.trials) +
+                             " trials (trial " + std::to_string(mcr.first_not_started) + ": " + mcr.first_not_started_reason +
+                             "); no statistics, nothing written");
+  if (mcr.trials_not_started > 0)
+    w.push_back({"trials_not_started",
+                 std::to_string(mcr.trials_not_started) + " of " + std::to_string(mcr.trials) +
+                     " trials' filters never started (first: trial " + std::to_string(mcr.first_not_started) + ", " +
+                     mcr.first_not_started_reason + "); they are NaN in trials.csv and absent from every statistic",
+                 "", mcr.trials_not_started});
+  for (std::size_t i = 0; i < mcr.estimators.size(); ++i) {
+    const mc::EstimatorResult& e = mcr.estimators[i];
+    const std::string& name = e.spec.name;
+    std::int64_t valid = 0, failed = 0;
+    for (const analysis::EpochSummary& ep : esum[i].epochs) {
+      valid += ep.channels[analysis::index(analysis::Channel::kPosHorizontal)].count;
+      for (const analysis::ChiSquareStats& c : ep.nees) failed += c.failed;
+    }
+    if (valid == 0)
+      throw std::runtime_error(sc.source_path + ": estimator " + name +
+                               " has no valid epoch in any trial (every estimate was non-finite: " +
+                               std::to_string(e.nonfinite_epochs) + " epochs); no statistics, nothing written");
+    if (e.nonfinite_epochs > 0)
+      w.push_back({"nonfinite_estimate",
+                   name + ": " + std::to_string(e.nonfinite_epochs) +
+                       " output epochs had a non-finite estimate or covariance; they are absent from its statistics",
+                   name, e.nonfinite_epochs});
+    if (failed > 0)
+      w.push_back({"nees_failed",
+                   name + ": " + std::to_string(failed) +
+                       " NEES solves failed (covariance not positive definite or ill-conditioned); those values are "
+                       "absent from its ANEES and trial-mean NEES (summary.json nees_failed per group)",
+                   name, failed});
+  }
+  return w;
+}
+
+
 RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>& progress) {
   if (cfg.threads < 1) throw std::runtime_error("--threads must be at least 1");
   if (cfg.decimation < 0) throw std::runtime_error("--decimation must be >= 0");
@@ -147,6 +188,8 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     tsum.push_back(e.trial_means.summary());
   }
 
+  res.warnings = runWarnings(sc, mcr, esum);
+
   AtomicFile epochs_csv(res.out_dir / "epochs.csv");
   writeEpochsCsv(epochs_csv.stream(), names, esum);
 
@@ -183,6 +226,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     est.push_back(e);
   }
   j["estimators"] = est;
+  j["warnings"] = warningsJson(res.warnings);
 
   std::string report;
   if (paper) {
@@ -276,7 +320,7 @@ std::size_t runSingleTrial(const sim::Scenario& sc, std::uint32_t k, int decimat
     v.push_back(fmt(e.roll * kRadToDeg));
     v.push_back(fmt(e.azimuth * kRadToDeg));
   };
-  mc::runTrial(sc, truth, specs, k, opt, [&](const mc::TrialEpoch& ep) {
+  const mc::TrialRun run = mc::runTrial(sc, truth, specs, k, opt, [&](const mc::TrialEpoch& ep) {
     std::vector<std::string> v = {fmt(ep.t), specs[static_cast<std::size_t>(ep.estimator)].name, ep.in_outage ? "1" : "0"};
     v.reserve(trialCsvColumns().size());
     nav(ep.truth, v);
@@ -300,6 +344,9 @@ std::size_t runSingleTrial(const sim::Scenario& sc, std::uint32_t k, int decimat
     out << csvLine(v);
     ++rows;
   });
+  if (!run.started)
+    throw std::runtime_error(sc.source_path + ": trial " + std::to_string(k) + ": the filters never started: " +
+                             run.not_started_reason + "; no trial file written");
   f.commit();
   return rows;
 }

@@ -34,6 +34,7 @@ struct RunOutput {
   std::filesystem::path out_dir;
   nlohmann::json summary;
   std::string report;  // the short text summary for stdout
+  std::vector<RunWarning> warnings;  // also in summary.json; the command prints them and exits 4
   // The out dir's lock (study/result_dir.hpp), held until the last copy of this goes, so the
   // report built afterwards belongs to the run. Null on an MPI worker rank.
   std::shared_ptr<ResultDir> result_dir;
@@ -45,6 +46,14 @@ struct RunOutput {
 // and summary.json (in that order, summary.json with the run id and manifest) into the out dir.
 // `progress` (may be empty) is called after every folded block.
 RunOutput runScenario(const RunConfig& cfg, const std::function<void(int done, int total)>& progress);
+
+// What a Monte Carlo run could not give statistics for is an error (std::runtime_error naming
+// the scenario: no trial's filters started, an estimator with no valid epoch); what it could, but a
+// reader must know, a warning (some trials not started, non-finite estimates, failed NEES solves),
+// each with its count. Nothing is left out of a statistic without being counted here. Used by
+// run, sweep and gate.
+std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr,
+                                    const std::vector<analysis::EpochStatisticsSummary>& esum);
 
 // The scenario with the overrides applied, as runScenario and runSingleTrial see it.
 sim::Scenario loadWithOverrides(const std::filesystem::path& file, std::optional<int> trials,

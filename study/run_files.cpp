@@ -205,6 +205,16 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
 
 // ---- summary.json ----
 
+nlohmann::json warningsJson(const std::vector<RunWarning>& w) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const RunWarning& x : w)
+    a.push_back({{"code", x.code},
+                 {"message", x.message},
+                 {"estimator", x.estimator.empty() ? nlohmann::json(nullptr) : nlohmann::json(x.estimator)},
+                 {"count", x.count}});
+  return a;
+}
+
 nlohmann::json insideFractionsJson(const analysis::InsideFractions& f) {
   const auto one = [](const analysis::InsideFraction& x) {
     return nlohmann::json{{"epochs", x.epochs}, {"inside", x.inside}, {"fraction", jsonNumber(x.fraction)}};

@@ -72,6 +72,16 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
 
 // ---- summary.json ----
 
+// Something a run could still give statistics for but that a reader must know: printed on stderr,
+// listed in summary.json's `warnings` (and at the top of report.html), and the run exits 4.
+struct RunWarning {
+  std::string code;       // short snake_case: trials_not_started, nonfinite_estimate, nees_failed
+  std::string message;    // one sentence a user can act on
+  std::string estimator;  // "" when it concerns the whole run
+  std::int64_t count = 0;
+};
+nlohmann::json warningsJson(const std::vector<RunWarning>& w);
+
 nlohmann::json insideFractionsJson(const analysis::InsideFractions& f);
 nlohmann::json epochSummaryJson(const analysis::EpochStatisticsSummary& s);  // aggregates only
 nlohmann::json outageSummaryJson(const analysis::OutageSummary& s);
