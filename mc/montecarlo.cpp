@@ -14,13 +14,13 @@
 
 namespace mc {
 
-namespace {
-
 std::vector<analysis::OutageSpan> outageSpans(const sim::Scenario& sc) {
   std::vector<analysis::OutageSpan> out;
   for (const sim::OutageWindow& w : sc.gps.outages) out.push_back({w.start, w.duration});
   return out;
 }
+
+namespace {
 
 double threadCpuSeconds() {
   timespec ts{};

@@ -93,6 +93,9 @@ struct MonteCarloResult {
   nav::NavState truth_start, truth_end;
 };
 
+// The scenario's GPS outages as analysis spans (the windows of the outage and trial-mean statistics).
+std::vector<analysis::OutageSpan> outageSpans(const sim::Scenario& sc);
+
 // The analysis records of one trial epoch (errors, sigmas, NEES, NIS).
 analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial);
 

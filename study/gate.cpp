@@ -14,6 +14,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "analysis/consistency.hpp"
+#include "analysis/trial_consistency.hpp"
 #include "study/files.hpp"
 #include "study/result_dir.hpp"
 #include "study/run.hpp"
@@ -101,6 +102,51 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
   c.anees_inside_min = fractionKey(m, "anees_inside_min");
   c.anis_inside_min = fractionKey(m, "anis_inside_min");
   c.anees_effective_epochs = m.integer("anees_effective_epochs", 1, 100'000'000);
+  if (auto x = m.number("family_alpha", Range::open(0.0, 0.5))) c.family_alpha = *x;
+  if (auto x = m.number("after_outage_s", Range::positive())) c.after_outage_s = *x;
+  if (auto t = m.map("trial_mean_nees")) {
+    TrialMeanAssertion a;
+    a.line = t->line();
+    if (t->has("windows")) {
+      const int line = t->keyLine("windows");
+      const YAML::Node w = t->take("windows");
+      if (w.IsScalar() && w.Scalar() == "every") {
+        // empty: every window of the run
+      } else if (w.IsSequence() && w.size() > 0) {
+        for (const auto& x : w) a.windows.push_back(x.as<std::string>());
+      } else {
+        sim::yamlio::fail(file, line, t->keyPath("windows"), "must be 'every' or a list of window names (all, outage<i>, after<i>)");
+      }
+    }
+    if (t->has("groups")) {
+      const int line = t->keyLine("groups");
+      const YAML::Node g = t->take("groups");
+      if (!g.IsSequence() || g.size() == 0)
+        sim::yamlio::fail(file, line, t->keyPath("groups"), "must be a list of NEES groups (state, position, velocity, attitude, gyro, accel)");
+      for (const auto& x : g) {
+        const std::string name = x.as<std::string>();
+        std::size_t k = 0;
+        while (k < analysis::kNeesGroups && name != analysis::trialMeanGroupName(k)) ++k;
+        if (k == analysis::kNeesGroups)
+          sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + name + "' (state, position, velocity, attitude, gyro, accel)");
+        a.groups.push_back(k);
+      }
+    } else {
+      a.groups = {analysis::index(analysis::NeesGroup::kState)};
+    }
+    a.tolerance = t->requiredNumber("tolerance", Range::closed(0.0, 1.0));
+    t->finish();
+    c.trial_mean_nees = a;
+  }
+  if (auto t = m.map("trial_mean_nis")) {
+    TrialMeanAssertion a;
+    a.line = t->line();
+    a.windows = {"all"};
+    a.groups = {analysis::kNisGroup};
+    a.tolerance = t->requiredNumber("tolerance", Range::closed(0.0, 1.0));
+    t->finish();
+    c.trial_mean_nis = a;
+  }
   c.rms_h_max_m = m.number("rms_h_max_m", Range::positive());
   if (auto list = m.list("outage_p95")) {
     for (const auto& it : *list) {
@@ -128,7 +174,8 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
     c.baseline = a;
   }
   m.finish();
-  if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline)
+  if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline &&
+      !c.trial_mean_nees && !c.trial_mean_nis)
     sim::yamlio::fail(file, c.line, item.path, "a check needs at least one assertion");
   return c;
 }
@@ -192,6 +239,16 @@ GateSpec loadGates(const fs::path& file) {
   // Load every scenario now: a bad override is reported before anything runs.
   for (const GateCheck& c : g.checks) {
     const sim::Scenario sc = loadScenarioWithOverrides(c.scenario, c.overrides);
+    if (c.trial_mean_nees) {
+      const std::vector<analysis::TimeWindow> ws = analysis::consistencyWindows(mc::outageSpans(sc), c.after_outage_s);
+      for (const std::string& w : c.trial_mean_nees->windows)
+        if (std::none_of(ws.begin(), ws.end(), [&](const analysis::TimeWindow& x) { return x.name == w; })) {
+          std::string have;
+          for (const auto& x : ws) have += (have.empty() ? "" : ", ") + x.name;
+          sim::yamlio::fail(fname, c.trial_mean_nees->line, c.name + ".trial_mean_nees.windows",
+                            "no window '" + w + "' in this scenario (it has " + have + ")");
+        }
+    }
     for (const OutageAssertion& a : c.outage_p95)
       if (a.outage >= static_cast<int>(sc.gps.outages.size()))
         sim::yamlio::fail(fname, a.line, c.name + ".outage_p95.outage",
@@ -222,13 +279,20 @@ BootstrapInterval bootstrapPercentile(const std::vector<double>& values, double 
   return r;
 }
 
-PairedTest pairedWorseningTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin) {
+namespace {
+
+// The paired differences current - baseline: their count, mean and sd; a pair where exactly one
+// side has a value (a trial that lost or gained its figure) is counted, never silently dropped.
+PairedTest pairedDifferences(const std::vector<double>& current, const std::vector<double>& baseline, double margin) {
   if (current.size() != baseline.size()) throw std::runtime_error("paired test: the samples differ in size");
   PairedTest t;
   t.margin = margin;
   std::vector<double> d;
-  for (std::size_t i = 0; i < current.size(); ++i)
-    if (std::isfinite(current[i]) && std::isfinite(baseline[i])) d.push_back(current[i] - baseline[i]);
+  for (std::size_t i = 0; i < current.size(); ++i) {
+    const bool a = std::isfinite(current[i]), b = std::isfinite(baseline[i]);
+    if (a && b) d.push_back(current[i] - baseline[i]);
+    else if (a != b) ++t.unpaired;
+  }
   t.n = d.size();
   if (t.n < 2) throw std::runtime_error("paired test: fewer than 2 pairs");
   double s = 0.0;
@@ -237,16 +301,33 @@ PairedTest pairedWorseningTest(const std::vector<double>& current, const std::ve
   double ss = 0.0;
   for (const double x : d) ss += (x - t.mean_diff) * (x - t.mean_diff);
   t.sd_diff = std::sqrt(ss / static_cast<double>(t.n - 1));
+  return t;
+}
+
+// One-sided test of the excess (beyond the margin) on the statistic `excess`.
+void testExcess(PairedTest& t, double excess) {
   if (t.sd_diff == 0.0) {
     // Every pair moved by the same amount (identical code: by zero): no noise to test against.
-    const double excess = t.mean_diff - margin;
     t.t = excess > 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
     t.p = excess > 0 ? 0.0 : 1.0;
-    return t;
+    return;
   }
-  t.t = (t.mean_diff - margin) / (t.sd_diff / std::sqrt(static_cast<double>(t.n)));
+  t.t = excess / (t.sd_diff / std::sqrt(static_cast<double>(t.n)));
   const boost::math::students_t dist(static_cast<double>(t.n - 1));
   t.p = boost::math::cdf(boost::math::complement(dist, t.t));
+}
+
+}  // namespace
+
+PairedTest pairedWorseningTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin) {
+  PairedTest t = pairedDifferences(current, baseline, margin);
+  testExcess(t, t.mean_diff - margin);
+  return t;
+}
+
+PairedTest pairedChangeTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin) {
+  PairedTest t = pairedDifferences(current, baseline, margin);
+  testExcess(t, std::abs(t.mean_diff) - margin);
   return t;
 }
 
@@ -267,6 +348,25 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
     ro.threads = opt.threads;
     ro.trial.output_dt = dt;
     ro.trial.fault_q_scale = opt.fault_q_scale;
+    ro.after_outage_window_s = c.after_outage_s;
+    // The trial-mean tests: (window, group) pairs, in assertion order.
+    const std::vector<analysis::TimeWindow> windows = analysis::consistencyWindows(mc::outageSpans(sc), c.after_outage_s);
+    struct TrialMeanTest {
+      std::size_t window, group;
+      double tolerance;
+      std::string key;  // "trial_mean.<window>.<group>", also the baseline metric's name
+    };
+    std::vector<TrialMeanTest> tm_tests;
+    for (const auto* a : {&c.trial_mean_nees, &c.trial_mean_nis}) {
+      if (!*a) continue;
+      for (std::size_t w = 0; w < windows.size(); ++w) {
+        const bool listed = (*a)->windows.empty() ||
+                            std::find((*a)->windows.begin(), (*a)->windows.end(), windows[w].name) != (*a)->windows.end();
+        if (!listed) continue;
+        for (const std::size_t g : (*a)->groups)
+          tm_tests.push_back({w, g, (*a)->tolerance, "trial_mean." + windows[w].name + "." + analysis::trialMeanGroupName(g)});
+      }
+    }
     // Outage drift: the trial rows give the end of each window and the error at any probe time.
     std::vector<double> probe_t;
     std::vector<std::size_t> probe_of;  // per assertion: its probe index, or npos for the window end
@@ -286,9 +386,14 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
     ro.probe_times = probe_t;
     TrialValues tv;
     tv.outage_end.assign(sc.gps.outages.size(), {});
+    std::vector<std::vector<double>> tm_ratio(tm_tests.size());  // [test][trial]
     const mc::MonteCarloResult res = mc::runMonteCarlo(sc, truth, ro, [&](const mc::TrialRow& row) {
       tv.trial.push_back(row.trial);
       tv.seed.push_back(row.seed);
+      for (std::size_t k = 0; k < tm_tests.size(); ++k)
+        tm_ratio[k].push_back(row.estimators[0].windows.empty()
+                                  ? kNaN
+                                  : row.estimators[0].windows[tm_tests[k].window][tm_tests[k].group].ratio());
       tv.rms_h.push_back(row.estimators[0].rms_h_err_m);
       for (std::size_t w = 0; w < tv.outage_end.size(); ++w) tv.outage_end[w].push_back(row.estimators[0].outage_end_h_err_m[w]);
       for (std::size_t a = 0; a < outage_values.size(); ++a)
@@ -315,6 +420,38 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
                     c.anees_effective_epochs.value_or(es.anees[st].all.epochs));
     if (c.anis_inside_min) fractionCheck("ANIS inside >=", es.anis.all, *c.anis_inside_min, es.anis.all.epochs);
 
+    // Trial-mean consistency: fail when the ratio is, with confidence 1 - a, further than the
+    // tolerance from 1; a = family_alpha / m over the check's m tests (Bonferroni).
+    if (!tm_tests.empty()) {
+      const std::vector<analysis::TrialMeanWindowSummary> tm = er.trial_means.summary();
+      const double a = c.family_alpha / static_cast<double>(tm_tests.size());
+      for (const TrialMeanTest& k : tm_tests) {
+        const analysis::TrialMeanStats& t = tm[k.window].groups[k.group];
+        const bool nis = k.group == analysis::kNisGroup;
+        double crit = kNaN;
+        if (t.trials >= 2) crit = boost::math::quantile(boost::math::complement(boost::math::students_t(static_cast<double>(t.trials - 1)), a / 2.0));
+        const double reach = k.tolerance + crit * t.standard_error;  // the largest |M - 1| that passes
+        const bool pass = t.trials >= 2 && t.failed == 0 && std::abs(t.mean_ratio - 1.0) <= reach;
+        add(std::string(nis ? "trial-mean NIS" : "trial-mean NEES(") + (nis ? "" : analysis::trialMeanGroupName(k.group)) +
+                (nis ? "" : ")") + " / dof, " + tm[k.window].window.name + ", |M - 1| <=",
+            t.mean_ratio, 1.0 + (t.mean_ratio >= 1.0 ? reach : -reach), "ratio", pass,
+            "M " + fmtFixed(t.mean_ratio, 4) + " +- " + fmtFixed(t.standard_error, 4) + " (mean " + fmtG(t.mean_ratio * t.mean_dof) +
+                " for dof " + fmtG(t.mean_dof) + ", " + std::to_string(t.trials) + " trials; sd " + fmtG(t.sd_ratio) + ", H0 limit " +
+                fmtG(t.sd_limit) + "), tolerance " + fmtG(k.tolerance) + " + t " + fmtFixed(crit, 2) + " x se (a = " + fmtG(a) +
+                ")" + (t.failed > 0 ? ", " + std::to_string(t.failed) + " failed NEES solves" : ""));
+      }
+    }
+
+    // Run health: a warning of the run (trials not started, non-finite estimates, failed solves)
+    // means figures are missing from every statistic above.
+    const std::vector<RunWarning> warnings = runWarnings(sc, res, {es});
+    {
+      std::string detail;
+      for (const RunWarning& w : warnings) detail += (detail.empty() ? "" : "; ") + w.message;
+      add("run without warnings", static_cast<double>(warnings.size()), 0.0, "warnings", warnings.empty(),
+          warnings.empty() ? "every trial started, every estimate finite, every NEES solve succeeded" : detail);
+    }
+
     for (std::size_t a = 0; a < c.outage_p95.size(); ++a) {
       const OutageAssertion& oa = c.outage_p95[a];
       const auto& w = sc.gps.outages[static_cast<std::size_t>(oa.outage)];
@@ -339,9 +476,12 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
           "over " + std::to_string(nr) + " trials x all output epochs");
 
     // The per-trial metrics a baseline holds.
+    // Error metrics are tested for worsening, the trial-mean ratios for a change either way.
     std::vector<std::pair<std::string, const std::vector<double>*>> metrics = {{"rms_h_m", &tv.rms_h}};
     for (std::size_t w = 0; w < tv.outage_end.size(); ++w)
       metrics.emplace_back("outage" + std::to_string(w) + "_end_h_m", &tv.outage_end[w]);
+    for (std::size_t k = 0; k < tm_tests.size(); ++k) metrics.emplace_back(tm_tests[k].key, &tm_ratio[k]);
+    const auto twoSided = [](const std::string& name) { return name.rfind("trial_mean.", 0) == 0; };
 
     if (c.baseline) {
       const BaselineAssertion& b = *c.baseline;
@@ -402,12 +542,17 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
               ++nb;
             }
           const double base_mean = nb > 0 ? sb / nb : 0.0;
-          const PairedTest t = pairedWorseningTest(*v, base, b.margin_pct / 100.0 * base_mean);
+          const double margin = b.margin_pct / 100.0 * std::abs(base_mean);
+          const bool two = twoSided(name);
+          const PairedTest t = two ? pairedChangeTest(*v, base, margin) : pairedWorseningTest(*v, base, margin);
           const double rel = base_mean != 0.0 ? 100.0 * t.mean_diff / base_mean : 0.0;
-          add("no worsening of " + name + " vs baseline (p >= alpha)", t.p, b.alpha, "p", t.p >= b.alpha,
-              "mean diff " + fmtG(t.mean_diff) + " m (" + fmtG(rel) + " %), sd " + fmtG(t.sd_diff) + ", margin " +
-                  fmtG(b.margin_pct) + " % = " + fmtG(t.margin) + " m, paired t = " + fmtG(t.t) + " (" +
-                  std::to_string(t.n - 1) + " dof), p = " + fmtG(t.p));
+          const std::string unit = two ? "" : " m";
+          add(std::string(two ? "no change of " : "no worsening of ") + name + " vs baseline (p >= alpha)", t.p, b.alpha, "p",
+              t.p >= b.alpha && t.unpaired == 0,
+              "mean diff " + fmtG(t.mean_diff) + unit + " (" + fmtG(rel) + " %), sd " + fmtG(t.sd_diff) + ", margin " +
+                  fmtG(b.margin_pct) + " % = " + fmtG(t.margin) + unit + ", paired t = " + fmtG(t.t) + " (" +
+                  std::to_string(t.n - 1) + " dof), p = " + fmtG(t.p) +
+                  (t.unpaired > 0 ? ", " + std::to_string(t.unpaired) + " trials with a value on one side only" : ""));
         }
       }
     }

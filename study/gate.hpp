@@ -9,13 +9,24 @@
 //   outage_p95: horizontal drift at `at_s` into an outage, the upper end of a percentile-bootstrap
 //     95 % confidence interval of its P95 over the trials below max_m (B resamples of the per-trial
 //     values, std::mt19937_64 with a fixed seed: deterministic);
+//   trial_mean_nees / trial_mean_nis: the mean over trials of each trial's time-averaged NEES (per
+//     window: the whole run, each outage, the `after_outage_s` after GPS returns) and NIS, over
+//     its dof, against 1 (analysis/trial_consistency.hpp): it fails when the ratio is, with
+//     confidence, further than `tolerance` from 1, i.e. (|M - 1| - tolerance) / se > t_{1 - a/2, N - 1}
+//     with a = family_alpha / m over the check's m such tests (Bonferroni). Its power grows with
+//     the trials, unlike the inside fractions;
 //   rms_h_max_m: RMS horizontal error over all trials and epochs below a bound;
 //   baseline: no significant worsening against a committed baseline (results/baselines/*.json), by
 //     a one-sided paired t test (boost::math::students_t) on the per-trial differences current minus
 //     baseline, paired by trial index on the same seed, against a practical margin:
 //     H0: mean difference <= margin_pct % of the baseline mean; the check fails when p < alpha.
 //     Identical code gives identical trials, so the differences are exactly zero unless the filter
-//     changed; a change smaller than the margin does not fail however many trials show it.
+//     changed; a change smaller than the margin does not fail however many trials show it. With a
+//     trial_mean assertion the baseline also holds each trial's NEES / NIS ratio of every window it
+//     tests, and those are tested two-sided (a covariance that grew is as much a change of the
+//     filter's consistency as one that shrank): H0: |mean difference| <= margin;
+//   run health: every check also fails when its run carried warnings (study/run.hpp runWarnings:
+//     trials whose filters never started, non-finite estimates, failed NEES solves).
 //
 // Units: SI (m, s); the YAML keys carry their units. Errors in the file: sim::ScenarioError
 // "FILE:LINE: key '...': message" (exit 2).
@@ -40,6 +51,15 @@ struct OutageAssertion {
   int line = 0;
 };
 
+// trial_mean_nees: {windows: [all, outage0, after0, ...] or 'every', groups: [state, ...], tolerance}
+// trial_mean_nis: {tolerance} (the "all" window).
+struct TrialMeanAssertion {
+  std::vector<std::string> windows;  // names from analysis::consistencyWindows; empty: every window
+  std::vector<std::size_t> groups;   // analysis trial-mean group indices (NeesGroup, or kNisGroup)
+  double tolerance = 0.0;            // |E[ratio] - 1| allowed before the filter counts as inconsistent
+  int line = 0;
+};
+
 struct BaselineAssertion {
   std::filesystem::path file;
   double margin_pct = 5.0;
@@ -57,6 +77,9 @@ struct GateCheck {
   std::optional<double> anees_inside_min, anis_inside_min;  // NaN: the binomial limit
   std::optional<std::int64_t> anees_effective_epochs;        // n of the ANEES binomial limit (sweep.hpp)
   std::vector<OutageAssertion> outage_p95;
+  std::optional<TrialMeanAssertion> trial_mean_nees, trial_mean_nis;
+  double family_alpha = 0.05;    // over the check's trial-mean tests, Bonferroni
+  double after_outage_s = 40.0;  // length of the window after each outage [s]
   std::optional<double> rms_h_max_m;
   std::optional<BaselineAssertion> baseline;
   int line = 0;
@@ -105,8 +128,12 @@ struct PairedTest {
   std::size_t n = 0;
   double mean_diff = 0.0, sd_diff = 0.0, margin = 0.0;
   double t = 0.0, p = 1.0;  // p: probability under H0 (at the margin) of a t this large
+  std::size_t unpaired = 0;  // pairs with a value on one side only (a lost figure): the gate fails on them
 };
 PairedTest pairedWorseningTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin);
+// Two-sided: H0: |mean(current - baseline)| <= margin; t = (|mean| - margin) / (sd / sqrt(n)), p one-sided
+// on that excess.
+PairedTest pairedChangeTest(const std::vector<double>& current, const std::vector<double>& baseline, double margin);
 
 // ---- The run ----
 
