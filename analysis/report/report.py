@@ -276,6 +276,61 @@ def estimator_table_html(res):
     return table("table-estimators", head, rows) + f'<p class="note">{esc(note)}</p>'
 
 
+BLOCKS = [("state", "whole state"), ("position", "position"), ("velocity", "velocity"), ("attitude", "attitude"),
+          ("gyro", "gyro drift"), ("accel", "accel bias"), ("nis", "NIS")]
+
+
+def trial_mean_cell(s, i, w_i, group):
+    """The trial-mean NEES (NIS) of one window and group, coloured by its own t test at alpha 0.05."""
+    e = s["estimators"][i]
+    windows = e.get("trial_mean_consistency", [])
+    if w_i >= len(windows) or group not in windows[w_i]["groups"]:
+        return td("-", "na")
+    g = windows[w_i]["groups"][group]
+    css = "ok" if g["consistent"] else "bad"
+    return Cell(s, f"estimators[{i}].trial_mean_consistency[{w_i}].groups.{group}.mean", 2, css=css)
+
+
+def block_table_html(res):
+    """Per estimator and block, the mean over trials of each trial's time-averaged NEES over the run."""
+    s = res.summary
+    if not any(e.get("trial_mean_consistency") for e in s["estimators"]):
+        return ""
+    head = [[th("estimator", rowspan=2)] + [th("trial-mean NEES over the whole run (its dof)", colspan=len(BLOCKS) - 1),
+                                            th("trial-mean NIS", rowspan=2)],
+            [th(label if k == 'state' else f"{label} (3)") for k, label in BLOCKS[:-1]]]
+    rows = []
+    for i, e in enumerate(s["estimators"]):
+        rows.append([td(e["name"])] + [trial_mean_cell(s, i, 0, k) for k, _ in BLOCKS])
+    note = ("For each trial the time average of its NEES over the run, then the mean over the trials: a consistent "
+            "filter shows the block's dof (3; the whole state: 15 or 9, 6 for gps_only) and the NIS its update's (6). "
+            "Green: inside the two-sided 95 % band of a Student t test from the trial-to-trial spread (capped at the "
+            "largest spread a consistent filter can have); red: outside. The blocks show where an inconsistency "
+            "sits: the gyro and accel blocks compare the bias states with the sensor's effective error "
+            "(sim/effective_error.hpp).")
+    return table("table-blocks", head, rows) + f'<p class="note">{esc(note)}</p>'
+
+
+def window_table_html(res):
+    """Per estimator and window (run, each outage, after each), the whole-state trial-mean NEES."""
+    s = res.summary
+    windows = next((e["trial_mean_consistency"] for e in s["estimators"] if e.get("trial_mean_consistency")), [])
+    if len(windows) <= 1:
+        return ""
+    def label(w):
+        n = w["window"]
+        if n == "all":
+            return "whole run"
+        kind, idx = ("outage", n[6:]) if n.startswith("outage") else ("after outage", n[5:])
+        return f"{kind} {idx} ({w['start_s']:.0f}-{w['end_s']:.0f} s)"
+    head = [[th("estimator")] + [th(label(w)) for w in windows]]
+    rows = [[td(e["name"])] + [trial_mean_cell(s, i, w_i, "state") for w_i in range(len(windows))]
+            for i, e in enumerate(s["estimators"])]
+    note = ("The whole-state trial-mean NEES in each window: the run, each outage, and the 40 s after GPS returns "
+            "(where a linearised filter's second-order errors show). Colours as above.")
+    return table("table-windows", head, rows) + f'<p class="note">{esc(note)}</p>'
+
+
 def facts_html(res, report_s):
     s = res.summary
     run = s["run"]
@@ -363,7 +418,13 @@ def build(out_dir):
     t1 = table1_html(res)
     if t1:
         tables += ["<h3>Table 1: end points (medians over the trials)</h3>", t1]
-    tables += ["<h3>Per-estimator summary</h3>", estimator_table_html(res),
+    tables += ["<h3>Per-estimator summary</h3>", estimator_table_html(res)]
+    blocks, wins = block_table_html(res), window_table_html(res)
+    if blocks:
+        tables += ["<h3>Consistency by block: trial-mean NEES and NIS</h3>", blocks]
+    if wins:
+        tables += ["<h3>Consistency by window: whole-state trial-mean NEES</h3>", wins]
+    tables += [
                "<h3>Outage drift: horizontal error at 10, 30 and 60 s into each outage</h3>", outage_table_html(res)]
     body_so_far = "\n".join(head + tables + parts)
     facts = "<h2 id=\"run\">Run facts</h2>" + facts_html(res, time.monotonic() - t0)

@@ -93,7 +93,7 @@ def test_given_the_report_then_it_is_self_contained_and_references_no_missing_fi
 
 
 def test_given_the_report_then_every_table_is_there(page, summary):
-    for t in ("table-estimators", "table-outages", "table-run"):
+    for t in ("table-estimators", "table-blocks", "table-windows", "table-outages", "table-run"):
         assert t in page.tables
     # No Table 1 for a scenario other than paper_drive (summary.json has none either).
     assert ("table1" in page.tables) == ("table1" in summary)
@@ -102,6 +102,11 @@ def test_given_the_report_then_every_table_is_there(page, summary):
         assert f"estimators[{i}].epochs.anees_inside.state.all.fraction" in keys
         assert f"estimators[{i}].epochs.anis_inside.all.fraction" in keys
         assert f"estimators[{i}].epochs.mean_rms_over_epochs.pos_horizontal_m" in keys
+        # every block the estimator has, in every consistency window
+        for w, win in enumerate(e["trial_mean_consistency"]):
+            assert f"estimators[{i}].trial_mean_consistency[{w}].groups.state.mean" in keys
+        for g in e["trial_mean_consistency"][0]["groups"]:
+            assert f"estimators[{i}].trial_mean_consistency[0].groups.{g}.mean" in keys
         for w in range(len(e["outages"]["windows"])):
             for c, cp in enumerate(e["outages"]["windows"][w]["checkpoints"]):
                 for stat in ("p50_m", "p95_m", "max_m"):
