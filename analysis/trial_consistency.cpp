@@ -33,6 +33,16 @@ ChiSquareInterval TrialMeanStats::interval(double alpha) const {
   return {1.0 - c * standard_error, 1.0 + c * standard_error};
 }
 
+double TrialMeanStats::reach(double tolerance, double alpha) const {
+  const ChiSquareInterval band = interval(alpha);
+  return std::isfinite(band.upper) ? tolerance + (band.upper - 1.0) : kNaN;
+}
+
+bool TrialMeanStats::consistentWithin(double tolerance, double alpha) const {
+  const double r = reach(tolerance, alpha);
+  return failed == 0 && std::isfinite(r) && std::abs(mean_ratio - 1.0) <= r;
+}
+
 double TrialMeanStats::pValue() const {
   if (trials < 2 || !std::isfinite(t)) return std::isinf(t) ? 0.0 : kNaN;
   const boost::math::students_t dist(static_cast<double>(trials - 1));

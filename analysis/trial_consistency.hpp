@@ -103,6 +103,10 @@ struct TrialMeanStats {
   // Two-sided p value of t (NaN for N < 2).
   double pValue() const;
   bool consistent(double alpha) const { return interval(alpha).contains(mean_ratio); }
+  // With a practical tolerance: the largest |M - 1| that passes, tolerance + t_{1 - alpha/2, N-1} se
+  // (NaN for N < 2), and whether M passes (no failed solve, N >= 2, |M - 1| <= reach).
+  double reach(double tolerance, double alpha) const;
+  bool consistentWithin(double tolerance, double alpha) const;
 };
 
 struct TrialMeanWindowSummary {

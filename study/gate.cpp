@@ -428,10 +428,9 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
       for (const TrialMeanTest& k : tm_tests) {
         const analysis::TrialMeanStats& t = tm[k.window].groups[k.group];
         const bool nis = k.group == analysis::kNisGroup;
-        double crit = kNaN;
-        if (t.trials >= 2) crit = boost::math::quantile(boost::math::complement(boost::math::students_t(static_cast<double>(t.trials - 1)), a / 2.0));
-        const double reach = k.tolerance + crit * t.standard_error;  // the largest |M - 1| that passes
-        const bool pass = t.trials >= 2 && t.failed == 0 && std::abs(t.mean_ratio - 1.0) <= reach;
+        const double reach = t.reach(k.tolerance, a);  // the largest |M - 1| that passes
+        const double crit = t.standard_error > 0.0 ? (reach - k.tolerance) / t.standard_error : kNaN;
+        const bool pass = t.consistentWithin(k.tolerance, a);
         add(std::string(nis ? "trial-mean NIS" : "trial-mean NEES(") + (nis ? "" : analysis::trialMeanGroupName(k.group)) +
                 (nis ? "" : ")") + " / dof, " + tm[k.window].window.name + ", |M - 1| <=",
             t.mean_ratio, 1.0 + (t.mean_ratio >= 1.0 ? reach : -reach), "ratio", pass,
@@ -444,7 +443,7 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
 
     // Run health: a warning of the run (trials not started, non-finite estimates, failed solves)
     // means figures are missing from every statistic above.
-    const std::vector<RunWarning> warnings = runWarnings(sc, res, {es});
+    const std::vector<RunWarning> warnings = runWarnings(sc, res);
     {
       std::string detail;
       for (const RunWarning& w : warnings) detail += (detail.empty() ? "" : "; ") + w.message;

@@ -91,8 +91,7 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
 
 }  // namespace
 
-std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr,
-                                    const std::vector<analysis::EpochStatisticsSummary>& esum) {
+std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr) {
   std::vector<RunWarning> w;
   if (mcr.trials_not_started == mcr.trials)
     throw std::runtime_error(sc.source_path + ": the filters never started in any of the " + std::to_string(mcr.trials) +
@@ -108,7 +107,7 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
     const mc::EstimatorResult& e = mcr.estimators[i];
     const std::string& name = e.spec.name;
     std::int64_t valid = 0, failed = 0;
-    for (const analysis::EpochSummary& ep : esum[i].epochs) {
+    for (const analysis::EpochSummary& ep : e.epochs.summary().epochs) {
       valid += ep.channels[analysis::index(analysis::Channel::kPosHorizontal)].count;
       for (const analysis::ChiSquareStats& c : ep.nees) failed += c.failed;
     }
@@ -188,7 +187,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     tsum.push_back(e.trial_means.summary());
   }
 
-  res.warnings = runWarnings(sc, mcr, esum);
+  res.warnings = runWarnings(sc, mcr);
 
   AtomicFile epochs_csv(res.out_dir / "epochs.csv");
   writeEpochsCsv(epochs_csv.stream(), names, esum);

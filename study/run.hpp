@@ -52,8 +52,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int done, i
 // reader must know, a warning (some trials not started, non-finite estimates, failed NEES solves),
 // each with its count. Nothing is left out of a statistic without being counted here. Used by
 // run, sweep and gate.
-std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr,
-                                    const std::vector<analysis::EpochStatisticsSummary>& esum);
+std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr);
 
 // The scenario with the overrides applied, as runScenario and runSingleTrial see it.
 sim::Scenario loadWithOverrides(const std::filesystem::path& file, std::optional<int> trials,

@@ -14,6 +14,7 @@
 #include <boost/math/distributions/binomial.hpp>
 
 #include "analysis/consistency.hpp"
+#include "analysis/trial_consistency.hpp"
 #include "study/files.hpp"
 #include "study/run.hpp"
 #include "mc/cluster.hpp"
@@ -316,6 +317,14 @@ SweepSpec loadSweep(const fs::path& file) {
       }
     }
     if (auto n = c->integer("effective_epochs", 1, 100'000'000)) s.consistency.effective_epochs = *n;
+    if (auto t = c->map("trial_mean")) {
+      TrialMeanRule r;
+      if (auto x = t->number("nees_tolerance", Range::closed(0.0, 1.0))) r.nees_tolerance = *x;
+      if (auto x = t->number("nis_tolerance", Range::closed(0.0, 1.0))) r.nis_tolerance = *x;
+      if (auto x = t->number("family_alpha", Range::open(0.0, 0.5))) r.family_alpha = *x;
+      t->finish();
+      s.consistency.trial_mean = r;
+    }
     c->finish();
   }
   const auto est = m.string("estimator");
@@ -408,8 +417,33 @@ SweepRow evaluatePoint(const SweepSpec& spec, int index, int threads, double fau
   row.min_fraction_anees = spec.consistency.min_fraction.value_or(
       binomialLowerFraction(std::min(row.anees_epochs, spec.consistency.effective_epochs.value_or(row.anees_epochs)), 0.95));
   row.min_fraction_anis = spec.consistency.min_fraction.value_or(binomialLowerFraction(row.anis_epochs, 0.95));
+  // Trial-mean consistency: the whole-state NEES of every window and the NIS over the run.
+  const std::vector<analysis::TrialMeanWindowSummary> tm = er.trial_means.summary();
+  const analysis::TrialMeanStats& nees_all = tm.front().groups[st];
+  const analysis::TrialMeanStats& nis_all = tm.front().groups[analysis::kNisGroup];
+  row.nees_trial_mean = nees_all.mean_ratio;
+  row.nees_trial_mean_se = nees_all.standard_error;
+  row.nis_trial_mean = nis_all.mean_ratio;
+  row.nis_trial_mean_se = nis_all.standard_error;
+  double worst = -1.0;
+  for (const auto& w : tm) {
+    const double dev = std::abs(w.groups[st].mean_ratio - 1.0);
+    if (std::isfinite(dev) && dev > worst) {
+      worst = dev;
+      row.worst_window = w.window.name;
+      row.worst_window_ratio = w.groups[st].mean_ratio;
+    }
+  }
+  if (const auto& rule = spec.consistency.trial_mean) {
+    const double a = rule->family_alpha / static_cast<double>(tm.size() + (nis_all.trials > 0 ? 1 : 0));
+    row.trial_mean_consistent = std::all_of(tm.begin(), tm.end(), [&](const auto& w) {
+      return w.groups[st].consistentWithin(rule->nees_tolerance, a);
+    }) && (nis_all.trials == 0 || nis_all.consistentWithin(rule->nis_tolerance, a));
+  }
+  row.warnings = static_cast<int>(runWarnings(sc, res).size());
   row.consistent = row.anees_epochs > 0 && row.anis_epochs > 0 && row.anees_inside >= row.min_fraction_anees &&
-                   row.anis_inside >= row.min_fraction_anis;
+                   row.anis_inside >= row.min_fraction_anis && row.warnings == 0 &&
+                   (!spec.consistency.trial_mean || row.trial_mean_consistent);
   row.rms_h_m = n_rms > 0 ? std::sqrt(sum_sq / n_rms) : kNaN;
   double longest = -1.0;
   row.score_m = kNaN;
@@ -445,8 +479,12 @@ std::vector<char> encodeRow(const SweepRow& r) {
   w.put(r.seed);
   w.put(r.state_dof);
   for (double v : {r.anees_mean, r.anees_inside, r.anis_mean, r.anis_inside, r.min_fraction_anees, r.min_fraction_anis,
-                   r.rms_h_m, r.score_m, r.wall_s})
+                   r.rms_h_m, r.score_m, r.wall_s, r.nees_trial_mean, r.nees_trial_mean_se, r.nis_trial_mean,
+                   r.nis_trial_mean_se, r.worst_window_ratio})
     w.put(v);
+  w.putString(r.worst_window);
+  w.put<std::uint8_t>(r.trial_mean_consistent ? 1 : 0);
+  w.put(r.warnings);
   w.put(r.anees_epochs);
   w.put(r.anis_epochs);
   w.put<std::uint8_t>(r.consistent ? 1 : 0);
@@ -465,8 +503,12 @@ SweepRow decodeRow(const std::vector<char>& bytes) {
   r.seed = rd.get<std::uint64_t>();
   r.state_dof = rd.get<int>();
   for (double* v : {&r.anees_mean, &r.anees_inside, &r.anis_mean, &r.anis_inside, &r.min_fraction_anees,
-                    &r.min_fraction_anis, &r.rms_h_m, &r.score_m, &r.wall_s})
+                    &r.min_fraction_anis, &r.rms_h_m, &r.score_m, &r.wall_s, &r.nees_trial_mean, &r.nees_trial_mean_se,
+                    &r.nis_trial_mean, &r.nis_trial_mean_se, &r.worst_window_ratio})
     *v = rd.get<double>();
+  r.worst_window = rd.getString();
+  r.trial_mean_consistent = rd.get<std::uint8_t>() != 0;
+  r.warnings = rd.get<int>();
   r.anees_epochs = rd.get<std::int64_t>();
   r.anis_epochs = rd.get<std::int64_t>();
   r.consistent = rd.get<std::uint8_t>() != 0;
@@ -522,7 +564,9 @@ std::vector<std::string> sweepCsvColumns(const SweepSpec& spec, std::size_t outa
   }
   for (const char* x : {"estimator", "trials", "seed", "state_dof", "anees_mean", "anees_inside_fraction", "anees_epochs",
                         "anis_mean", "anis_inside_fraction", "anis_epochs", "min_inside_fraction_anees",
-                        "min_inside_fraction_anis", "consistent", "rms_h_m"})
+                        "min_inside_fraction_anis", "nees_trial_mean_ratio", "nees_trial_mean_se", "nis_trial_mean_ratio",
+                        "nis_trial_mean_se", "worst_window", "worst_window_ratio", "trial_mean_consistent", "warnings",
+                        "consistent", "rms_h_m"})
     c.push_back(x);
   for (std::size_t w = 0; w < outages; ++w) {
     const std::string p = "outage" + std::to_string(w) + "_";
@@ -554,6 +598,14 @@ nlohmann::json rowJson(const SweepSpec& spec, const SweepRow& r) {
           {"anis_epochs", r.anis_epochs},
           {"min_inside_fraction_anees", r.min_fraction_anees},
           {"min_inside_fraction_anis", r.min_fraction_anis},
+          {"nees_trial_mean_ratio", jsonNumber(r.nees_trial_mean)},
+          {"nees_trial_mean_se", jsonNumber(r.nees_trial_mean_se)},
+          {"nis_trial_mean_ratio", jsonNumber(r.nis_trial_mean)},
+          {"nis_trial_mean_se", jsonNumber(r.nis_trial_mean_se)},
+          {"worst_window", r.worst_window},
+          {"worst_window_ratio", jsonNumber(r.worst_window_ratio)},
+          {"trial_mean_consistent", r.trial_mean_consistent},
+          {"warnings", r.warnings},
           {"consistent", r.consistent},
           {"rms_h_m", jsonNumber(r.rms_h_m)},
           {"outages", outs},
@@ -584,7 +636,10 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
     f.insert(f.end(), {spec.estimator, std::to_string(r.trials), std::to_string(r.seed), std::to_string(r.state_dof),
                        fmt(r.anees_mean), fmt(r.anees_inside), std::to_string(r.anees_epochs), fmt(r.anis_mean),
                        fmt(r.anis_inside), std::to_string(r.anis_epochs), fmt(r.min_fraction_anees),
-                       fmt(r.min_fraction_anis), r.consistent ? "1" : "0", fmt(r.rms_h_m)});
+                       fmt(r.min_fraction_anis), fmt(r.nees_trial_mean), fmt(r.nees_trial_mean_se),
+                       fmt(r.nis_trial_mean), fmt(r.nis_trial_mean_se), r.worst_window, fmt(r.worst_window_ratio),
+                       r.trial_mean_consistent ? "1" : "0", std::to_string(r.warnings), r.consistent ? "1" : "0",
+                       fmt(r.rms_h_m)});
     for (std::size_t w = 0; w < n_out; ++w) {
       if (w < r.outages.size()) {
         const auto& o = r.outages[w];
@@ -619,9 +674,16 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
                                                             : nlohmann::json("binomial")},
       {"effective_epochs", spec.consistency.effective_epochs ? nlohmann::json(*spec.consistency.effective_epochs)
                                                              : nlohmann::json(nullptr)},
+      {"trial_mean", spec.consistency.trial_mean
+                         ? nlohmann::json{{"nees_tolerance", spec.consistency.trial_mean->nees_tolerance},
+                                          {"nis_tolerance", spec.consistency.trial_mean->nis_tolerance},
+                                          {"family_alpha", spec.consistency.trial_mean->family_alpha}}
+                         : nlohmann::json(nullptr)},
       {"text", "whole-state ANEES and ANIS inside their 95 % chi-square bounds on at least min_inside_fraction of "
                "their epochs; 'binomial': k / n with k the smallest count with P(Binomial(n, 0.95) <= k) > 2.5 %, "
-               "n = the epoch count for the ANIS and effective_epochs (if given) for the ANEES"}};
+               "n = the epoch count for the ANIS and effective_epochs (if given) for the ANEES; with trial_mean, "
+               "also the whole-state trial-mean NEES of every window and the trial-mean NIS within their tolerance "
+               "(study/gate.hpp); and no run warnings"}};
   j["score"] = "horizontal drift P95 at the end of the longest outage [m]";
   nlohmann::json jr = nlohmann::json::array();
   for (const auto& r : rows) jr.push_back(rowJson(spec, r));
@@ -637,14 +699,16 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
     << ", the same for every point), estimator " << spec.estimator << "\n";
   s << "point";
   for (const auto& p : spec.parameters) s << " | " << p.key;
-  s << " | ANEES  in%  | ANIS   in%  | cons | RMS_h m | outage end P95 m\n";
+  s << " | ANEES  in%  | ANIS   in%  | trial-mean NEES/dof NIS/dof (worst window) | cons | RMS_h m | outage end P95 m\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const SweepRow& r = rows[i];
     std::snprintf(buf, sizeof buf, "%5d", r.index);
     s << buf;
     for (const auto& v : r.value_text) s << " | " << v;
-    std::snprintf(buf, sizeof buf, " | %6.2f %5.1f | %6.2f %5.1f | %-4s | %7.3f |", r.anees_mean, 100.0 * r.anees_inside,
-                  r.anis_mean, 100.0 * r.anis_inside, r.consistent ? "yes" : "no", r.rms_h_m);
+    std::snprintf(buf, sizeof buf, " | %6.2f %5.1f | %6.2f %5.1f | %6.3f %6.3f (%s %.3f)%s | %-4s | %7.3f |", r.anees_mean,
+                  100.0 * r.anees_inside, r.anis_mean, 100.0 * r.anis_inside, r.nees_trial_mean, r.nis_trial_mean,
+                  r.worst_window.c_str(), r.worst_window_ratio, r.warnings > 0 ? " WARNINGS" : "",
+                  r.consistent ? "yes" : "no", r.rms_h_m);
     s << buf;
     for (const auto& o : r.outages) {
       std::snprintf(buf, sizeof buf, " %gs:%.2f", o.duration_s, o.end_p95_m);
@@ -664,7 +728,7 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
                   100.0 * r.anis_inside, 100.0 * r.min_fraction_anis, r.rms_h_m, r.score_m);
     s << buf;
   } else {
-    s << "recommended tuning: none: no point is consistent by the rule (see min_inside_fraction in sweep.json)\n";
+    s << "recommended tuning: none: no point is consistent by the rule (see consistency_rule in sweep.json)\n";
   }
   s << "results: " << (dir / "sweep.csv").string() << ", " << (dir / "sweep.json").string() << "\n";
   out.report = s.str();

@@ -71,9 +71,20 @@ struct SweepPoint {
 // autocorrelation 0.36 at 10 s), so n is `effective_epochs` when given: on urban_outages the
 // spread of the inside fraction over 10 seeds (86.3-98.7 %, sd 4.4 %) equals a binomial one with
 // n = 25. Without it, n is the epoch count, which rejects a consistent filter on ~1 seed in 3.
+// With `trial_mean: {nees_tolerance, nis_tolerance, family_alpha}` a point is consistent only if, in
+// addition, the whole-state trial-mean NEES of every window (the run, each outage, the 40 s after it)
+// and the trial-mean NIS pass the tolerance test of study/gate.hpp at family_alpha / m (Bonferroni).
+// A point whose run had warnings (study/run.hpp runWarnings) is never consistent.
+struct TrialMeanRule {
+  double nees_tolerance = 0.05;
+  double nis_tolerance = 0.02;
+  double family_alpha = 0.05;
+};
+
 struct ConsistencyRule {
   std::optional<double> min_fraction;           // fixed fraction for both; unset: the binomial limits
   std::optional<std::int64_t> effective_epochs;  // n for the ANEES limit; unset: the epoch count
+  std::optional<TrialMeanRule> trial_mean;
 };
 
 // The 2.5 % quantile of Binomial(epochs, p) / epochs (rounded down to a whole epoch count); 1 for no epochs.
@@ -121,6 +132,15 @@ struct SweepRow {
   std::int64_t anis_epochs = 0;
   double min_fraction_anees = 0.0;   // the rule's thresholds for this point (they depend on the epoch counts)
   double min_fraction_anis = 0.0;
+  // Trial-mean consistency over the whole run (analysis/trial_consistency.hpp): NEES / dof and
+  // NIS / dof with their standard errors; worst_window: the window whose whole-state ratio is
+  // furthest from 1, with that ratio.
+  double nees_trial_mean = 0.0, nees_trial_mean_se = 0.0;
+  double nis_trial_mean = 0.0, nis_trial_mean_se = 0.0;
+  std::string worst_window;
+  double worst_window_ratio = 0.0;
+  bool trial_mean_consistent = false;  // the TrialMeanRule's test (false when the rule has none)
+  int warnings = 0;                    // warnings of the point's run (runWarnings)
   bool consistent = false;
   double rms_h_m = 0.0;              // RMS horizontal error over all trials and epochs
   std::vector<OutageFigure> outages;  // scenario order

@@ -18,7 +18,10 @@ grid:
 # Consistent: ANEES and ANIS inside their 95 % bounds on at least the binomial 2.5 % limit of their
 # epochs. The ANIS epochs are independent (white innovations): n = 498, limit 93.0 %. The ANEES
 # epochs are not: over seeds 1-10 the matched filter's inside fraction spreads 86.3-98.7 % (sd
-# 4.4 %), the spread of a binomial with n = 25 independent epochs, whose limit is 84 %.
+# 4.4 %), the spread of a binomial with n = 25 independent epochs, whose limit is 84 %. And the
+# trial-mean tests of scenarios/gates/ci.yaml (whole-state NEES of every window within 5 %, NIS
+# within 2 %, at a Bonferroni family level of 5 %), whose power grows with the trials.
 consistency:
   min_inside_fraction: binomial
   effective_epochs: 25
+  trial_mean: {nees_tolerance: 0.05, nis_tolerance: 0.02, family_alpha: 0.05}

@@ -130,6 +130,28 @@ TEST(SweepEvaluate, GivenPointsWithTheSameFilterWhenEvaluatedThenTheirFiguresAre
   EXPECT_EQ(r0.anees_epochs, 599);  // one ANEES per output epoch after the first
 }
 
+// The trial-mean rule (study/sweep.hpp): on urban_outages the matched filter passes it, while R 10 %
+// too large, which the inside fractions of 40 trials barely see, moves the NIS by its own factor and
+// fails it; the row carries the ratios and the figures move the right way.
+TEST(SweepRule, GivenTheTrialMeanRule_WhenRTenPercentTooLarge_ThenThePointIsNotConsistent) {
+  const fs::path d = freshDir("trial_mean");
+  const fs::path f = writeFile(d / "tm.yaml", "base: " + base() +
+                                                  "\ntrials: 40\nset: {filter.estimators: [ekf15_full]}\n"
+                                                  "grid:\n  filter.r_scale_position,filter.r_scale_velocity: [1, 1.1]\n"
+                                                  "consistency:\n  min_inside_fraction: binomial\n  effective_epochs: 25\n"
+                                                  "  trial_mean: {nees_tolerance: 0.05, nis_tolerance: 0.02}\n");
+  const study::SweepSpec s = study::loadSweep(f);
+  ASSERT_TRUE(s.consistency.trial_mean.has_value());
+  const study::SweepRow matched = study::evaluatePoint(s, 0, 2), r11 = study::evaluatePoint(s, 1, 2);
+  EXPECT_TRUE(matched.trial_mean_consistent) << matched.nees_trial_mean << " " << matched.nis_trial_mean;
+  EXPECT_TRUE(matched.consistent);
+  EXPECT_EQ(matched.warnings, 0);
+  EXPECT_FALSE(r11.trial_mean_consistent) << r11.nis_trial_mean << " +- " << r11.nis_trial_mean_se;
+  EXPECT_FALSE(r11.consistent);
+  EXPECT_LT(r11.nis_trial_mean, matched.nis_trial_mean - 0.05);  // a larger R: innovations smaller than it says
+  EXPECT_FALSE(matched.worst_window.empty());
+}
+
 TEST(SweepRule, GivenEpochCountsWhenTheBinomialLimitIsComputedThenAConsistentFilterFallsBelowItAtMostTwoAndAHalfPercentOfTheTime) {
   for (const std::int64_t n : {50, 498, 599, 3600}) {
     const double f = study::binomialLowerFraction(n, 0.95);
