@@ -7,7 +7,11 @@
 //                                labels its components pitch, roll and azimuth errors (for a level
 //                                vehicle heading north eps_E = dpitch, eps_N = droll, eps_U = -dazimuth);
 //   dw [rad/s], df [m/s^2] (b):  residual gyro drift and accelerometer bias, i.e. the error left in the
-//                                compensated measurement = true sensor error minus its estimate.
+//                                compensated measurement = true sensor error minus its estimate. The
+//                                true sensor error is the whole error the measurement carries at that
+//                                epoch, bias plus scale factor, misalignment and g-sensitivity at the
+//                                true rate and specific force (the harness's truth of these states:
+//                                sim/effective_error.hpp).
 // The ekf9 state set is the first nine entries: the paper's real-time filter, which leaves the
 // sensor errors to the calibration.
 #pragma once
