@@ -425,6 +425,7 @@ SweepRow evaluatePoint(const SweepSpec& spec, int index, int threads, double fau
   row.nees_trial_mean_se = nees_all.standard_error;
   row.nis_trial_mean = nis_all.mean_ratio;
   row.nis_trial_mean_se = nis_all.standard_error;
+  for (std::size_t b = 0; b < row.block_trial_mean.size(); ++b) row.block_trial_mean[b] = tm.front().groups[b + 1].mean_ratio;
   double worst = -1.0;
   for (const auto& w : tm) {
     const double dev = std::abs(w.groups[st].mean_ratio - 1.0);
@@ -482,6 +483,7 @@ std::vector<char> encodeRow(const SweepRow& r) {
                    r.rms_h_m, r.score_m, r.wall_s, r.nees_trial_mean, r.nees_trial_mean_se, r.nis_trial_mean,
                    r.nis_trial_mean_se, r.worst_window_ratio})
     w.put(v);
+  w.put(r.block_trial_mean);
   w.putString(r.worst_window);
   w.put<std::uint8_t>(r.trial_mean_consistent ? 1 : 0);
   w.put(r.warnings);
@@ -506,6 +508,7 @@ SweepRow decodeRow(const std::vector<char>& bytes) {
                     &r.min_fraction_anis, &r.rms_h_m, &r.score_m, &r.wall_s, &r.nees_trial_mean, &r.nees_trial_mean_se,
                     &r.nis_trial_mean, &r.nis_trial_mean_se, &r.worst_window_ratio})
     *v = rd.get<double>();
+  r.block_trial_mean = rd.get<std::array<double, 5>>();
   r.worst_window = rd.getString();
   r.trial_mean_consistent = rd.get<std::uint8_t>() != 0;
   r.warnings = rd.get<int>();
@@ -565,7 +568,9 @@ std::vector<std::string> sweepCsvColumns(const SweepSpec& spec, std::size_t outa
   for (const char* x : {"estimator", "trials", "seed", "state_dof", "anees_mean", "anees_inside_fraction", "anees_epochs",
                         "anis_mean", "anis_inside_fraction", "anis_epochs", "min_inside_fraction_anees",
                         "min_inside_fraction_anis", "nees_trial_mean_ratio", "nees_trial_mean_se", "nis_trial_mean_ratio",
-                        "nis_trial_mean_se", "worst_window", "worst_window_ratio", "trial_mean_consistent", "warnings",
+                        "nis_trial_mean_se", "position_trial_mean_ratio", "velocity_trial_mean_ratio",
+                        "attitude_trial_mean_ratio", "gyro_trial_mean_ratio", "accel_trial_mean_ratio", "worst_window",
+                        "worst_window_ratio", "trial_mean_consistent", "warnings",
                         "consistent", "rms_h_m"})
     c.push_back(x);
   for (std::size_t w = 0; w < outages; ++w) {
@@ -602,6 +607,11 @@ nlohmann::json rowJson(const SweepSpec& spec, const SweepRow& r) {
           {"nees_trial_mean_se", jsonNumber(r.nees_trial_mean_se)},
           {"nis_trial_mean_ratio", jsonNumber(r.nis_trial_mean)},
           {"nis_trial_mean_se", jsonNumber(r.nis_trial_mean_se)},
+          {"block_trial_mean_ratio", {{"position", jsonNumber(r.block_trial_mean[0])},
+                                      {"velocity", jsonNumber(r.block_trial_mean[1])},
+                                      {"attitude", jsonNumber(r.block_trial_mean[2])},
+                                      {"gyro", jsonNumber(r.block_trial_mean[3])},
+                                      {"accel", jsonNumber(r.block_trial_mean[4])}}},
           {"worst_window", r.worst_window},
           {"worst_window_ratio", jsonNumber(r.worst_window_ratio)},
           {"trial_mean_consistent", r.trial_mean_consistent},
@@ -637,7 +647,9 @@ SweepOutput writeSweep(const SweepSpec& spec, const std::vector<SweepRow>& rows,
                        fmt(r.anees_mean), fmt(r.anees_inside), std::to_string(r.anees_epochs), fmt(r.anis_mean),
                        fmt(r.anis_inside), std::to_string(r.anis_epochs), fmt(r.min_fraction_anees),
                        fmt(r.min_fraction_anis), fmt(r.nees_trial_mean), fmt(r.nees_trial_mean_se),
-                       fmt(r.nis_trial_mean), fmt(r.nis_trial_mean_se), r.worst_window, fmt(r.worst_window_ratio),
+                       fmt(r.nis_trial_mean), fmt(r.nis_trial_mean_se), fmt(r.block_trial_mean[0]),
+                       fmt(r.block_trial_mean[1]), fmt(r.block_trial_mean[2]), fmt(r.block_trial_mean[3]),
+                       fmt(r.block_trial_mean[4]), r.worst_window, fmt(r.worst_window_ratio),
                        r.trial_mean_consistent ? "1" : "0", std::to_string(r.warnings), r.consistent ? "1" : "0",
                        fmt(r.rms_h_m)});
     for (std::size_t w = 0; w < n_out; ++w) {

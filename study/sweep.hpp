@@ -17,6 +17,7 @@
 // the scenario loader rejects (naming the sweep file's line of that value).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -137,6 +138,9 @@ struct SweepRow {
   // furthest from 1, with that ratio.
   double nees_trial_mean = 0.0, nees_trial_mean_se = 0.0;
   double nis_trial_mean = 0.0, nis_trial_mean_se = 0.0;
+  // The blocks' whole-run ratios, in analysis::NeesGroup order after the state (position, velocity,
+  // attitude, gyro, accel; NaN where the estimator has no such block).
+  std::array<double, 5> block_trial_mean{};
   std::string worst_window;
   double worst_window_ratio = 0.0;
   bool trial_mean_consistent = false;  // the TrialMeanRule's test (false when the rule has none)
