@@ -1,11 +1,12 @@
 // One Monte Carlo trial: the sensors of trial k synthesised from the shared truth, and every
 // estimator of the scenario run on that same data.
 //
-// Pipeline per trial: ImuSynthesizer and GpsSynthesizer (sim/) -> alignment (nav::StaticLeveller over
-// the scenario's stationary period, azimuth from GPS velocity or given) -> the estimators, each
-// started from the same aligned state with an initial covariance that describes the alignment's
-// real error -> one TrialEpoch per estimator at every output epoch (and optionally at every IMU
-// epoch, for `insmc trial`).
+// Pipeline per trial: ImuSynthesizer and GpsSynthesizer (sim/) -> alignment (nav::Aligner: static
+// levelling over the scenario's stationary period, the attitude carried against the local frame,
+// azimuth from GPS velocity or given) -> the estimators, each started from the same aligned state
+// with the Aligner's initial covariance, which describes the alignment's real error -> one
+// TrialEpoch per estimator at every output epoch (and optionally at every IMU epoch, for `insmc
+// trial`).
 //
 // Estimators: ins_only (free inertial from the aligned start; its covariance is propagated by an
 // ekf15_full that never updates, so its NEES tests the free-inertial error model), gps_only (the
@@ -25,7 +26,6 @@
 #include <Eigen/Core>
 
 #include "nav/nav.hpp"
-#include "sim/effective_error.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
 
@@ -42,38 +42,9 @@ struct EstimatorSpec {
 // The estimators a scenario names, in its order. Throws std::runtime_error for an unknown name.
 std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc);
 
-// The flight-code configuration the scenario's filter settings describe, for the given state set
-// and error model: noise from the filter keys or, where a key is unset, from the IMU truth by the
-// rule of sim/effective_error.hpp (the bias states' sigma and tau cover the turn-on, Gauss-Markov,
-// g-sensitivity, scale-factor and misalignment terms at the drive's `motion`), tuning scales,
-// chi-square gates from gate_probability (Boost.Math), the lever arm, covariance decimation.
-nav::FilterConfig filterConfigOf(const sim::Scenario& sc, nav::ErrorModel model, const sim::DriveMotion& motion);
-
-// ---- Alignment pieces shared with `insmc replay` (replay/replay.cpp) ----
-
-// Initial 15-state covariance that describes the alignment's real error: position and velocity from
-// the fix's reported sigmas; tilt from levelling (the horizontal accelerometer bias seen as gravity,
-// correlated with the accelerometer-bias state) plus the averaged accelerometer noise
-// (tilt_noise_sigma [rad]); azimuth_sigma [rad] of the given or GPS-course azimuth; and the
-// attitude the gyros integrated over wait_s [s] between levelling and the start (correlated with the
-// gyro-drift state). s is the start state, R_lb_at_levelling the levelled attitude.
-Eigen::Matrix<double, 15, 15> alignmentCovariance(const nav::FilterConfig& cfg, const nav::NavState& s,
-                                                  const Eigen::Matrix3d& R_lb_at_levelling, const nav::GpsFix& fix,
-                                                  double tilt_noise_sigma, double azimuth_sigma, double wait_s,
-                                                  bool azimuth_from_velocity);
-
-// The levelled attitude `tilt` followed by the body rotation since levelling q_b0b, turned about
-// the vertical so that the body's forward axis points along `azimuth` [rad].
-struct AzimuthAlignment {
-  Eigen::Matrix3d R_lb_level;  // the levelled attitude turned to the azimuth
-  Eigen::Quaterniond q_lb;     // the attitude now
-};
-AzimuthAlignment alignToAzimuth(const nav::EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth);
-
-// The IMU's state at time t from a fix at the antenna: position minus the lever arm (body frame,
-// rotated with q_lb), the fix's velocity (zero if it has none), attitude q_lb.
-nav::NavState imuStateAtFix(const nav::GpsFix& fix, double t, const Eigen::Quaterniond& q_lb,
-                            const Eigen::Vector3d& lever_arm_b);
+// The flight code's configuration comes from sim::filterConfigOf and sim::alignmentSettingsOf
+// (sim/filter_setup.hpp), the alignment from nav::Aligner (nav/alignment.hpp): the replay uses the
+// same two.
 
 // What one estimator knows at one epoch, beside the truth.
 struct TrialEpoch {

@@ -42,3 +42,247 @@ Status azimuthFromVelocity(const Eigen::Vector3d& v_l, double min_speed, double&
 double azimuthFromVelocitySigma(double speed, double vel_sigma) { return vel_sigma / speed; }
 
 }  // namespace nav
+
+namespace nav {
+
+const char* toString(AlignWait w) {
+  switch (w) {
+    case AlignWait::kNone: return "started";
+    case AlignWait::kLevelling: return "the levelling period is not over";
+    case AlignWait::kNoVelocity: return "the fix has no velocity (no GPS course, and no start velocity for a moving start)";
+    case AlignWait::kTooSlow: return "the fix's horizontal speed is below the alignment speed";
+    case AlignWait::kBadFix: return "the fix has a non-finite value";
+    case AlignWait::kBadLevel: return "levelling failed: the mean specific force is not near 1 g (not at rest, or wrong units)";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool finiteNonNegative(double x) { return std::isfinite(x) && x >= 0.0; }
+
+// A position-only fix this soon after the end of the static levelling [s] starts the filter at
+// rest (velocity zero with the start_velocity_sigma); later the vehicle may be moving.
+constexpr double kStillAtRest = 1.0;
+
+// Azimuth [rad] of the body's forward axis under R_lb.
+double forwardAzimuth(const Eigen::Matrix3d& R_lb) { return std::atan2(R_lb(0, 1), R_lb(1, 1)); }
+
+}  // namespace
+
+Status Aligner::configure(const AlignmentSettings& s, const FilterConfig& cfg) {
+  if (!finiteNonNegative(s.level_s) || !finiteNonNegative(s.tilt_sigma) || !finiteNonNegative(s.azimuth_sigma) ||
+      !finiteNonNegative(s.alignment_speed) || !std::isfinite(s.roll) || !std::isfinite(s.pitch) ||
+      !s.start_velocity_l.allFinite() || !(s.start_velocity_sigma.array() >= 0.0).all() ||
+      !s.start_velocity_sigma.allFinite() || (s.gyro_bias_from_static && s.level_s <= 0.0) ||
+      !(s.p0_pos_enu.array() >= 0.0).all() || !(s.p0_vel_enu.array() >= 0.0).all() || !(s.p0_att_enu.array() >= 0.0).all() ||
+      !s.p0_pos_enu.allFinite() || !s.p0_vel_enu.allFinite() || !s.p0_att_enu.allFinite())
+    return Status::kBadInput;
+  *this = Aligner();
+  s_ = s;
+  cfg_ = cfg;
+  return Status::kOk;
+}
+
+void Aligner::addImu(const ImuIncrement& imu) {
+  t_last_ = imu.t;
+  if (level_failed_) return;
+  if (!levelled_) {
+    if (s_.level_s <= 0.0) {
+      // Roll and pitch given at the log's start: this sample is already part of the wait.
+      tilt_ = {s_.pitch, s_.roll, 0.0};
+      levelled_ = true;
+      t_level_ = imu.t - imu.dt;
+    } else {
+      leveller_.add(imu);
+      if (leveller_.duration() < s_.level_s - 0.5 * imu.dt) return;
+      if (leveller_.level(0.0, tilt_) != Status::kOk) {
+        level_failed_ = true;
+        return;
+      }
+      levelled_ = true;
+      t_level_ = imu.t;
+      tilt_noise_sigma_ = leveller_.tiltSigma(0.0, cfg_.imu.accel_vrw.maxCoeff());
+      if (s_.gyro_bias_from_static) static_rate_b_ = leveller_.meanAngularRateB();
+      return;
+    }
+  }
+  q_b0b_ = (q_b0b_ * quatFromRotationVector(imu.dtheta_b - static_rate_b_ * imu.dt)).normalized();
+}
+
+AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azimuth, AlignedStart& out) const {
+  if (level_failed_) return AlignWait::kBadLevel;
+  if (!levelled_) return AlignWait::kLevelling;
+  if (!std::isfinite(fix_in.lat) || !std::isfinite(fix_in.lon) || !std::isfinite(fix_in.h) || !fix_in.pos_std_enu.allFinite() ||
+      (fix_in.has_velocity && (!fix_in.v_l.allFinite() || !fix_in.vel_std_enu.allFinite())) || !std::isfinite(t_now))
+    return AlignWait::kBadFix;
+  const double wait = t_now - t_level_;
+
+  // The start velocity: the fix's; the given one; or at rest, right after the static levelling.
+  Eigen::Vector3d v_l = Eigen::Vector3d::Zero(), vel_std = s_.start_velocity_sigma;
+  if (fix_in.has_velocity) {
+    v_l = fix_in.v_l;
+    vel_std = fix_in.vel_std_enu;
+  } else if (s_.has_start_velocity) {
+    v_l = s_.start_velocity_l;
+  } else if (!(s_.level_s > 0.0 && wait <= kStillAtRest)) {
+    return AlignWait::kNoVelocity;
+  }
+
+  double azimuth = given_azimuth, azimuth_sigma = s_.azimuth_sigma;
+  if (!s_.azimuth_given) {
+    if (!fix_in.has_velocity) return AlignWait::kNoVelocity;
+    if (azimuthFromVelocity(v_l, s_.alignment_speed, azimuth) != Status::kOk) return AlignWait::kTooSlow;
+    azimuth_sigma = azimuthFromVelocitySigma(std::hypot(v_l.x(), v_l.y()), std::max(vel_std.x(), vel_std.y()));
+  }
+
+  // The fix is at most one IMU sample old: carry it to t_now with its velocity.
+  GpsFix fix = fix_in;
+  const earth::Radii r = earth::radii(fix.lat);
+  const Eigen::Vector3d d = earth::enuToGeodeticDelta(fix.lat, fix.h, r, v_l * (t_now - fix.t));
+  fix.lat += d(0);
+  fix.lon += d(1);
+  fix.h += d(2);
+  fix.t = t_now;
+
+  // The local frame's own rotation over the wait: the Earth's rate (unless the static mean rate,
+  // which holds it, was already taken out) and the transport rate.
+  Eigen::Vector3d omega_il_l = earth::omegaElL(fix.lat, fix.h, r, v_l);
+  if (!s_.gyro_bias_from_static) omega_il_l += earth::omegaIeL(fix.lat);
+  const AzimuthAlignment al = alignToAzimuth(tilt_, q_b0b_, azimuth, omega_il_l, wait);
+
+  out.state = imuStateAtFix(fix, t_now, al.q_lb, cfg_.lever_arm_b, v_l);
+  out.P0 = alignmentCovariance(cfg_, out.state, al.R_lb_level, fix, vel_std,
+                               s_.level_s > 0.0 ? tilt_noise_sigma_ : s_.tilt_sigma, s_.level_s > 0.0, azimuth_sigma, wait,
+                               !s_.azimuth_given);
+  // Sigmas the user set replace the derived ones, the correlations kept (P -> D P D).
+  Eigen::Matrix<double, 15, 1> D = Eigen::Matrix<double, 15, 1>::Ones();
+  const earth::Radii rs = earth::radii(out.state.lat);
+  const double to_rad[3] = {1.0 / ((rs.N + out.state.h) * std::cos(out.state.lat)), 1.0 / (rs.M + out.state.h), 1.0};
+  for (int i = 0; i < 3; ++i) {
+    const int pos = i == 0 ? 1 : (i == 1 ? 0 : 2);  // E, N, U -> lon, lat, h
+    const auto rescale = [&](int k, double sigma) {
+      if (sigma > 0.0 && out.P0(k, k) > 0.0) D(k) = sigma / std::sqrt(out.P0(k, k));
+    };
+    rescale(pos, s_.p0_pos_enu(i) * to_rad[i]);
+    rescale(3 + i, s_.p0_vel_enu(i));
+    rescale(6 + i, s_.p0_att_enu(i));
+  }
+  out.P0 = D.asDiagonal() * out.P0 * D.asDiagonal();
+  out.gyro_drift0_b.setZero();
+  if (s_.gyro_bias_from_static)
+    out.gyro_drift0_b = static_rate_b_ - al.R_lb_level.transpose() * earth::omegaIeL(fix.lat);
+  out.levelled = tilt_;
+  out.azimuth_sigma = azimuth_sigma;
+  out.wait_s = wait;
+  return AlignWait::kNone;
+}
+
+AzimuthAlignment alignToAzimuth(const EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth,
+                                const Eigen::Vector3d& omega_il_l, double wait_s) {
+  const Eigen::Matrix3d R_tilt = rotationLbFromEuler(tilt);
+  const Eigen::Matrix3d R_rel = R_tilt * q_b0b.toRotationMatrix();
+  // The local frame turned by omega_il over the wait: a vector fixed in inertial space has
+  // coordinates E x in l(now) if it had x in l(levelling).
+  const double angle = omega_il_l.norm() * wait_s;
+  const Eigen::Matrix3d E =
+      angle > 0.0 ? Eigen::AngleAxisd(-angle, omega_il_l.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  // The turn about the vertical that puts the forward axis on `azimuth` now; E is a rotation of
+  // ~1e-4 rad, so two corrections converge to rounding.
+  double A0 = azimuth - forwardAzimuth(R_rel);
+  Eigen::Matrix3d Rz, R_now;
+  for (int i = 0; i < 3; ++i) {
+    Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    R_now = E * Rz * R_rel;
+    A0 += wrapPi(azimuth - forwardAzimuth(R_now));
+  }
+  Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  R_now = E * Rz * R_rel;
+  return {Rz * R_tilt, Eigen::Quaterniond(R_now).normalized()};
+}
+
+NavState imuStateAtFix(const GpsFix& fix, double t, const Eigen::Quaterniond& q_lb, const Eigen::Vector3d& lever_arm_b,
+                       const Eigen::Vector3d& v_l) {
+  NavState s;
+  s.t = t;
+  s.q_lb = q_lb;
+  // The IMU is at the antenna minus the lever arm.
+  const earth::Radii r = earth::radii(fix.lat);
+  const Eigen::Vector3d d = earth::enuToGeodeticDelta(fix.lat, fix.h, r, q_lb * lever_arm_b);
+  s.lat = fix.lat - d(0);
+  s.lon = fix.lon - d(1);
+  s.h = fix.h - d(2);
+  s.v_l = v_l;
+  return s;
+}
+
+// Initial covariance that describes the alignment's real error (see the header): position from
+// the fix's reported sigmas, velocity from vel_std_enu; with levelling, the tilt is the
+// horizontal accelerometer bias seen as gravity, eps = -(1/g) e_U x (R_lb b_a), so it is
+// correlated with the accelerometer-bias state, plus the averaged accelerometer noise; given,
+// its sigma alone; azimuth from the given sigma or the GPS course; and the attitude the gyros
+// integrated between levelling and the start (wait_s), which carries the gyro drift times that
+// time, eps = R_lb b_g wait_s, correlated with the gyro-drift state.
+Eigen::Matrix<double, 15, 15> alignmentCovariance(const FilterConfig& cfg, const NavState& s,
+                                                  const Eigen::Matrix3d& R_lb_at_levelling, const GpsFix& fix,
+                                                  const Eigen::Vector3d& vel_std_enu, double tilt_noise_sigma,
+                                                  bool tilt_from_levelling, double azimuth_sigma, double wait_s,
+                                                  bool azimuth_from_velocity) {
+  const earth::Radii r = earth::radii(s.lat);
+  Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Zero();
+  const double sN = fix.pos_std_enu.y() / (r.M + s.h), sE = fix.pos_std_enu.x() / ((r.N + s.h) * std::cos(s.lat));
+  P(0, 0) = sN * sN;
+  P(1, 1) = sE * sE;
+  P(2, 2) = fix.pos_std_enu.z() * fix.pos_std_enu.z();
+  P.block<3, 3>(3, 3) = vel_std_enu.cwiseProduct(vel_std_enu).asDiagonal();
+  // The initial sensor-error sigmas: the configured ones, or (zero entries) the Gauss-Markov sigma.
+  Eigen::Vector3d sg, sa;
+  for (int i = 0; i < 3; ++i) {
+    sg(i) = cfg.p0.gyro_drift(i) > 0.0 ? cfg.p0.gyro_drift(i) : cfg.imu.gyro_drift.sigma(i);
+    sa(i) = cfg.p0.accel_bias(i) > 0.0 ? cfg.p0.accel_bias(i) : cfg.imu.accel_bias.sigma(i);
+  }
+  const Eigen::Matrix3d Pg = sg.cwiseProduct(sg).asDiagonal(), Pa = sa.cwiseProduct(sa).asDiagonal();
+  const double g = earth::normalGravity(s.lat, s.h).g;
+  // d(eps)/d(b_a): the levelling takes the horizontal accelerometer bias for gravity.
+  const Eigen::Matrix3d J =
+      tilt_from_levelling ? Eigen::Matrix3d(-(1.0 / g) * skew(Eigen::Vector3d::UnitZ()) * R_lb_at_levelling) : Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d Patt = J * Pa * J.transpose();
+  Patt(0, 0) += tilt_noise_sigma * tilt_noise_sigma;
+  Patt(1, 1) += tilt_noise_sigma * tilt_noise_sigma;
+  Patt(2, 2) += azimuth_sigma * azimuth_sigma;
+  // d(eps)/d(b_g): only the tilt when the azimuth is taken from the course at the end of the wait,
+  // which absorbs any rotation the gyros integrated about the vertical.
+  Eigen::Matrix3d Jg = s.q_lb.toRotationMatrix() * wait_s;
+  if (azimuth_from_velocity) Jg.row(2).setZero();
+  Patt += Jg * Pg * Jg.transpose();
+  Patt += (cfg.imu.gyro_arw.cwiseProduct(cfg.imu.gyro_arw) * wait_s).asDiagonal();
+  P.block<3, 3>(6, 6) = Patt;
+  P.block<3, 3>(9, 9) = Pg;
+  P.block<3, 3>(12, 12) = Pa;
+  P.block<3, 3>(6, 12) = J * Pa;
+  P.block<3, 3>(12, 6) = (J * Pa).transpose();
+  P.block<3, 3>(6, 9) = Jg * Pg;
+  P.block<3, 3>(9, 6) = (Jg * Pg).transpose();
+  if (azimuth_from_velocity) {
+    // The course and the initial velocity come from the same GPS velocity, so their errors are one:
+    // A = atan2(vE, vN) gives dA = (vN dvE - vE dvN) / |v|^2, and eps_U = -dA.
+    const double vE = s.v_l.x(), vN = s.v_l.y(), s2 = vE * vE + vN * vN;
+    const Eigen::RowVector3d d_epsU_dv(-vN / s2, vE / s2, 0.0);
+    const Eigen::Matrix3d Pv = P.block<3, 3>(3, 3);
+    P(8, 8) += (d_epsU_dv * Pv * d_epsU_dv.transpose())(0, 0) - azimuth_sigma * azimuth_sigma;
+    P.block<1, 3>(8, 3) = d_epsU_dv * Pv;
+    P.block<3, 1>(3, 8) = (d_epsU_dv * Pv).transpose();
+  }
+  // The correlations above make the attitude block nearly determined by the velocity and sensor
+  // errors; what the linear model leaves out must be added so that it is not falsely certain: the
+  // tilt rotated by the azimuth error (sigma_A sigma_tilt), and the second-order term of the course
+  // atan2(vE, vN) at the low alignment speed, of the order (sigma_v / speed)^2 = sigma_A^2. (The
+  // local frame's rotation over the wait is no longer an error: the alignment takes it out.)
+  const double tilt_sigma = std::sqrt(0.5 * (Patt(0, 0) + Patt(1, 1)));
+  P(6, 6) += std::pow(azimuth_sigma * tilt_sigma, 2);
+  P(7, 7) += std::pow(azimuth_sigma * tilt_sigma, 2);
+  P(8, 8) += std::pow(azimuth_sigma * azimuth_sigma, 2);
+  return P;
+}
+
+}  // namespace nav

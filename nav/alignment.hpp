@@ -2,9 +2,20 @@
 // and drift (MPU-6050: ~10 deg/h drift against a 13 deg/h horizontal Earth rate at 30 deg):
 //   1. coarse levelling while stationary: the mean specific force is the reaction to gravity,
 //      f_b = R_lb^T [0, 0, g], so pitch = atan2(f_y, sqrt(f_x^2 + f_z^2)), roll = atan2(-f_x, f_z)
-//      (body right-forward-up). An accelerometer bias b tilts the solution by about b / g.
-//   2. azimuth from the GPS velocity once the speed passes a threshold (a car moves along its forward
-//      axis: azimuth = atan2(vE, vN)), or given by the user.
+//      (body right-forward-up). An accelerometer bias b tilts the solution by about b / g. Or roll
+//      and pitch given (level_s = 0), with their stated sigma.
+//   2. between the end of levelling and the start, the gyros carry the attitude; the rotation is
+//      integrated against the local frame, not inertial space: at rest the gyros measure the
+//      Earth's rate, which does not rotate the body against l. Either the static mean rate (Earth
+//      rate + bias) is taken out as it goes (gyro_bias_from_static), or, since the azimuth and so
+//      the Earth rate's direction in the levelled frame are unknown until the start, the rotation
+//      of l over the wait, exp(-[omega_il x] dt) with omega_il = omega_ie + omega_el at the start
+//      fix, is applied once the azimuth is known (iterated: it is a rotation of ~1e-4 rad).
+//   3. azimuth from the GPS velocity once the speed passes a threshold (a car moves along its forward
+//      axis: azimuth = atan2(vE, vN)), or given by the user; then the start state at the fix (the
+//      IMU at the antenna minus the lever arm, the fix carried to the current IMU time with its
+//      velocity) and an initial covariance that describes the alignment's real error
+//      (alignmentCovariance).
 // Flight code: no heap, no exceptions.
 #pragma once
 
@@ -46,5 +57,110 @@ Status azimuthFromVelocity(const Eigen::Vector3d& v_l, double min_speed, double&
 // 1-sigma azimuth error [rad] of azimuthFromVelocity for a velocity noise of vel_sigma [m/s] per
 // axis at the given horizontal speed [m/s].
 double azimuthFromVelocitySigma(double speed, double vel_sigma);
+
+// How the filter is started (SI; the harness fills it from its scenario or replay keys).
+struct AlignmentSettings {
+  double level_s = 60.0;         // static levelling period [s]; 0: roll and pitch given below
+  double roll = 0.0, pitch = 0.0;  // [rad] given attitude at the log's start, used when level_s == 0
+  double tilt_sigma = 0.0;       // 1-sigma of the given roll and pitch [rad]
+  bool azimuth_given = false;    // false: the GPS course once faster than alignment_speed
+  double azimuth_sigma = 0.0;    // 1-sigma of a given azimuth [rad]
+  double alignment_speed = 2.0;  // [m/s]
+  // Take the static mean rate minus the Earth's rate as the initial gyro-drift estimate, and the
+  // whole static mean rate out of the attitude during the wait (levelling only).
+  bool gyro_bias_from_static = false;
+  // A fix without velocity: the start velocity. Unset (has_start_velocity false): such a fix
+  // starts the filter only at rest, within 1 s of the end of the static levelling (velocity zero,
+  // sigma start_velocity_sigma); a moving start needs it (or a fix with velocity).
+  bool has_start_velocity = false;
+  Eigen::Vector3d start_velocity_l = Eigen::Vector3d::Zero();  // [m/s] E, N, U
+  Eigen::Vector3d start_velocity_sigma = Eigen::Vector3d::Constant(0.1);  // [m/s]
+  // Initial 1-sigmas the user sets in place of what the alignment derives (E, N, U; zero: derived).
+  Eigen::Vector3d p0_pos_enu = Eigen::Vector3d::Zero();  // [m]
+  Eigen::Vector3d p0_vel_enu = Eigen::Vector3d::Zero();  // [m/s]
+  Eigen::Vector3d p0_att_enu = Eigen::Vector3d::Zero();  // misalignment [rad]
+};
+
+// Why tryStart did not start.
+enum class AlignWait {
+  kNone = 0,        // started
+  kLevelling,       // the levelling period is not over
+  kNoVelocity,      // the fix has no velocity: no course, or no start velocity while moving
+  kTooSlow,         // the fix's horizontal speed is below alignment_speed
+  kBadFix,          // a non-finite fix
+  kBadLevel,        // levelling failed (mean specific force not near 1 g: not at rest, or wrong units)
+};
+const char* toString(AlignWait w);
+
+struct AlignedStart {
+  NavState state;                            // the IMU at the start time
+  Eigen::Matrix<double, 15, 15> P0;          // alignmentCovariance; ekf9 takes its top-left 9 x 9
+  Eigen::Vector3d gyro_drift0_b = Eigen::Vector3d::Zero();  // initial gyro-drift estimate [rad/s]
+  EulerAngles levelled{0.0, 0.0, 0.0};      // roll/pitch of the levelling (azimuth 0)
+  double azimuth_sigma = 0.0;                // [rad]
+  double wait_s = 0.0;                       // from the end of levelling to the start [s]
+};
+
+// The alignment as one small state machine the Monte Carlo and the replay share: IMU samples in
+// (body frame, after the mounting), fixes offered, the start state and its covariance out.
+class Aligner {
+ public:
+  // kBadInput for a negative or non-finite setting, or gyro_bias_from_static without levelling.
+  // The filter configuration gives the levelling's noise, the lever arm and the sensor sigmas.
+  Status configure(const AlignmentSettings& settings, const FilterConfig& filter);
+
+  // One IMU sample before the start: levelling, then the attitude carried by the gyros.
+  void addImu(const ImuIncrement& imu);
+
+  bool levelled() const { return levelled_; }
+  bool levellingFailed() const { return level_failed_; }
+  const StaticLeveller& leveller() const { return leveller_; }
+  double levelTime() const { return t_level_; }
+  const EulerAngles& tilt() const { return tilt_; }
+
+  // Offers a fix (at most one IMU sample old) at the current IMU time t_now. given_azimuth [rad]:
+  // the forward axis' azimuth now, used when settings.azimuth_given. Returns kNone and fills
+  // `start` when the filter can start from it, else why not.
+  AlignWait tryStart(const GpsFix& fix, double t_now, double given_azimuth, AlignedStart& start) const;
+
+ private:
+  AlignmentSettings s_;
+  FilterConfig cfg_;
+  StaticLeveller leveller_;
+  bool levelled_ = false, level_failed_ = false;
+  EulerAngles tilt_{0.0, 0.0, 0.0};
+  double t_level_ = 0.0, t_last_ = 0.0;
+  double tilt_noise_sigma_ = 0.0;
+  Eigen::Vector3d static_rate_b_ = Eigen::Vector3d::Zero();  // taken out during the wait
+  Eigen::Quaterniond q_b0b_ = Eigen::Quaterniond::Identity();  // body rotation since levelling
+};
+
+// The levelled attitude `tilt` followed by the body rotation since levelling q_b0b, turned about
+// the vertical so that the body's forward axis points along `azimuth` [rad]; with rotate_l, the
+// local frame's own rotation omega_il_l over wait_s is taken out as well (see the file comment).
+struct AzimuthAlignment {
+  Eigen::Matrix3d R_lb_level;  // the levelled attitude turned to the azimuth
+  Eigen::Quaterniond q_lb;     // the attitude now
+};
+AzimuthAlignment alignToAzimuth(const EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth,
+                                const Eigen::Vector3d& omega_il_l = Eigen::Vector3d::Zero(), double wait_s = 0.0);
+
+// The IMU's state at time t from a fix at the antenna: position minus the lever arm (body frame,
+// rotated with q_lb), velocity v_l, attitude q_lb.
+NavState imuStateAtFix(const GpsFix& fix, double t, const Eigen::Quaterniond& q_lb, const Eigen::Vector3d& lever_arm_b,
+                       const Eigen::Vector3d& v_l);
+
+// Initial 15-state covariance that describes the alignment's real error: position from the fix's
+// reported sigmas, velocity from the fix's (or the given start velocity's) sigmas; tilt from
+// levelling (the horizontal accelerometer bias seen as gravity, correlated with the
+// accelerometer-bias state) plus the averaged accelerometer noise (tilt_noise_sigma [rad]), or the
+// given roll/pitch sigma; azimuth_sigma [rad] of the given or GPS-course azimuth; and the attitude
+// the gyros integrated over wait_s [s] between levelling and the start (correlated with the
+// gyro-drift state). s is the start state, R_lb_at_levelling the levelled attitude.
+Eigen::Matrix<double, 15, 15> alignmentCovariance(const FilterConfig& cfg, const NavState& s,
+                                                  const Eigen::Matrix3d& R_lb_at_levelling, const GpsFix& fix,
+                                                  const Eigen::Vector3d& vel_std_enu, double tilt_noise_sigma,
+                                                  bool tilt_from_levelling, double azimuth_sigma, double wait_s,
+                                                  bool azimuth_from_velocity);
 
 }  // namespace nav

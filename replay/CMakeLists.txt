@@ -9,5 +9,5 @@ add_library(replay STATIC
   replay.cpp
 )
 target_include_directories(replay PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(replay PUBLIC mc analysis sim nav Eigen3::Eigen yaml-cpp)
+target_link_libraries(replay PUBLIC analysis sim nav Eigen3::Eigen yaml-cpp)
 target_compile_options(replay PRIVATE ${INSMC_WARNINGS})

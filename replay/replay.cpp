@@ -1,6 +1,7 @@
 #include "replay/replay.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <charconv>
 #include <chrono>
 #include <ctime>
@@ -9,8 +10,8 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "mc/trial.hpp"
 #include "nav/nav.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/imu_model.hpp"
 
 namespace replay {
@@ -141,6 +142,8 @@ class Engine {
   void compareReferences(double t_upto);
   void writeRow(double t);
   void writeHeader();
+  void checkLevelling();
+  std::string neverStartedReason() const;
 
   const ReplayConfig& c_;
   const ReplayOptions& o_;
@@ -158,13 +161,12 @@ class Engine {
   bool have_r_ = false;
   double t0_ = 0.0;  // first IMU record
 
-  // Alignment.
-  nav::StaticLeveller leveller_;
-  bool levelled_ = false;
-  nav::EulerAngles tilt_{0.0, 0.0, 0.0};
-  double tilt_noise_sigma_ = 0.0, t_level_ = 0.0;
-  Eigen::Quaterniond q_b0b_ = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d gyro_drift0_ = Eigen::Vector3d::Zero();  // [rad/s] body
+  // Alignment (nav::Aligner, shared with the Monte Carlo) and why it has not started yet.
+  nav::Aligner aligner_;
+  nav::AlignWait last_wait_ = nav::AlignWait::kLevelling;
+  std::size_t fixes_offered_ = 0;
+  double gnss_t_min_ = std::numeric_limits<double>::infinity(), gnss_t_max_ = -std::numeric_limits<double>::infinity();
+  double t_last_rec_ = 0.0;  // the last IMU record read
 
   // Reference comparison: the state at the start of the current propagation step.
   nav::NavState step_start_;
@@ -183,6 +185,8 @@ template <int N>
 bool Engine<N>::nextGnss() {
   while (gnss_->next(g_)) {
     ++res_.gnss_fixes;
+    gnss_t_min_ = std::min(gnss_t_min_, g_.fix.t);
+    gnss_t_max_ = std::max(gnss_t_max_, g_.fix.t);
     if (!c_.gnss_noise.apply(g_)) {
       ++res_.gnss_dropped;
       continue;
@@ -210,37 +214,74 @@ bool Engine<N>::nextReference() {
 
 template <int N>
 void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
-  const bool given = c_.filter.azimuth_given;
-  double azimuth = c_.azimuth, azimuth_sigma = c_.filter.azimuth_sigma;
-  if (!given) {
-    if (!g.fix.has_velocity ||
-        nav::azimuthFromVelocity(g.fix.v_l, c_.filter.alignment_speed, azimuth) != nav::Status::kOk)
-      return;
-    const double speed = std::hypot(g.fix.v_l.x(), g.fix.v_l.y());
-    azimuth_sigma = nav::azimuthFromVelocitySigma(speed, std::max(g.fix.vel_std_enu.x(), g.fix.vel_std_enu.y()));
-  }
-  const mc::AzimuthAlignment al = mc::alignToAzimuth(tilt_, q_b0b_, azimuth);
-  // The fix is at most one IMU sample old: carry its position to t_now with its velocity.
-  nav::GpsFix fix = g.fix;
-  if (fix.has_velocity) {
-    const nav::earth::Radii rr = nav::earth::radii(fix.lat);
-    const Eigen::Vector3d d = nav::earth::enuToGeodeticDelta(fix.lat, fix.h, rr, fix.v_l * (t_now - fix.t));
-    fix.lat += d(0);
-    fix.lon += d(1);
-    fix.h += d(2);
-  }
-  const nav::NavState s = mc::imuStateAtFix(fix, t_now, al.q_lb, cfg_.lever_arm_b);
-  const Eigen::Matrix<double, 15, 15> P0 =
-      mc::alignmentCovariance(cfg_, s, al.R_lb_level, fix, tilt_noise_sigma_, azimuth_sigma, t_now - t_level_, !given);
-  if (ekf_.initialise(cfg_, s, gyro_drift0_, Eigen::Vector3d::Zero(), P0.template topLeftCorner<N, N>()) !=
+  ++fixes_offered_;
+  nav::AlignedStart st;
+  last_wait_ = aligner_.tryStart(g.fix, t_now, c_.azimuth, st);
+  if (last_wait_ != nav::AlignWait::kNone) return;
+  if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0.template topLeftCorner<N, N>()) !=
       nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the filter rejected its configuration");
   res_.started = true;
   res_.t_start = t_now;
-  res_.azimuth_sigma = azimuth_sigma;
-  res_.start_attitude = nav::eulerFromRotationLb(al.q_lb.toRotationMatrix());
+  res_.azimuth_sigma = st.azimuth_sigma;
+  res_.start_attitude = nav::eulerFromRotationLb(st.state.q_lb.toRotationMatrix());
   step_start_ = ekf_.state();
   next_row_t_ = t_now;
+}
+
+// Gravity against the mounting: a level vehicle whose levelled attitude is far from level has the
+// IMU's axes mapped wrongly into the body (the commonest case: forward-right-down data read as
+// right-forward-up, which levels upside down).
+template <int N>
+void Engine<N>::checkLevelling() {
+  res_.level_duration = aligner_.leveller().duration();
+  if (!(c_.level_s > 0.0)) return;
+  const nav::EulerAngles& a = aligner_.tilt();
+  constexpr double kLimit = 45.0 * kDeg;
+  if (std::abs(a.roll) <= kLimit && std::abs(a.pitch) <= kLimit) return;
+  const Eigen::Vector3d f_s = R_bs_.transpose() * aligner_.leveller().meanSpecificForceB();
+  int axis = 0;
+  f_s.cwiseAbs().maxCoeff(&axis);
+  const char* names[] = {"x", "y", "z"};
+  char msg[640];
+  std::snprintf(msg, sizeof msg,
+                "%s: key 'imu.mounting_rpy_deg': the levelled attitude is roll %.1f deg, pitch %.1f deg: at rest the "
+                "IMU's own %s axis carries the reaction to gravity (%+.2f m/s^2), so it points %s, and the mounting "
+                "[%.1f, %.1f, %.1f] deg does not map it to the body's up. Set mounting_rpy_deg to the IMU's axes "
+                "relative to body right-forward-up; for forward-right-down data (i2Nav, KF-GINS): [180, 0, -90]",
+                c_.source_path.c_str(), a.roll * kRadToDeg, a.pitch * kRadToDeg, names[axis], f_s(axis),
+                f_s(axis) > 0.0 ? "up" : "down", c_.imu.mounting_rpy.x() * kRadToDeg, c_.imu.mounting_rpy.y() * kRadToDeg,
+                c_.imu.mounting_rpy.z() * kRadToDeg);
+  throw std::runtime_error(msg);
+}
+
+// Why the filter never started, in words a user can act on.
+template <int N>
+std::string Engine<N>::neverStartedReason() const {
+  char msg[768];
+  if (res_.gnss_fixes == 0) {
+    std::snprintf(msg, sizeof msg, "%s: the filter never started: %s holds no usable fix", c_.source_path.c_str(),
+                  c_.gnss_file.c_str());
+  } else if (gnss_t_max_ < t0_ || gnss_t_min_ > t_last_rec_) {
+    std::snprintf(msg, sizeof msg,
+                  "%s: the filter never started: the GNSS fixes (t = %.3f .. %.3f s) do not overlap the IMU log "
+                  "(t = %.3f .. %.3f s): the two logs are on different time bases (see gnss_log.time_offset_s, "
+                  "leap_seconds and the logs' time units)",
+                  c_.source_path.c_str(), gnss_t_min_, gnss_t_max_, t0_, t_last_rec_);
+  } else if (fixes_offered_ == 0) {
+    std::snprintf(msg, sizeof msg,
+                  "%s: the filter never started: no fix outside the outages arrived after the alignment ended "
+                  "(%zu fixes read, %zu in outages)",
+                  c_.source_path.c_str(), res_.gnss_fixes, res_.gnss_in_outage);
+  } else {
+    std::snprintf(msg, sizeof msg, "%s: the filter never started: %zu fixes offered after the alignment, the last: %s%s",
+                  c_.source_path.c_str(), fixes_offered_, nav::toString(last_wait_),
+                  last_wait_ == nav::AlignWait::kTooSlow ? " (filter.alignment_speed_mps, or filter.azimuth: given)"
+                  : last_wait_ == nav::AlignWait::kNoVelocity
+                      ? " (a position-only GNSS log: set alignment.start_velocity_mps, or filter.azimuth: given)"
+                      : "");
+  }
+  return msg;
 }
 
 template <int N>
@@ -367,8 +408,10 @@ ReplayResult Engine<N>::run() {
   const std::string& est = c_.filter.estimators.front();
   // A log has no truth to take the drive's rates from: the bias rule sees the vehicle at rest, so
   // its sigma carries the g-sensitivity at 1 g but no rate-dependent scale or misalignment term.
-  cfg_ = mc::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull,
-                            sim::DriveMotion::atRest());
+  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull,
+                             sim::DriveMotion::atRest());
+  if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
+    throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");
   R_bs_ = sim::mountingRotation(c_.imu.mounting_rpy);
   interval_ = o_.output_interval.value_or(c_.output_interval);
 
@@ -423,40 +466,28 @@ ReplayResult Engine<N>::run() {
   }
 
   writeHeader();
-  const bool level = c_.level_s > 0.0;
-  if (!level) levelled_ = true;  // the body is taken as level: tilt zero
   do {
     const double t = rec.t;
     const double t_rel = t - t0_;
-    if (t_rel > c_.end_s) break;
-    if (t_rel < c_.start_s || rec.dt <= 0.0) {
+    t_last_rec_ = t;
+    if (t_rel > c_.end_s + kMinSplit) break;
+    if (t_rel < c_.start_s - kMinSplit || rec.dt <= 0.0) {
       while (have_g_ && g_.fix.t <= t) nextGnss();
       continue;
     }
     const nav::ImuIncrement inc = toIncrement(rec, R_bs_);
     const double ts = t - rec.dt;
-    if (!levelled_) {
-      leveller_.add(inc);
-      if (t_rel - c_.start_s >= c_.level_s) {
-        if (leveller_.level(0.0, tilt_) != nav::Status::kOk)
-          throw std::runtime_error(c_.source_path + ": static levelling failed over the first " +
-                                   std::to_string(c_.level_s) +
-                                   " s (mean specific force not near 1 g: the log does not start at rest, or the "
-                                   "accelerometer unit is wrong)");
-        levelled_ = true;
-        t_level_ = t;
-        res_.level_duration = leveller_.duration();
-        tilt_noise_sigma_ = leveller_.tiltSigma(0.0, cfg_.imu.accel_vrw.maxCoeff());
-        if (c_.gyro_bias_from_static) gyro_drift0_ = leveller_.meanAngularRateB();
-      }
-      while (have_g_ && g_.fix.t <= t) nextGnss();
-      continue;
-    }
     if (!res_.started) {
-      if (t_level_ == 0.0) t_level_ = t;
-      q_b0b_ = (q_b0b_ * nav::quatFromRotationVector(inc.dtheta_b - gyro_drift0_ * inc.dt)).normalized();
+      const bool was_levelled = aligner_.levelled();
+      aligner_.addImu(inc);
+      if (aligner_.levellingFailed())
+        throw std::runtime_error(c_.source_path + ": static levelling failed over the first " + std::to_string(c_.level_s) +
+                                 " s (mean specific force not near 1 g: the log does not start at rest, or the "
+                                 "accelerometer unit is wrong)");
+      if (!was_levelled && aligner_.levelled()) checkLevelling();
       while (have_g_ && g_.fix.t <= t) {
-        if (!res_.started && g_.fix.t > ts - rec.dt && !inWindow(res_.outages, g_.fix.t - t0_)) startFilter(g_, t);
+        if (!res_.started && aligner_.levelled() && g_.fix.t > ts - rec.dt && !inWindow(res_.outages, g_.fix.t - t0_))
+          startFilter(g_, t);
         nextGnss();
       }
       if (res_.started) {
@@ -511,9 +542,8 @@ ReplayResult Engine<N>::run() {
   } while (imu.next(rec) && ++res_.imu_records);
   csv_.flush();
 
-  if (!levelled_) throw std::runtime_error(c_.source_path + ": the IMU log ended before the levelling period");
-  if (!res_.started)
-    res_.issues.add(c_.gnss_file, 0, "no_start", "the filter never started: no GNSS fix gave an azimuth");
+  if (!aligner_.levelled()) throw std::runtime_error(c_.source_path + ": the IMU log ended before the levelling period");
+  if (!res_.started) throw std::runtime_error(neverStartedReason());
 
   res_.all = stats(all_.h, all_.v, all_.vel, all_.att);
   res_.gps_available = stats(gps_.h, gps_.v, gps_.vel, gps_.att);

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/filter_setup.hpp"
 #include "sim/scenario_io.hpp"
 
 namespace replay {
@@ -111,6 +112,7 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
   if (auto a = m.map("alignment")) {
     if (auto v = a->number("level_s", Range::nonNegative())) c.level_s = *v;
     if (auto v = a->number("azimuth_deg", Range::closed(-360.0, 360.0), kDeg)) c.azimuth = *v;
+    const bool has_bias_key = a->has("gyro_bias_from_static");
     if (auto b = a->take("gyro_bias_from_static"); b.IsDefined()) {
       try {
         c.gyro_bias_from_static = b.as<bool>();
@@ -118,7 +120,26 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
         a->fail("gyro_bias_from_static", "must be true or false");
       }
     }
+    // The given attitude exists only without levelling, and then it must say how sure it is.
+    for (const char* k : {"roll_deg", "pitch_deg", "tilt_sigma_deg"})
+      if (c.level_s > 0.0 && a->has(k)) a->fail(k, "is the given attitude at the log's start: only with level_s: 0");
+    if (auto v = a->number("roll_deg", Range::closed(-180.0, 180.0), kDeg)) c.roll = *v;
+    if (auto v = a->number("pitch_deg", Range::closed(-90.0, 90.0), kDeg)) c.pitch = *v;
+    if (c.level_s <= 0.0) {
+      if (!a->has("tilt_sigma_deg")) a->fail("level_s", "0 (no levelling) needs tilt_sigma_deg, the 1-sigma of the given roll_deg / pitch_deg");
+      c.tilt_sigma = *a->number("tilt_sigma_deg", Range::closed(0.0, 90.0), kDeg);
+      if (has_bias_key && c.gyro_bias_from_static) a->fail("gyro_bias_from_static", "needs a static levelling period (level_s > 0)");
+      c.gyro_bias_from_static = false;
+    }
+    c.start_velocity = a->vector3("start_velocity_mps", Range::closed(-1000.0, 1000.0), 1.0, false);
+    if (auto v = a->vector3("start_velocity_sigma_mps", Range::closed(0.0, 100.0))) {
+      if (!c.start_velocity) a->fail("start_velocity_sigma_mps", "needs start_velocity_mps");
+      c.start_velocity_sigma = *v;
+    }
     a->finish();
+  } else {
+    sim::yamlio::fail(pseudo_path, m.line(), "alignment",
+                      "missing: say how the filter starts (level_s, or level_s: 0 with roll_deg, pitch_deg, tilt_sigma_deg)");
   }
 
   std::optional<MapReader> filter = m.map("filter");
@@ -171,7 +192,20 @@ sim::Scenario scenarioView(const ReplayConfig& c) {
   sc.imu = c.imu;
   sc.filter = c.filter;
   sc.gps.lever_arm_b = c.lever_arm_b;
+  sc.alignment_duration = c.level_s;
   return sc;
+}
+
+nav::AlignmentSettings alignmentSettingsOf(const ReplayConfig& c) {
+  nav::AlignmentSettings a = sim::alignmentSettingsOf(scenarioView(c));
+  a.roll = c.roll;
+  a.pitch = c.pitch;
+  a.tilt_sigma = c.tilt_sigma;
+  a.gyro_bias_from_static = c.gyro_bias_from_static && c.level_s > 0.0;
+  a.has_start_velocity = c.start_velocity.has_value();
+  if (c.start_velocity) a.start_velocity_l = *c.start_velocity;
+  a.start_velocity_sigma = c.start_velocity_sigma;
+  return a;
 }
 
 }  // namespace replay

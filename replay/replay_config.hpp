@@ -11,9 +11,13 @@
 //   imu:           profile, mounting_rpy_deg (IMU axes -> body right-forward-up, R_bs of
 //                  sim/imu_model.hpp), error overrides: the filter's noise defaults, as in scenarios
 //   lever_arm_m:   GNSS antenna from the IMU in the body frame [m]
-//   alignment:     level_s (static levelling over the first level_s seconds of the IMU log; 0: the
-//                  body is taken as level), azimuth_deg (used when filter.azimuth is `given`),
-//                  gyro_bias_from_static (default true: the mean rate at rest starts the drift estimate)
+//   alignment:     level_s (static levelling over the first level_s seconds of the IMU log; 0: roll
+//                  and pitch given), roll_deg, pitch_deg, tilt_sigma_deg (the given attitude at the
+//                  log's start and its 1-sigma, only with level_s 0, where tilt_sigma_deg is required),
+//                  azimuth_deg (the forward axis at the start, used when filter.azimuth is `given`),
+//                  gyro_bias_from_static (default true with levelling: the mean rate at rest minus the
+//                  Earth's rate starts the drift estimate), start_velocity_mps [E, N, U] and
+//                  start_velocity_sigma_mps (a moving start from a GNSS log without velocity)
 //   filter:        the scenario filter keys; estimators: exactly one of ekf15_full, ekf15_paper,
 //                  ekf9_full, ekf9_paper; alignment_speed_mps, azimuth (gps | given),
 //                  azimuth_sigma_deg, p0_*, covariance_decimation, ...
@@ -31,6 +35,7 @@
 
 #include <Eigen/Core>
 
+#include "nav/alignment.hpp"
 #include "replay/gnss_log.hpp"
 #include "replay/imu_log.hpp"
 #include "replay/reference_log.hpp"
@@ -59,6 +64,10 @@ struct ReplayConfig {
   // turn-on bias (hundreds of deg/h) dwarfs the Earth rate (<= 15 deg/h) that the mean also holds;
   // filter.p0_gyro_bias_dph must cover that remainder.
   bool gyro_bias_from_static = true;
+  double roll = 0.0, pitch = 0.0;  // given attitude at the log's start (level_s == 0) [rad]
+  double tilt_sigma = 0.0;         // its 1-sigma [rad]
+  std::optional<Eigen::Vector3d> start_velocity;  // [m/s] E, N, U
+  Eigen::Vector3d start_velocity_sigma = Eigen::Vector3d::Constant(0.1);  // [m/s]
   sim::FilterSettings filter;
 
   double output_interval = 0.0;  // [s]; 0: every IMU epoch
@@ -73,8 +82,13 @@ ReplayConfig loadReplayConfig(const std::string& path);
 ReplayConfig loadReplayConfigFromString(const std::string& text, const std::string& pseudo_path,
                                         const std::string& base_dir);
 
-// The mc::filterConfigOf view of the config: a Scenario holding its imu, filter and lever arm.
+// The sim::filterConfigOf view of the config: a Scenario holding its imu, filter, lever arm and
+// levelling period.
 sim::Scenario scenarioView(const ReplayConfig& c);
+
+// The alignment the config describes (sim::alignmentSettingsOf of the view, with the replay's own
+// alignment keys).
+nav::AlignmentSettings alignmentSettingsOf(const ReplayConfig& c);
 
 // Parses "START:DURATION" [s] (the --outage option). Throws std::invalid_argument.
 sim::OutageWindow parseOutage(const std::string& text);

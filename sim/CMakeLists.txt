@@ -6,9 +6,11 @@ add_library(sim STATIC
   truth_profile.cpp
   imu_model.cpp
   effective_error.cpp
+  filter_setup.cpp
   gps_model.cpp
 )
 target_include_directories(sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sim PUBLIC nav Eigen3::Eigen SUNDIALS::cvode_shared Random123::Random123)
 target_link_libraries(sim PUBLIC yaml-cpp)  # scenario_io.hpp exposes YAML::Node
+target_link_libraries(sim PRIVATE Boost::headers)  # chi-square gates (filter_setup.cpp)
 target_compile_options(sim PRIVATE ${INSMC_WARNINGS})

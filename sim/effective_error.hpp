@@ -29,7 +29,7 @@
 // faster than any tau that also fits the constant parts; a filter needs scale-factor or
 // misalignment states for that. The variances are rotated into body axes with the mounting R_bs.
 // The white noise the filter assumes is the sensor's density with its quantisation added as white
-// noise of variance LSB^2 / 12 per sample (density LSB sqrt(dt / 12); mc::filterConfigOf).
+// noise of variance LSB^2 / 12 per sample (density LSB sqrt(dt / 12); sim::filterConfigOf).
 //
 // Units: SI (rad/s, m/s^2, s); frames b = body right-forward-up, s = IMU axes, R_bs maps s to b.
 #pragma once

@@ -23,6 +23,7 @@ insmc_test(test_mechanization nav/test_mechanization.cpp LIBS nav)
 insmc_test(test_error_model nav/test_error_model.cpp LIBS nav)
 insmc_test(test_scenario_io sim/test_scenario_io.cpp LIBS sim nav)
 insmc_test(test_ekf nav/test_ekf.cpp LIBS nav)
+insmc_test(test_alignment nav/test_alignment.cpp LIBS nav)
 insmc_test(test_flight_rules nav/test_flight_rules.cpp LIBS nav_flightcheck)
 insmc_test(test_sensors sim/test_sensors.cpp LIBS sim analysis nav OpenMP::OpenMP_CXX)
 insmc_test(test_consistency analysis/test_consistency.cpp LIBS analysis Boost::headers OpenMP::OpenMP_CXX)
@@ -42,6 +43,7 @@ insmc_test(test_allan study/test_allan.cpp LIBS study replay mc sim analysis nav
 insmc_test(test_replay_readers replay/test_replay_readers.cpp LIBS replay sim nav)
 insmc_test(test_replay_timing replay/test_replay_timing.cpp LIBS replay mc sim analysis nav)
 insmc_test(test_replay_walk replay/test_replay_walk.cpp LIBS replay mc sim analysis nav)
+insmc_test(test_replay_analytic replay/test_replay_analytic.cpp LIBS replay sim analysis nav)
 
 # The command line's exit codes (app/commands.hpp), through the real binary.
 if(INSMC_BUILD_SIM)

@@ -334,9 +334,23 @@ TEST(ReplayConfig, GivenConfigErrorsWhenLoadedThenEachIsAScenarioErrorNamingFile
   const std::string typo = message("imu_log:\n  file: " + self + "\n  colums: {time: 0}\ngnss_log: {file: " + self + "}\n");
   EXPECT_NE(typo.find("bad.yaml:3: key 'imu_log.colums'"), std::string::npos) << typo;
   // Two estimators: a replay runs one filter.
-  const std::string two = message("imu_log: {file: " + self + "}\ngnss_log: {file: " + self +
-                                  "}\nfilter:\n  estimators: [ekf15_full, ekf9_full]\n");
-  EXPECT_NE(two.find("bad.yaml:4: key 'filter.estimators'"), std::string::npos) << two;
+  const std::string logs = "imu_log: {file: " + self + "}\ngnss_log: {file: " + self + "}\n";
+  const std::string two = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_full, ekf9_full]\n");
+  EXPECT_NE(two.find("bad.yaml:5: key 'filter.estimators'"), std::string::npos) << two;
+  // No alignment: the start must be said, not assumed level.
+  const std::string none = message(logs);
+  EXPECT_NE(none.find("key 'alignment': missing"), std::string::npos) << none;
+  // No levelling without a given attitude's sigma, and a given attitude only without levelling.
+  const std::string no_sigma = message(logs + "alignment: {level_s: 0, roll_deg: 1}\n");
+  EXPECT_NE(no_sigma.find("bad.yaml:3: key 'alignment.level_s': 0 (no levelling) needs tilt_sigma_deg"), std::string::npos)
+      << no_sigma;
+  const std::string both = message(logs + "alignment:\n  level_s: 10\n  roll_deg: 1\n");
+  EXPECT_NE(both.find("bad.yaml:5: key 'alignment.roll_deg': is the given attitude at the log's start: only with level_s: 0"),
+            std::string::npos)
+      << both;
+  const std::string sigma_alone = message(logs + "alignment:\n  level_s: 10\n  start_velocity_sigma_mps: [1, 1, 1]\n");
+  EXPECT_NE(sigma_alone.find("key 'alignment.start_velocity_sigma_mps': needs start_velocity_mps"), std::string::npos)
+      << sigma_alone;
 }
 
 }  // namespace

@@ -78,7 +78,7 @@ SyntheticLogs writeLogs(const std::string& name) {
          "gnss_log: {file: gnss.pos, format: rtklib_pos}\n"
          "reference_log: {file: gnss.pos, format: rtklib_pos}\n"
          "imu: {profile: mpu6050}\n"
-         "alignment: {level_s: 0}\n"
+         "alignment: {level_s: 0, roll_deg: 0, pitch_deg: 0, tilt_sigma_deg: 0.01}\n"
          "filter: {alignment_speed_mps: 2, azimuth: gps}\n";
   return L;
 }

@@ -28,6 +28,7 @@
 #include "mc/trial.hpp"
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/imu_model.hpp"
 #include "sim/imu_profiles.hpp"
 #include "sim/scenario_io.hpp"
@@ -281,7 +282,7 @@ TEST(AllanCommand, ProfileYamlRoundTripsThroughTheScenarioLoaderAndReachesTheFil
   // (the matched-filter default): the white noise itself, and bias states whose driving noise is the
   // fitted Gauss-Markov and rate-random-walk PSD while their sigma also covers the base profile's
   // turn-on and g-sensitivity terms
-  const nav::FilterConfig fc = mc::filterConfigOf(by_file, nav::ErrorModel::kFull, sim::DriveMotion::atRest());
+  const nav::FilterConfig fc = sim::filterConfigOf(by_file, nav::ErrorModel::kFull, sim::DriveMotion::atRest());
   const sim::ImuErrors& fe = by_file.imu.errors;
   const double dt = 1.0 / by_file.imu.rate_hz;
   for (int i = 0; i < 3; ++i) {

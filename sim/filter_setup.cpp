@@ -1,0 +1,61 @@
+#include "sim/filter_setup.hpp"
+
+#include <boost/math/distributions/chi_squared.hpp>
+
+#include "sim/imu_model.hpp"
+
+namespace sim {
+
+nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion) {
+  const FilterSettings& f = sc.filter;
+  const ImuErrors& e = sc.imu.errors;
+  nav::FilterConfig c;
+  c.model = model;
+  // White noise: the sensor's density and its quantisation, white with variance LSB^2 / 12 per
+  // sample, i.e. density LSB sqrt(dt / 12) (sim/effective_error.hpp).
+  const double dt = 1.0 / sc.imu.rate_hz;
+  const auto withLsb = [&](const Eigen::Vector3d& n, double lsb) {
+    return (n.array().square() + lsb * lsb * dt / 12.0).sqrt().matrix().eval();
+  };
+  c.imu.gyro_arw = f.gyro_arw.value_or(withLsb(e.gyro_arw, e.gyro_lsb));
+  c.imu.accel_vrw = f.accel_vrw.value_or(withLsb(e.accel_vrw, e.accel_lsb));
+  // The bias states carry every error the compensated measurement still has (sim/effective_error.hpp).
+  const MatchedBiasModels rule = matchedBiasModel(e, mountingRotation(sc.imu.mounting_rpy), motion);
+  c.imu.gyro_drift.sigma = f.gyro_gm_sigma.value_or(rule.gyro.sigma);
+  c.imu.gyro_drift.tau = f.gyro_gm_tau.value_or(rule.gyro.tau);
+  c.imu.accel_bias.sigma = f.accel_gm_sigma.value_or(rule.accel.sigma);
+  c.imu.accel_bias.tau = f.accel_gm_tau.value_or(rule.accel.tau);
+  c.q_scale_velocity = f.q_scale_velocity;
+  c.q_scale_attitude = f.q_scale_attitude;
+  c.q_scale_gyro = f.q_scale_gyro;
+  c.q_scale_accel = f.q_scale_accel;
+  c.r_scale_position = f.r_scale_position;
+  c.r_scale_velocity = f.r_scale_velocity;
+  namespace bm = boost::math;
+  c.gate_chi2_pos_vel = bm::quantile(bm::chi_squared(6.0), f.gate_probability);
+  c.gate_chi2_pos = bm::quantile(bm::chi_squared(3.0), f.gate_probability);
+  c.gps_reset_after = f.gps_reset_after;
+  c.lever_arm_b = sc.gps.lever_arm_b;
+  c.covariance_decimation = f.covariance_decimation;
+  c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);
+  c.p0.accel_bias = f.p0_accel_bias.value_or(c.imu.accel_bias.sigma);
+  if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
+  if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;
+  if (f.p0_att) c.p0.att_enu = *f.p0_att;
+  return c;
+}
+
+nav::AlignmentSettings alignmentSettingsOf(const Scenario& sc) {
+  const FilterSettings& f = sc.filter;
+  nav::AlignmentSettings a;
+  a.level_s = sc.alignment_duration;
+  a.azimuth_given = f.azimuth_given;
+  a.azimuth_sigma = f.azimuth_sigma;
+  a.alignment_speed = f.alignment_speed;
+  if (f.p0_pos) a.p0_pos_enu = *f.p0_pos;
+  if (f.p0_vel) a.p0_vel_enu = *f.p0_vel;
+  if (f.p0_att) a.p0_att_enu = *f.p0_att;
+  return a;
+}
+
+}  // namespace sim

@@ -1,0 +1,28 @@
+// The one translation from a scenario's filter and alignment keys to the flight code's
+// configuration (nav::FilterConfig, nav::AlignmentSettings). The Monte Carlo and the replay both
+// call it, so a key means the same thing in both, and a key is read in one place (scenario_io.cpp)
+// and reaches the filter only through here.
+//
+// Units SI in and out.
+#pragma once
+
+#include "nav/alignment.hpp"
+#include "nav/filter_config.hpp"
+#include "sim/effective_error.hpp"
+#include "sim/scenario.hpp"
+
+namespace sim {
+
+// The filter configuration the scenario's filter settings describe, for the given error model:
+// noise from the filter keys or, where a key is unset, from the IMU truth by the rule of
+// sim/effective_error.hpp (the bias states' sigma and tau cover the turn-on, Gauss-Markov,
+// g-sensitivity, scale-factor and misalignment terms at the drive's `motion`; the white noise
+// gains the quantisation), tuning scales, chi-square gates from gate_probability (Boost.Math), the
+// lever arm, covariance decimation, the initial sensor-error sigmas.
+nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion);
+
+// The alignment of the scenario: static levelling over alignment_s, the azimuth given (its sigma)
+// or from the GPS course above alignment_speed_mps, the p0 keys in place of the derived sigmas.
+nav::AlignmentSettings alignmentSettingsOf(const Scenario& sc);
+
+}  // namespace sim

@@ -1,0 +1,151 @@
+// The alignment (nav/alignment.hpp) on exact data at rest: the attitude carried between levelling
+// and the start is the attitude against the local frame, whether the static mean rate is taken
+// out (gyro_bias_from_static) or the local frame's rotation is applied at the start; and the
+// static mean rate minus the Earth's rate is the gyro-bias estimate.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Cholesky>
+
+#include "nav/alignment.hpp"
+#include "nav/earth.hpp"
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kLat = 30.0 * kDeg, kLon = 31.0 * kDeg, kH = 100.0;
+
+// A vehicle at rest with attitude `att`: the gyros see the Earth's rate plus `bias`, the
+// accelerometers the reaction to normal gravity, exactly.
+nav::ImuIncrement atRest(double t, double dt, const nav::EulerAngles& att, const Eigen::Vector3d& gyro_bias_b) {
+  const Eigen::Matrix3d R_bl = nav::rotationLbFromEuler(att).transpose();
+  const Eigen::Vector3d w = R_bl * nav::earth::omegaIeL(kLat) + gyro_bias_b;
+  const Eigen::Vector3d f = R_bl * Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(kLat, kH).g);
+  return nav::incrementFromRates(t, dt, w, f);
+}
+
+nav::GpsFix fixAtRest(double t) {
+  nav::GpsFix f;
+  f.t = t;
+  f.lat = kLat;
+  f.lon = kLon;
+  f.h = kH;
+  f.v_l.setZero();
+  f.pos_std_enu = Eigen::Vector3d::Constant(1.0);
+  f.vel_std_enu = Eigen::Vector3d::Constant(0.05);
+  return f;
+}
+
+double angleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) { return a.angularDistance(b); }
+
+struct AlignRun {
+  nav::AlignWait wait;
+  nav::AlignedStart start;
+};
+
+// 60 s of levelling, then `wait_s` more at rest, then a fix.
+AlignRun align(const nav::EulerAngles& att, const Eigen::Vector3d& bias, bool bias_from_static, double wait_s) {
+  nav::AlignmentSettings s;
+  s.level_s = 60.0;
+  s.azimuth_given = true;
+  s.azimuth_sigma = 1.0 * kDeg;
+  s.gyro_bias_from_static = bias_from_static;
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(1e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(0.2 * kDeg);
+  cfg.imu.accel_bias.sigma.setConstant(0.01);
+  nav::Aligner a;
+  EXPECT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  const double dt = 0.01;
+  const auto n = static_cast<int>(std::lround((60.0 + wait_s) / dt));
+  for (int k = 1; k <= n; ++k) a.addImu(atRest(k * dt, dt, att, bias));
+  AlignRun r;
+  r.wait = a.tryStart(fixAtRest(n * dt), n * dt, att.azimuth, r.start);
+  return r;
+}
+
+TEST(Alignment, GivenAStaticGyroBias_WhenTheBiasIsTakenFromTheStaticMean_ThenTheEstimateIsTheBiasAndTheAttitudeExact) {
+  // Given a vehicle at rest heading 30 deg, tilted, with a gyro bias of a few tenths of deg/s
+  const nav::EulerAngles att{2.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg};
+  const Eigen::Vector3d bias = Eigen::Vector3d(0.1, -0.2, 0.05) * kDeg;
+  // When it levels for 60 s, waits 20 s and starts
+  const AlignRun r = align(att, bias, true, 20.0);
+  ASSERT_EQ(r.wait, nav::AlignWait::kNone);
+  // Then the static mean rate minus the Earth's rate is the bias, and the attitude is the truth's
+  EXPECT_LT((r.start.gyro_drift0_b - bias).norm(), 1e-12);
+  EXPECT_LT(angleBetween(r.start.state.q_lb, nav::quatLbFromEuler(att)), 1e-9);
+  EXPECT_NEAR(r.start.wait_s, 20.0, 1e-9);
+}
+
+TEST(Alignment, GivenNoBiasFromStatic_WhenTheVehicleWaitsBeforeTheStart_ThenTheLocalFramesRotationIsTakenOut) {
+  // Given a bias-free gyro at rest: all it measures is the Earth's rate, which does not turn the body against l
+  const nav::EulerAngles att{1.0 * kDeg, 2.0 * kDeg, 200.0 * kDeg};
+  for (const double wait_s : {0.01, 1.0, 30.0}) {
+    // When it levels, waits and starts without taking the static rate out
+    const AlignRun r = align(att, Eigen::Vector3d::Zero(), false, wait_s);
+    ASSERT_EQ(r.wait, nav::AlignWait::kNone);
+    // Then the attitude is the truth's: the Earth's rotation over the wait (7.3e-5 rad/s: 2.2e-3 rad
+    // in 30 s if taken for body rotation) is applied as the local frame's, not the body's
+    EXPECT_LT(angleBetween(r.start.state.q_lb, nav::quatLbFromEuler(att)), 1e-9) << "wait " << wait_s;
+    EXPECT_EQ(r.start.gyro_drift0_b, Eigen::Vector3d::Zero());
+  }
+}
+
+TEST(Alignment, GivenAPositionOnlyFix_WhenTheVehicleHasMovedOn_ThenItDoesNotStartWithoutAGivenVelocity) {
+  // Given a levelled aligner, a given azimuth and a fix without velocity long after the levelling
+  nav::AlignmentSettings s;
+  s.level_s = 10.0;
+  s.azimuth_given = true;
+  nav::FilterConfig cfg;
+  nav::Aligner a;
+  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  for (int k = 1; k <= 2000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
+  nav::GpsFix f = fixAtRest(20.0);
+  f.has_velocity = false;
+  nav::AlignedStart st;
+  // When it is offered 10 s after the levelling, then it waits for a velocity
+  EXPECT_EQ(a.tryStart(f, 20.0, 0.0, st), nav::AlignWait::kNoVelocity);
+  // And with a given start velocity it starts with that velocity
+  s.has_start_velocity = true;
+  s.start_velocity_l = Eigen::Vector3d(3.0, 4.0, 0.0);
+  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  for (int k = 1; k <= 2000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
+  ASSERT_EQ(a.tryStart(f, 20.0, 0.0, st), nav::AlignWait::kNone);
+  EXPECT_EQ(st.state.v_l, s.start_velocity_l);
+}
+
+TEST(Alignment, GivenP0Sigmas_WhenTheFilterStarts_ThenTheyReplaceTheDerivedOnesAndTheCovarianceStaysPositiveDefinite) {
+  // Given the alignment of the first test, and a user's p0 for position, velocity and attitude
+  nav::AlignmentSettings s;
+  s.level_s = 10.0;
+  s.azimuth_given = true;
+  s.azimuth_sigma = 1.0 * kDeg;
+  s.p0_pos_enu = Eigen::Vector3d(5.0, 6.0, 7.0);
+  s.p0_vel_enu = Eigen::Vector3d(0.3, 0.4, 0.5);
+  s.p0_att_enu = Eigen::Vector3d(0.5, 0.6, 4.0) * kDeg;
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(1e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(0.2 * kDeg);
+  cfg.imu.accel_bias.sigma.setConstant(0.01);
+  nav::Aligner a;
+  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  for (int k = 1; k <= 1000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
+  nav::AlignedStart st;
+  ASSERT_EQ(a.tryStart(fixAtRest(10.0), 10.0, 0.0, st), nav::AlignWait::kNone);
+  // When the start covariance is read, then its sigmas are the user's
+  const nav::earth::Radii r = nav::earth::radii(kLat);
+  EXPECT_NEAR(std::sqrt(st.P0(1, 1)) * (r.N + kH) * std::cos(kLat), 5.0, 1e-9);
+  EXPECT_NEAR(std::sqrt(st.P0(0, 0)) * (r.M + kH), 6.0, 1e-9);
+  EXPECT_NEAR(std::sqrt(st.P0(2, 2)), 7.0, 1e-9);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(std::sqrt(st.P0(3 + i, 3 + i)), s.p0_vel_enu(i), 1e-12);
+    EXPECT_NEAR(std::sqrt(st.P0(6 + i, 6 + i)), s.p0_att_enu(i), 1e-12);
+  }
+  // And it is still a covariance
+  const Eigen::LLT<Eigen::Matrix<double, 15, 15>> llt(st.P0);
+  EXPECT_EQ(llt.info(), Eigen::Success);
+}
+
+}  // namespace
