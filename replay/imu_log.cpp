@@ -1,5 +1,7 @@
 #include "replay/imu_log.hpp"
 
+#include <cstdio>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -101,6 +103,9 @@ void validateImuLogFormat(const ImuLogFormat& f) {
           "must be 250, 500, 1000 or 2000 (MPU-6050 FS_SEL), not " + std::to_string(f.gyro_full_scale_dps));
   }
   if (!(f.gap_factor > 1.0)) bad("gap_factor", "must be > 1");
+  if (!(f.clock_jump > 0.0) || !std::isfinite(f.clock_jump)) bad("clock_jump_s", "must be > 0");
+  if (!(f.max_rate >= 0.0) || !std::isfinite(f.max_rate)) bad("max_rate_dps", "must be >= 0");
+  if (!(f.max_specific_force >= 0.0) || !std::isfinite(f.max_specific_force)) bad("max_accel_g", "must be >= 0");
   if (!(f.nominal_interval >= 0.0) || !std::isfinite(f.nominal_interval)) bad("nominal_interval_s", "must be >= 0");
 }
 
@@ -108,6 +113,12 @@ ImuLogFormat readImuLogFormat(sim::yamlio::MapReader& m) {
   using sim::yamlio::Range;
   ImuLogFormat f;
   if (auto t = m.choice("format", imuLogTypeNames(), "IMU log format")) f.type = imuLogTypeFromName(*t);
+  if (f.type == ImuLogType::kI2nav)
+    for (const char* k : {"delimiter", "header_lines", "columns", "time_unit", "accel_unit", "gyro_unit", "accel_full_scale_g",
+                          "gyro_full_scale_dps"})
+      if (m.has(k))
+        m.fail(k, "is a csv key: an i2nav log has fixed columns and units (sow, then increments in rad and m/s, "
+                  "forward-right-down)");
   if (auto d = m.string("delimiter")) {
     if (*d != "whitespace" && d->size() != 1) m.fail("delimiter", "must be one character or \"whitespace\"");
     f.delimiter = *d;
@@ -143,6 +154,9 @@ ImuLogFormat readImuLogFormat(sim::yamlio::MapReader& m) {
   }
   if (auto g = m.number("gap_factor", Range{1.0, 1e6, true, false})) f.gap_factor = *g;
   if (auto n = m.number("nominal_interval_s", Range::positive())) f.nominal_interval = *n;
+  if (auto n = m.number("clock_jump_s", Range::positive())) f.clock_jump = *n;
+  if (auto n = m.number("max_rate_dps", Range::positive(), kDeg)) f.max_rate = *n;
+  if (auto n = m.number("max_accel_g", Range::positive(), sim::kStandardGravity)) f.max_specific_force = *n;
   return f;
 }
 
@@ -169,8 +183,9 @@ nav::ImuIncrement toIncrement(const ImuRecord& r, const Eigen::Matrix3d& R_bs) {
   inc.t = r.t;
   inc.dt = r.dt;
   if (r.increments) {
-    inc.dtheta_b = R_bs * r.gyro;
-    inc.dvel_b = R_bs * r.accel;
+    const double scale = r.own_dt > 0.0 ? r.dt / r.own_dt : 1.0;  // 1 unless a dropped record is bridged
+    inc.dtheta_b = R_bs * (r.gyro * scale);
+    inc.dvel_b = R_bs * (r.accel * scale);
   } else {
     inc.dtheta_b = R_bs * (r.gyro * r.dt);
     inc.dvel_b = R_bs * (r.accel * r.dt);
@@ -201,6 +216,8 @@ ImuLogReader::ImuLogReader(LineReader lines, const ImuLogFormat& format, LogIssu
     nominal_dt_ = fmt_.nominal_interval;
     learn_nominal_ = false;
   }
+  max_rate_ = fmt_.max_rate > 0.0 ? fmt_.max_rate : 2000.0 * kDeg;
+  max_force_ = fmt_.max_specific_force > 0.0 ? fmt_.max_specific_force : 16.0 * sim::kStandardGravity;
 }
 
 bool ImuLogReader::parse(std::string_view line, double& t, Eigen::Vector3d& gyro, Eigen::Vector3d& accel) {
@@ -234,44 +251,111 @@ bool ImuLogReader::parse(std::string_view line, double& t, Eigen::Vector3d& gyro
   return true;
 }
 
-bool ImuLogReader::next(ImuRecord& r) {
+bool ImuLogReader::readParsed(Parsed& p) {
+  if (have_peek_) {
+    have_peek_ = false;
+    p = peek_;
+    return true;
+  }
   std::string_view line;
-  Eigen::Vector3d gyro, accel;
-  double t = 0.0;
+  const bool incr = fmt_.type == ImuLogType::kI2nav;
   while (lines_.next(line)) {
     const std::size_t ln = lines_.lineNumber();
     if (fmt_.type == ImuLogType::kCsv && ln <= static_cast<std::size_t>(fmt_.header_lines)) continue;
     if (isBlankOrComment(line, "#%")) continue;
-    if (!parse(line, t, gyro, accel)) continue;
-    const bool incr = fmt_.type == ImuLogType::kI2nav;
+    if (!parse(line, p.t, p.gyro, p.accel)) continue;
+    p.line = ln;
+    // The interval the values cover: since the line before, when that step is regular.
+    const double step = have_last_raw_ ? p.t - t_last_raw_ : 0.0;
+    const double regular = nominal_dt_ > 0.0 ? nominal_dt_ : step;
+    p.own_dt = step > 0.0 && step <= fmt_.clock_jump ? step : regular;
+    have_last_raw_ = true;
+    t_last_raw_ = p.t;
+    // What the sensor can report: beyond it the value is corrupt, at it the sensor saturated.
+    const double rate = incr ? (p.own_dt > 0.0 ? p.gyro.cwiseAbs().maxCoeff() / p.own_dt : 0.0) : p.gyro.cwiseAbs().maxCoeff();
+    const double force = incr ? (p.own_dt > 0.0 ? p.accel.cwiseAbs().maxCoeff() / p.own_dt : 0.0) : p.accel.cwiseAbs().maxCoeff();
+    if (rate > 1.02 * max_rate_ || force > 1.02 * max_force_) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg,
+                    "%s %.6g %s beyond what the sensor reports (%.6g %s; imu_log.max_rate_dps / max_accel_g); dropped",
+                    rate > 1.02 * max_rate_ ? "angular rate" : "specific force",
+                    rate > 1.02 * max_rate_ ? rate / kDeg : force / sim::kStandardGravity,
+                    rate > 1.02 * max_rate_ ? "deg/s" : "g",
+                    rate > 1.02 * max_rate_ ? max_rate_ / kDeg : max_force_ / sim::kStandardGravity,
+                    rate > 1.02 * max_rate_ ? "deg/s" : "g");
+      issues_->add(name(), ln, "out_of_range", msg);
+      continue;
+    }
+    if (fmt_.limits_are_full_scale && (rate >= 0.98 * max_rate_ || force >= 0.98 * max_force_))
+      issues_->add(name(), ln, "saturated", "at the sensor's full scale: the true value may be larger; kept");
+    return true;
+  }
+  return false;
+}
+
+bool ImuLogReader::next(ImuRecord& r) {
+  const bool incr = fmt_.type == ImuLogType::kI2nav;
+  Parsed p;
+  while (readParsed(p)) {
+    const std::size_t ln = p.line;
+    double t = p.t + offset_;
     if (!have_prev_) {
       have_prev_ = true;
       t_prev_ = t;
       if (incr) continue;  // the interval of the first increment is unknown
-      r = ImuRecord{t, 0.0, ln, false, gyro, accel};
+      r = ImuRecord{t, 0.0, 0.0, ln, false, p.gyro, p.accel};
       ++records_;
       return true;
     }
-    const double dt = t - t_prev_;
+    double dt = t - t_prev_;
     if (dt == 0.0) {
       issues_->add(name(), ln, "duplicate_time", "time " + std::to_string(t) + " s repeats the previous record; dropped");
       continue;
     }
-    if (dt < 0.0) {
-      issues_->add(name(), ln, "backwards_time",
-                   "time " + std::to_string(t) + " s is " + std::to_string(-dt) + " s before the previous record; dropped");
-      continue;
-    }
-    if (nominal_dt_ > 0.0 && dt > fmt_.gap_factor * nominal_dt_) {
+    if (dt < 0.0 || dt > fmt_.clock_jump) {
+      // An outlier or a jump of the clock: the next record decides.
+      Parsed q;
+      const bool have_q = readParsed(q);
+      if (have_q) {
+        peek_ = q;
+        have_peek_ = true;
+      }
+      const double tq = have_q ? q.t + offset_ : 0.0;
+      const double after_prev = tq - t_prev_, after_this = tq - t;
+      char msg[256];
+      if (have_q && after_prev > 0.0 && after_prev <= fmt_.clock_jump) {
+        std::snprintf(msg, sizeof msg, "time %.6f s is %+.6g s off its neighbours' (a time-stamp outlier); dropped", t, dt);
+        issues_->add(name(), ln, dt < 0.0 ? "backwards_time" : "time_outlier", msg);
+        continue;
+      }
+      if (have_q && after_this > 0.0 && after_this <= fmt_.clock_jump) {
+        const double nominal = nominal_dt_ > 0.0 ? nominal_dt_ : after_this;
+        const double shift = dt - nominal;
+        offset_ -= shift;
+        t -= shift;
+        dt = nominal;
+        p.own_dt = nominal;
+        std::snprintf(msg, sizeof msg,
+                      "the clock jumped by %+.6g s before this record and runs on from there: this and every later "
+                      "time shifted by %+.6g s (re-synchronised)",
+                      shift + nominal, -shift);
+        issues_->add(name(), ln, "clock_jump", msg);
+      } else {
+        std::snprintf(msg, sizeof msg, "time %.6f s is %+.6g s from the previous record and no later one follows on; dropped",
+                      t, dt);
+        issues_->add(name(), ln, dt < 0.0 ? "backwards_time" : "time_outlier", msg);
+        continue;
+      }
+    } else if (nominal_dt_ > 0.0 && dt > fmt_.gap_factor * nominal_dt_) {
       issues_->add(name(), ln, "gap",
                    "gap of " + std::to_string(dt) + " s (" + std::to_string(dt / nominal_dt_) +
-                       " nominal intervals) before this record");
+                       " nominal intervals) before this record; bridged");
     } else if (learn_nominal_) {
       // A slow running mean of the regular intervals: robust to jitter, blind to the gaps.
       nominal_dt_ = nominal_dt_ > 0.0 ? 0.99 * nominal_dt_ + 0.01 * dt : dt;
     }
     t_prev_ = t;
-    r = ImuRecord{t, dt, ln, incr, gyro, accel};
+    r = ImuRecord{t, dt, incr ? p.own_dt : dt, ln, incr, p.gyro, p.accel};
     ++records_;
     return true;
   }

@@ -1,5 +1,7 @@
 #include "replay/log_text.hpp"
 
+#include <algorithm>
+
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -9,7 +11,18 @@ namespace replay {
 void LogIssues::add(const std::string& file, std::size_t line, std::string kind, std::string message) {
   ++total_;
   ++by_kind_[kind];
-  if (first_.size() < keep_first_) first_.push_back({file, line, std::move(kind), std::move(message)});
+  // In file and line order, though a reader that looks one line ahead may report a later line
+  // first; a full list keeps the earliest lines.
+  LogIssue issue{file, line, std::move(kind), std::move(message)};
+  const auto pos = std::upper_bound(first_.begin(), first_.end(), issue, [](const LogIssue& a, const LogIssue& b) {
+    return a.file == b.file ? a.line < b.line : false;
+  });
+  if (first_.size() < keep_first_) {
+    first_.insert(pos, std::move(issue));
+  } else if (pos != first_.end()) {
+    first_.insert(pos, std::move(issue));
+    first_.pop_back();
+  }
 }
 
 std::size_t LogIssues::count(const std::string& kind) const {

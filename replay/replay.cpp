@@ -343,6 +343,7 @@ void Engine<N>::compareReferences(double t_upto) {
         att_err = ea.norm() * kRadToDeg;
       }
       const double he = std::hypot(e_enu.x(), e_enu.y());
+      if (!std::isfinite(he) || !std::isfinite(e_enu.z())) ++res_.nonfinite_reference_epochs;
       all_.add(he, e_enu.z(), vel_err, att_err);
       (rec.in_outage ? out_ : gps_).add(he, e_enu.z(), vel_err, att_err);
       for (std::size_t w = 0; w < res_.outages.size(); ++w) {
@@ -373,6 +374,9 @@ void Engine<N>::writeHeader() {
 template <int N>
 void Engine<N>::writeRow(double t) {
   const nav::NavState& s = ekf_.state();
+  if (!std::isfinite(s.lat) || !std::isfinite(s.lon) || !std::isfinite(s.h) || !s.v_l.allFinite() ||
+      !s.q_lb.coeffs().allFinite() || !ekf_.covariance().allFinite())
+    ++res_.nonfinite_rows;
   // As of the last propagation: logging must not cost a covariance propagation per row.
   const auto& P = ekf_.covariance();
   const nav::earth::Radii rr = nav::earth::radii(s.lat);
@@ -415,16 +419,17 @@ ReplayResult Engine<N>::run() {
   R_bs_ = sim::mountingRotation(c_.imu.mounting_rpy);
   interval_ = o_.output_interval.value_or(c_.output_interval);
 
-  res_.outages = c_.outages;
-  for (const auto& w : o_.extra_outages) res_.outages.push_back(w);
-  std::sort(res_.outages.begin(), res_.outages.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
-  for (std::size_t i = 1; i < res_.outages.size(); ++i)
-    if (res_.outages[i].start < res_.outages[i - 1].start + res_.outages[i - 1].duration)
-      throw std::runtime_error("outage windows overlap (at " + std::to_string(res_.outages[i].start) + " s)");
-  drift_h_.resize(res_.outages.size());
-  drift_v_.resize(res_.outages.size());
 
-  ImuLogReader imu(c_.imu_file, c_.imu_format, res_.issues);
+  // What the sensor can report bounds every sample: the configured sensor's full scale unless the
+  // log format sets its own limits (replay/imu_log.hpp).
+  ImuLogFormat imu_fmt = c_.imu_format;
+  const sim::ImuErrors& ie = c_.imu.errors;
+  if (imu_fmt.max_rate == 0.0 && ie.gyro_full_scale > 0.0 && imu_fmt.max_specific_force == 0.0 && ie.accel_full_scale > 0.0) {
+    imu_fmt.max_rate = ie.gyro_full_scale;
+    imu_fmt.max_specific_force = ie.accel_full_scale;
+    imu_fmt.limits_are_full_scale = true;
+  }
+  ImuLogReader imu(c_.imu_file, imu_fmt, res_.issues);
   gnss_ = std::make_unique<GnssLogReader>(c_.gnss_file, c_.gnss_format, res_.issues);
   nextGnss();
 
@@ -433,6 +438,17 @@ ReplayResult Engine<N>::run() {
   ++res_.imu_records;
   t0_ = rec.t;
   res_.t_first = t0_;
+  // The outage windows count from the first IMU record kept (the time base of output.start_s);
+  // --outage-at gives them in the logs' own time.
+  res_.outages = c_.outages;
+  for (const auto& w : o_.extra_outages) res_.outages.push_back(w);
+  for (const auto& w : o_.extra_outages_at) res_.outages.push_back({w.start - t0_, w.duration});
+  std::sort(res_.outages.begin(), res_.outages.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
+  for (std::size_t i = 1; i < res_.outages.size(); ++i)
+    if (res_.outages[i].start < res_.outages[i - 1].start + res_.outages[i - 1].duration)
+      throw std::runtime_error("outage windows overlap (at " + std::to_string(res_.outages[i].start) + " s)");
+  drift_h_.resize(res_.outages.size());
+  drift_v_.resize(res_.outages.size());
 
   if (c_.reference_file) {
     ref_ = std::make_unique<ReferenceLogReader>(*c_.reference_file, c_.reference_format, res_.issues);

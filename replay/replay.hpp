@@ -39,7 +39,8 @@
 namespace replay {
 
 struct ReplayOptions {
-  std::vector<sim::OutageWindow> extra_outages;  // --outage, [s] from the first IMU record
+  std::vector<sim::OutageWindow> extra_outages;     // --outage, [s] from the first IMU record
+  std::vector<sim::OutageWindow> extra_outages_at;  // --outage-at, [s] in the logs' own time
   std::optional<double> output_interval;         // overrides output.interval_s [s]
   bool write_solution = true;                    // false: no CSV rows (statistics only)
 };
@@ -68,6 +69,10 @@ struct ReplayResult {
   std::size_t gnss_fixes = 0, gnss_dropped = 0, gnss_in_outage = 0;
   std::size_t gnss_accepted = 0, gnss_rejected = 0, gnss_failed = 0;
   std::size_t gnss_resets = 0;  // rejected fixes that reset the filter to the fix (nav::Status::kResetToFix)
+  // Rows and reference epochs whose solution held a non-finite value: counted, never skipped
+  // silently (the statistics leave them out and say how many).
+  std::size_t nonfinite_rows = 0;
+  std::size_t nonfinite_reference_epochs = 0;
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]
   double t_last = 0.0;    // last IMU epoch [s]

@@ -1,5 +1,5 @@
-# What is built from many runs: a Monte Carlo run and its result files, sweeps, gates, the Allan
-# study of a static log; result directories with their provenance (library study, used by app/).
+# What is built from many runs: a Monte Carlo run and its result files, a replay of recorded logs,
+# sweeps, gates, the Allan study of a static log; result directories with their provenance (library study, used by app/).
 add_library(study STATIC
   files.cpp
   result_dir.cpp
@@ -8,6 +8,7 @@ add_library(study STATIC
   sweep.cpp
   gate.cpp
   allan.cpp
+  replay_run.cpp
 )
 target_include_directories(study PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(study PUBLIC mc replay sim analysis nav nlohmann_json::nlohmann_json)

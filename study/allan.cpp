@@ -129,8 +129,8 @@ Series readSeries(const AllanConfig& cfg) {
       dts.push_back(r.dt);
       intervals.emplace_back(r.dt, r.line);
     }
-    const Eigen::Vector3d w = r.increments ? Eigen::Vector3d(r.gyro / r.dt) : r.gyro;
-    const Eigen::Vector3d f = r.increments ? Eigen::Vector3d(r.accel / r.dt) : r.accel;
+    const Eigen::Vector3d w = r.omega_ib_s();
+    const Eigen::Vector3d f = r.f_ib_s();
     for (int i = 0; i < 3; ++i) {
       s.y[static_cast<std::size_t>(i)].push_back(w[i]);
       s.y[static_cast<std::size_t>(3 + i)].push_back(f[i]);

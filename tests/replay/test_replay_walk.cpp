@@ -2,11 +2,17 @@
 // checkout) replayed from the committed scenarios/replay/walk_0827.yaml through ekf15_full.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "replay/replay.hpp"
+#include "tests/study/test_files.hpp"
 
 namespace {
 
@@ -80,6 +86,81 @@ TEST(ReplayWalk0827, GivenA10sOutageWhileWalkingWhenReplayedThenTheDriftStaysWit
   EXPECT_EQ(r.gnss_in_outage, 40u);
   EXPECT_GE(r.drifts[0].reference_epochs, 30);
   EXPECT_LT(r.drifts[0].max_h_err_m, kOutageDriftBound);
+}
+
+// Input faults at the input (replay/imu_log.hpp): one corrupted line of the real log, of each kind
+// a user has met, is caught where it is, reported with its line, and the rest of the replay is the
+// clean one's. Measured before: an accelerometer value of 1e20, a gyro of 1e10 or a 1e5 s clock
+// jump turned 11,446 of 18,321 solution rows into NaN while the summary still printed 0.143 m;
+// 50 g or 50 rad/s was accepted silently (RMS 7.4 m and 44 m); one row stamped +1e6 s dropped the
+// remaining 11,454 rows as backwards. The log's sensor is configured as the mpu6050 profile:
+// +-250 deg/s and +-2 g full scale (the walk peaks at 114 deg/s and 1.35 g).
+TEST(ReplayWalk0827, GivenOneCorruptedImuLine_WhenReplayed_ThenItIsCaughtAtItsLineAndTheSolutionIsTheCleanOnes) {
+  REQUIRE_WALK_DATA();
+  const replay::ReplayConfig clean_cfg = walkConfig();
+  const replay::ReplayResult clean = replay::runReplay(clean_cfg, {}, {});
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(clean_cfg.imu_file);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_GT(lines.size(), 10000u);
+  constexpr std::size_t kLine = 9001;  // 1-based, 52 s into the walk
+  const auto field = [](std::string line, int col, const std::string& value) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    f[static_cast<std::size_t>(col)] = value;
+    std::string out;
+    for (std::size_t i = 0; i < f.size(); ++i) out += (i ? "," : "") + f[i];
+    return out;
+  };
+  struct Fault {
+    std::string name, kind;
+    std::function<void(std::vector<std::string>&)> apply;
+  };
+  const std::vector<Fault> faults = {
+      {"accelerometer 1e20", "out_of_range", [&](auto& v) { v[kLine - 1] = field(v[kLine - 1], 1, "1e20"); }},
+      {"gyro 1e10", "out_of_range", [&](auto& v) { v[kLine - 1] = field(v[kLine - 1], 6, "1e10"); }},
+      {"accelerometer 50 g", "out_of_range", [&](auto& v) { v[kLine - 1] = field(v[kLine - 1], 2, "50"); }},
+      {"gyro 50 rad/s", "out_of_range", [&](auto& v) { v[kLine - 1] = field(v[kLine - 1], 4, "50"); }},
+      {"one time stamp +1e6 s", "time_outlier",
+       [&](auto& v) { v[kLine - 1] = field(v[kLine - 1], 0, std::to_string(std::stod(v[kLine - 1]) + 1e6)); }},
+      {"the clock jumps by 1e5 s and runs on", "clock_jump",
+       [&](auto& v) {
+         for (std::size_t i = kLine - 1; i < v.size(); ++i) {
+           char t[64];
+           std::snprintf(t, sizeof t, "%.7f", std::stod(v[i]) + 1e5);
+           v[i] = field(v[i], 0, t);
+         }
+       }},
+  };
+  const std::filesystem::path d = testfiles::freshDir("walk_faults");
+  for (const Fault& f : faults) {
+    // Given the log with the fault
+    std::vector<std::string> bad = lines;
+    f.apply(bad);
+    const std::filesystem::path file = d / "imu.csv";
+    {
+      std::ofstream out(file);
+      for (const auto& l : bad) out << l << "\n";
+    }
+    replay::ReplayConfig cfg = clean_cfg;
+    cfg.imu_file = file.string();
+    // When it is replayed
+    std::string csv;
+    const replay::ReplayResult r = replay::runReplay(cfg, {}, [&](std::string_view s) { csv.append(s); });
+    // Then the fault is one problem of its kind, at its line
+    EXPECT_EQ(r.issues.count(f.kind), 1u) << f.name << ": " << r.issues.summary();
+    bool at_line = false;
+    for (const auto& e : r.issues.first()) at_line |= e.kind == f.kind && e.line == kLine;
+    EXPECT_TRUE(at_line) << f.name << ": " << r.issues.summary();
+    // And no solution row is NaN, and the errors are the clean replay's within 2 %
+    EXPECT_EQ(csv.find("nan"), std::string::npos) << f.name;
+    EXPECT_EQ(r.nonfinite_rows, 0u) << f.name;
+    EXPECT_EQ(r.gps_available.count, clean.gps_available.count) << f.name;
+    EXPECT_NEAR(r.gps_available.h_rms / clean.gps_available.h_rms, 1.0, 0.02) << f.name;
+  }
 }
 
 }  // namespace
