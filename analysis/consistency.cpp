@@ -488,6 +488,49 @@ double QuantileSketch::percentile(double p) const {
   return x0 + (h - lo) * (orderStatistic(k + 1) - x0);
 }
 
+std::vector<std::int64_t> OutageStatistics::curveEpochs(std::int64_t first_epoch, std::int64_t end_epoch,
+                                                        std::span<const std::int64_t> checkpoint_epochs) {
+  if (end_epoch <= first_epoch) return {};
+  for (std::int64_t k : checkpoint_epochs)
+    if (k < first_epoch || k >= end_epoch)
+      fail("OutageStatistics::curveEpochs: checkpoint epoch " + std::to_string(k) + " is outside [" +
+           std::to_string(first_epoch) + ", " + std::to_string(end_epoch) + ")");
+  const std::int64_t n = end_epoch - first_epoch, last = end_epoch - 1;
+  const auto K = static_cast<std::int64_t>(kMaxCurvePoints);
+  std::vector<std::int64_t> out;
+  if (n <= K) {
+    out.reserve(static_cast<std::size_t>(n));
+    for (std::int64_t k = first_epoch; k < end_epoch; ++k) out.push_back(k);
+    return out;
+  }
+  // The checkpoints other than the last epoch take a point each; m more are spread evenly over the
+  // window's other epochs (the sequence S of first_epoch .. last without those checkpoints, in
+  // which the j-th point is S[round(j (|S| - 1) / (m - 1))]: S[0] and the last epoch among them).
+  std::vector<std::int64_t> fixed(checkpoint_epochs.begin(), checkpoint_epochs.end());
+  std::sort(fixed.begin(), fixed.end());
+  fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
+  std::erase(fixed, last);
+  const auto e = static_cast<std::int64_t>(fixed.size());
+  const std::int64_t s_size = n - e;  // >= 1: the last epoch is in S
+  const std::int64_t m = std::min(s_size, std::max<std::int64_t>(2, K - e));
+  out.reserve(static_cast<std::size_t>(m + e));
+  std::size_t next_fixed = 0;  // the fixed epochs below the current point are already out
+  std::int64_t skipped = 0;    // fixed epochs at or below the current point
+  for (std::int64_t j = 0; j < m; ++j) {
+    // Round half up of j (s_size - 1) / (m - 1) in integers (m == 1 only if s_size == 1).
+    const std::int64_t i = m > 1 ? (2 * j * (s_size - 1) + (m - 1)) / (2 * (m - 1)) : 0;
+    std::int64_t k = first_epoch + i + skipped;  // S[i]: skip the fixed epochs at or below it
+    while (next_fixed < fixed.size() && fixed[next_fixed] <= k) {
+      out.push_back(fixed[next_fixed++]);
+      ++skipped;
+      ++k;
+    }
+    out.push_back(k);
+  }
+  while (next_fixed < fixed.size()) out.push_back(fixed[next_fixed++]);  // not reached: the last epoch is above them
+  return out;
+}
+
 OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid grid, std::vector<double> checkpoint_offsets)
     : grid_(grid) {
   checkGrid(grid_);
@@ -520,7 +563,10 @@ OutageStatistics::OutageStatistics(std::vector<OutageSpan> windows, EpochGrid gr
         win.checkpoints.push_back({offset, k, {}, {}});
       }
       win.checkpoints.push_back({kNaN, win.end_epoch - 1, {}, {}});
-      win.curve.resize(static_cast<std::size_t>(win.end_epoch - win.first_epoch));
+      std::vector<std::int64_t> checkpoint_epochs;
+      for (const Checkpoint& c : win.checkpoints) checkpoint_epochs.push_back(c.epoch);
+      win.curve_epochs = curveEpochs(win.first_epoch, win.end_epoch, checkpoint_epochs);
+      win.curve.resize(win.curve_epochs.size());
     }
     windows_.push_back(std::move(win));
   }
@@ -539,7 +585,10 @@ void OutageStatistics::add(const EpochRecord& r) {
                                       [](std::int64_t kk, const Window& w) { return kk < w.first_epoch; });
   if (after != windows_.begin()) {
     Window& w = *std::prev(after);
-    if (k < w.end_epoch && std::isfinite(horizontal)) w.curve[static_cast<std::size_t>(k - w.first_epoch)].add(horizontal);
+    if (k < w.end_epoch && std::isfinite(horizontal)) {
+      const auto it = std::lower_bound(w.curve_epochs.begin(), w.curve_epochs.end(), k);
+      if (it != w.curve_epochs.end() && *it == k) w.curve[static_cast<std::size_t>(it - w.curve_epochs.begin())].add(horizontal);
+    }
   }
   const auto [lo, hi] = std::equal_range(slots_.begin(), slots_.end(), Slot{k, 0, 0},
                                          [](const Slot& a, const Slot& b) { return a.epoch < b.epoch; });
@@ -557,6 +606,7 @@ std::size_t OutageStatistics::storageBytes() const {
     bytes += w.checkpoints.capacity() * sizeof(Checkpoint);
     for (const Checkpoint& c : w.checkpoints)
       bytes += c.horizontal.storageBytes() + c.vertical.storageBytes() - 2 * sizeof(QuantileSketch);  // inline part counted above
+    bytes += w.curve_epochs.capacity() * sizeof(std::int64_t);
     bytes += (w.curve.capacity() - w.curve.size()) * sizeof(QuantileSketch);
     for (const QuantileSketch& q : w.curve) bytes += q.storageBytes();
   }
@@ -594,7 +644,7 @@ OutageSummary OutageStatistics::summary(const EpochStatistics& epochs, int hold_
     }
     for (std::size_t i = 0; i < win.curve.size(); ++i) {
       CurvePoint p;
-      p.epoch = win.first_epoch + static_cast<std::int64_t>(i);
+      p.epoch = win.curve_epochs[i];
       p.offset = epochTime(grid_, p.epoch) - win.span.start;
       p.horizontal = percentileStats(win.curve[i]);
       ws.curve.push_back(p);

@@ -22,9 +22,15 @@
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
 // bookkeeping, whatever the number of trials (10 windows x 4 checkpoints = 3.3 MB); percentiles
 // are resolved to 0.25 % (see QuantileSketch). The drift curve of each window (the horizontal
-// error's percentiles at every grid epoch of the outage, for the report's drift figure) adds one
-// more QuantileSketch (40,704 bytes) per epoch in an outage: 100 outage epochs at 1 Hz = 4.1 MB
-// per estimator, again independent of the number of trials.
+// error's percentiles through the outage, for the report's drift figure) adds one more
+// QuantileSketch (40,704 bytes) per curve point, and a window has at most
+// OutageStatistics::kMaxCurvePoints = 256 points whatever its length and the grid rate: every
+// grid epoch of an outage of up to 256 epochs (a 60 s outage at 1 Hz: 60 points, 2.4 MB), and
+// for a longer outage 256 of its epochs, every checkpoint's among them and the others evenly
+// spaced (OutageStatistics::curveEpochs), so at most 10.4 MB per window and estimator for a
+// 7,000 s outage at 1 Hz or a 60 s one at 100 Hz alike. The storage is a fixed function of the
+// windows' lengths up to 256 epochs and their checkpoints, independent of the trials
+// (storageBytes()).
 //
 // The result views (EpochStatisticsSummary, OutageSummary) are plain structs of 8-byte fields and
 // std::vectors, with name helpers, for a JSON writer; nothing here depends on a JSON library.
@@ -401,8 +407,13 @@ struct OutageWindowSummary {
   std::int64_t first_epoch = 0;  // first grid epoch in the outage
   std::int64_t end_epoch = 0;    // first grid epoch at or after GPS returns (one past the outage)
   std::vector<CheckpointSummary> checkpoints;  // the requested offsets that fit, then the end
-  // Every grid epoch first_epoch .. end_epoch - 1; at a checkpoint's epoch it equals that
-  // checkpoint's horizontal statistics (the same values go into both sketches).
+  // The drift curve, in increasing epoch order: every grid epoch first_epoch .. end_epoch - 1 of a
+  // window of at most OutageStatistics::kMaxCurvePoints (256) epochs; of a longer one, exactly 256
+  // of them (more only with over 254 checkpoints): every checkpoint's epoch and the others spread
+  // evenly over the outage (OutageStatistics::curveEpochs). Each point is an exact grid epoch with
+  // the statistics of every value added there; at a checkpoint's epoch it equals that checkpoint's
+  // horizontal statistics (the same values go into both sketches). Find a point by its `epoch`,
+  // not by its index, since a long outage is sampled.
   std::vector<CurvePoint> curve;
   std::array<MeanNees, kNeesGroups> mean_nees{};
   std::array<RecoveryStats, kNeesGroups> recovery{};
@@ -419,6 +430,9 @@ struct OutageSummary {
 // are clipped to the last epoch inside the outage, so a 60 s checkpoint of a 60 s outage at 1 Hz is
 // the epoch 59 s in, the last one without GPS: the epoch at start + duration already has the fix.
 // The windows fix the checkpoint epochs; EpochRecord::in_outage is not consulted here.
+// Beside the checkpoints, each window keeps the horizontal error's drift curve: at every grid epoch
+// of an outage of up to kMaxCurvePoints epochs, and at kMaxCurvePoints sampled epochs of a longer
+// one (curveEpochs), so that memory does not grow with the outage length or the grid rate.
 class OutageStatistics {
  public:
   // Throws unless the windows are finite, duration >= 0, sorted and non-overlapping, and the
@@ -441,9 +455,25 @@ class OutageStatistics {
     OutageSpan span;
     std::int64_t first_epoch, end_epoch;
     std::vector<Checkpoint> checkpoints;
-    std::vector<QuantileSketch> curve;  // horizontal error at epoch first_epoch + i
+    std::vector<std::int64_t> curve_epochs;  // the drift curve's grid epochs, increasing (curveEpochs)
+    std::vector<QuantileSketch> curve;       // horizontal error at epoch curve_epochs[i]
   };
   const std::vector<Window>& windows() const { return windows_; }
+
+  // The drift curve of a window holds at most this many points.
+  static constexpr std::size_t kMaxCurvePoints = 256;
+  // The grid epochs of the drift curve of the window first_epoch .. end_epoch - 1 whose checkpoints
+  // sit at checkpoint_epochs (each inside the window; the last epoch is the end checkpoint). A
+  // window of n <= kMaxCurvePoints epochs keeps every epoch. A longer one keeps exactly
+  // min(n, max(kMaxCurvePoints, e + 2)) epochs, e the number of distinct checkpoint epochs other than the
+  // last epoch: those e, plus m = max(2, kMaxCurvePoints - e) spread evenly over the other epochs.
+  // With S the window's epochs that are not among the e, in increasing order, point j (0 .. m - 1)
+  // is S[round(j (|S| - 1) / (m - 1))] (halves rounded up): S[0] (the first epoch unless it is a
+  // checkpoint) and the last epoch among them, neighbours (|S| - 1) / (m - 1) epochs of S apart,
+  // to within one epoch of rounding plus one per checkpoint between them. Increasing, no repeats.
+  // Throws if a checkpoint epoch lies outside the window.
+  static std::vector<std::int64_t> curveEpochs(std::int64_t first_epoch, std::int64_t end_epoch,
+                                               std::span<const std::int64_t> checkpoint_epochs);
   // Bytes held: a fixed function of the windows and checkpoints, independent of the trials.
   std::size_t storageBytes() const;
 
