@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <boost/math/distributions/binomial.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <numbers>
@@ -634,6 +635,120 @@ TEST(OutageStatistics, GivenErrorsAtEveryEpoch_ThenTheDriftCurveIsType7AtEachEpo
   EXPECT_GT(s.windows[0].curve.back().horizontal.p95, 2.0 * s.windows[0].curve.front().horizontal.p95);
 }
 
+// A value drawn from (trial, epoch) alone, so that the test can recompute the values added at any
+// epoch without storing them: (1 + offset) (0.5 + X), X exponential with mean 1 (splitmix64).
+double driftValue(std::int64_t trial, std::int64_t k, double offset_s) {
+  std::uint64_t z = (static_cast<std::uint64_t>(trial) << 32) ^ static_cast<std::uint64_t>(k);
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  const double u = (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;  // in (0, 1)
+  return (1.0 + offset_s) * (0.5 - std::log(u));
+}
+
+TEST(OutageStatistics, GivenALongOutageOnA10msGrid_ThenTheCurveIsSampledAtExactGridEpochsWithEveryCheckpointAndTheirType7Percentiles) {
+  // Given a 100 s outage at 100 s on a 0.01 s grid (10,000 outage epochs, far more than the
+  // curve keeps) and 200 trials with a value at every epoch of 0 .. 205 s (trial 3: none in the
+  // last 20 s of the outage).
+  constexpr int kTrials = 200;
+  constexpr double kDt = 0.01, kStart = 100.0;
+  constexpr std::int64_t kEpochs = 20'500;
+  analysis::OutageStatistics outages({{kStart, 100.0}}, {0.0, kDt});
+  for (int i = 0; i < kTrials; ++i)
+    for (std::int64_t k = 0; k < kEpochs; ++k) {
+      EpochRecord r = blank(i, static_cast<double>(k) * kDt);
+      const double offset = static_cast<double>(k) * kDt - kStart;
+      if (!(i == 3 && k >= 18'000)) r.pos_err_enu_m = {0.0, driftValue(i, k, std::max(0.0, offset)), -1.0};
+      outages.add(r);
+    }
+  // When summarised.
+  const analysis::OutageSummary s = outages.summary(analysis::EpochStatistics({0.0, kDt}));
+  ASSERT_EQ(s.windows.size(), 1u);
+  const analysis::OutageWindowSummary& w = s.windows[0];
+  ASSERT_EQ(w.first_epoch, 10'000);
+  ASSERT_EQ(w.end_epoch, 20'000);
+  // Then the curve has exactly kMaxCurvePoints points, strictly increasing grid epochs inside the
+  // outage, its first and last epoch among them.
+  ASSERT_EQ(w.curve.size(), analysis::OutageStatistics::kMaxCurvePoints);
+  EXPECT_EQ(w.curve.front().epoch, w.first_epoch);
+  EXPECT_EQ(w.curve.back().epoch, w.end_epoch - 1);
+  for (std::size_t j = 1; j < w.curve.size(); ++j) EXPECT_LT(w.curve[j - 1].epoch, w.curve[j].epoch);
+  // And each point is an exact grid epoch (its offset is t_k - start, t_k = k dt) with the
+  // type-7 percentiles of exactly the values added there (to the sketch's resolution; the values
+  // lie far inside [kLow, kHigh]), the exact maximum and count.
+  const double tol = std::sqrt(analysis::QuantileSketch::kRatio) - 1.0;
+  for (const analysis::CurvePoint& p : w.curve) {
+    ASSERT_GE(p.epoch, w.first_epoch);
+    ASSERT_LT(p.epoch, w.end_epoch);
+    EXPECT_EQ(p.offset, static_cast<double>(p.epoch) * kDt - kStart);
+    std::vector<double> x;
+    for (int i = 0; i < kTrials; ++i)
+      if (!(i == 3 && p.epoch >= 18'000)) x.push_back(driftValue(i, p.epoch, p.offset));
+    EXPECT_EQ(p.horizontal.count, static_cast<std::int64_t>(x.size()));
+    EXPECT_NEAR(p.horizontal.p50 / analysis::percentile(x, 0.50), 1.0, tol) << p.epoch;
+    EXPECT_NEAR(p.horizontal.p95 / analysis::percentile(x, 0.95), 1.0, tol) << p.epoch;
+    EXPECT_EQ(p.horizontal.max, *std::max_element(x.begin(), x.end())) << p.epoch;
+  }
+  // And every checkpoint (10, 30, 60 s and the end) is a curve point with the checkpoint's own
+  // statistics; the checkpoints themselves are the epochs 10, 30 and 60 s in and the last one.
+  ASSERT_EQ(w.checkpoints.size(), 4u);
+  const std::int64_t expected_epochs[4] = {11'000, 13'000, 16'000, 19'999};
+  std::vector<std::int64_t> checkpoint_epochs;
+  for (std::size_t c = 0; c < 4; ++c) {
+    const analysis::CheckpointSummary& cp = w.checkpoints[c];
+    EXPECT_EQ(cp.epoch, expected_epochs[c]);
+    checkpoint_epochs.push_back(cp.epoch);
+    const auto it = std::find_if(w.curve.begin(), w.curve.end(), [&](const auto& p) { return p.epoch == cp.epoch; });
+    ASSERT_NE(it, w.curve.end()) << "checkpoint " << c << " at epoch " << cp.epoch << " is not on the curve";
+    EXPECT_EQ(it->offset, cp.offset);
+    EXPECT_EQ(it->horizontal.count, cp.horizontal.count);
+    EXPECT_EQ(it->horizontal.p50, cp.horizontal.p50);
+    EXPECT_EQ(it->horizontal.p95, cp.horizontal.p95);
+    EXPECT_EQ(it->horizontal.max, cp.horizontal.max);
+  }
+  // And the other points are spread evenly: with S the 9,997 non-checkpoint epochs and m = 253
+  // points on it, neighbours lie floor(a) or ceil(a) epochs of S apart, a = 9,996 / 252, plus one
+  // epoch per checkpoint between them.
+  const double a = 9'996.0 / 252.0;
+  std::vector<std::int64_t> others;
+  for (const auto& p : w.curve)
+    if (std::find(checkpoint_epochs.begin(), checkpoint_epochs.end() - 1, p.epoch) == checkpoint_epochs.end() - 1)
+      others.push_back(p.epoch);
+  ASSERT_EQ(others.size(), 253u);
+  for (std::size_t j = 1; j < others.size(); ++j) {
+    const auto between = std::count_if(checkpoint_epochs.begin(), checkpoint_epochs.end(),
+                                       [&](std::int64_t k) { return k > others[j - 1] && k < others[j]; });
+    const std::int64_t gap = others[j] - others[j - 1] - between;
+    EXPECT_GE(gap, static_cast<std::int64_t>(std::floor(a))) << j;
+    EXPECT_LE(gap, static_cast<std::int64_t>(std::ceil(a))) << j;
+  }
+}
+
+TEST(OutageStatistics, GivenWindowsAroundTheCurveLimit_ThenShortOnesKeepEveryEpochAndLongerOnesExactlyTheLimit) {
+  using analysis::OutageStatistics;
+  constexpr auto K = static_cast<std::int64_t>(OutageStatistics::kMaxCurvePoints);
+  // Given a window of exactly K epochs: every epoch.
+  const std::vector<std::int64_t> all = OutageStatistics::curveEpochs(1000, 1000 + K, std::vector<std::int64_t>{1010, 1000 + K - 1});
+  ASSERT_EQ(all.size(), static_cast<std::size_t>(K));
+  for (std::int64_t i = 0; i < K; ++i) EXPECT_EQ(all[static_cast<std::size_t>(i)], 1000 + i);
+  // Given one epoch more, with checkpoints at its first epoch, inside and at the end: exactly K
+  // points, the checkpoints among them.
+  for (const std::vector<std::int64_t>& cps : {std::vector<std::int64_t>{1000, 1100, 1000 + K},
+                                               std::vector<std::int64_t>{1009, 1029, 1059, 1000 + K}}) {
+    const std::vector<std::int64_t> e = OutageStatistics::curveEpochs(1000, 1001 + K, cps);
+    EXPECT_EQ(e.size(), static_cast<std::size_t>(K));
+    EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
+    EXPECT_EQ(std::adjacent_find(e.begin(), e.end()), e.end());
+    EXPECT_EQ(e.front(), 1000);
+    EXPECT_EQ(e.back(), 1000 + K);
+    for (std::int64_t c : cps) EXPECT_TRUE(std::binary_search(e.begin(), e.end(), c)) << c;
+  }
+  // Given a checkpoint outside the window: a programming error.
+  EXPECT_THROW(OutageStatistics::curveEpochs(0, 1000, std::vector<std::int64_t>{1000}), std::runtime_error);
+  EXPECT_TRUE(OutageStatistics::curveEpochs(5, 5, std::vector<std::int64_t>{}).empty());
+}
+
 TEST(OutageStatistics, GivenAZeroLengthOutage_ThenItHasNoCurve) {
   analysis::OutageStatistics outages({{100.5, 0.2}}, {0.0, 1.0});  // between two grid epochs
   for (int k = 0; k < 200; ++k) {
@@ -788,6 +903,41 @@ TEST(Memory, GivenTenOrTenThousandTrials_ThenOutageStatisticsHoldsTheSameStorage
   const std::size_t sketch = sizeof(analysis::QuantileSketch) + (analysis::QuantileSketch::kBins + 2) * 8;
   EXPECT_GE(bytes10, (6 * 2 + 80) * sketch);
   EXPECT_LE(bytes10, (6 * 2 + 80) * sketch + 4096);
+}
+
+TEST(Memory, GivenA100sOrA100000sOutageOnA10msGrid_ThenOutageStatisticsHoldsTheSameStorage) {
+  // Given one outage of 100 s or of 100,000 s (10^4 or 10^7 epochs) on a 0.01 s grid, filled at
+  // every epoch of the outage (the 100 s one by 20 trials, the long one by one trial).
+  constexpr double kDt = 0.01;
+  const auto fill = [](double duration_s, int trials) {
+    analysis::OutageStatistics outages({{100.0, duration_s}}, {0.0, kDt});
+    const std::size_t empty_bytes = outages.storageBytes();
+    const auto end = static_cast<std::int64_t>(std::llround((100.0 + duration_s) / kDt));
+    for (int i = 0; i < trials; ++i)
+      for (std::int64_t k = 10'000; k < end; ++k) {
+        EpochRecord r = blank(i, static_cast<double>(k) * kDt);
+        r.pos_err_enu_m = {1.0, 0.001 * static_cast<double>(k - 10'000), -1.0};
+        outages.add(r);
+      }
+    EXPECT_EQ(outages.storageBytes(), empty_bytes) << duration_s;  // add() never allocates
+    return std::make_pair(outages.storageBytes(), outages.summary(analysis::EpochStatistics({0.0, kDt})));
+  };
+  const auto [bytes_short, s_short] = fill(100.0, 20);
+  const auto [bytes_long, s_long] = fill(1e5, 1);
+  // Then both hold the same storage, and both curves are kMaxCurvePoints points long.
+  EXPECT_EQ(bytes_short, bytes_long);
+  ASSERT_EQ(s_short.windows.size(), 1u);
+  ASSERT_EQ(s_long.windows.size(), 1u);
+  EXPECT_EQ(s_short.windows[0].curve.size(), analysis::OutageStatistics::kMaxCurvePoints);
+  EXPECT_EQ(s_long.windows[0].curve.size(), analysis::OutageStatistics::kMaxCurvePoints);
+  EXPECT_EQ(s_long.windows[0].end_epoch - s_long.windows[0].first_epoch, 10'000'000);
+  EXPECT_EQ(s_long.windows[0].curve.back().horizontal.count, 1);
+  EXPECT_EQ(s_short.windows[0].checkpoints.back().horizontal.count, 20);
+  // And that storage is what the header states: 4 checkpoints of two sketches and 256 curve
+  // sketches, each sizeof + (kBins + 2) counts, plus small bookkeeping (the curve's epochs: 2 kB).
+  const std::size_t sketch = sizeof(analysis::QuantileSketch) + (analysis::QuantileSketch::kBins + 2) * 8;
+  EXPECT_GE(bytes_long, (4 * 2 + 256) * sketch);
+  EXPECT_LE(bytes_long, (4 * 2 + 256) * sketch + 4096);
 }
 
 }  // namespace
