@@ -38,6 +38,9 @@ static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
 static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 1) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
+static_assert(sizeof(EpochSums) == 1104, "the memory figure in consistency.hpp's file comment says 1,104 bytes");
+static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
+              "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
 void checkConfidence(double confidence) {
   if (!(confidence > 0.0 && confidence < 1.0))

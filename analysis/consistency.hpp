@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 752 bytes; 3600 epochs = 2.7 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 1,104 bytes; 3600 epochs = 4.0 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -28,9 +28,9 @@
 // grid epoch of an outage of up to 256 epochs (a 60 s outage at 1 Hz: 60 points, 2.4 MB), and
 // for a longer outage 256 of its epochs, every checkpoint's among them and the others evenly
 // spaced (OutageStatistics::curveEpochs), so at most 10.4 MB per window and estimator for a
-// 7,000 s outage at 1 Hz or a 60 s one at 100 Hz alike. The storage is a fixed function of the
-// windows' lengths up to 256 epochs and their checkpoints, independent of the trials
-// (storageBytes()).
+// 7,000 s outage at 1 Hz or a 60 s one at 100 Hz alike. The storage (storageBytes()) is thus a
+// fixed function of the windows and their checkpoints (of a window's length only below 256
+// epochs), independent of the trials, of the outage lengths beyond that and of the grid rate.
 //
 // The result views (EpochStatisticsSummary, OutageSummary) are plain structs of 8-byte fields and
 // std::vectors, with name helpers, for a JSON writer; nothing here depends on a JSON library.
