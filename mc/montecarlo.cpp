@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <exception>
+#include <memory>
 #include <stdexcept>
 #include <type_traits>
 
@@ -248,8 +249,11 @@ constexpr int kBlockTag = 17;
 
 }  // namespace
 
-MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& truth, const RunOptions& opt,
+MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& truth, const RunOptions& run_opt,
                                const std::function<void(const TrialRow&)>& on_trial) {
+  // The drive's motion, for the filter-noise rule, once for every trial.
+  RunOptions opt = run_opt;
+  if (!opt.trial.motion) opt.trial.motion = std::make_shared<const sim::DriveMotion>(sim::driveMotion(truth));
   if (opt.trials < 1) throw std::runtime_error("the number of trials must be at least 1");
   if (opt.threads < 1) throw std::runtime_error("the number of threads must be at least 1");
   const std::vector<EstimatorSpec> specs = estimatorsOf(sc);

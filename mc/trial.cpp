@@ -76,7 +76,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   const Eigen::Matrix3d R_bs = imu.R_bs();
   const double dt = truth.dt();
 
-  const sim::DriveMotion motion = sim::driveMotion(truth);
+  const sim::DriveMotion motion = opt.motion ? *opt.motion : sim::driveMotion(truth);
   nav::FilterConfig cfg_full = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion);
   nav::FilterConfig cfg_paper = sim::filterConfigOf(sc, nav::ErrorModel::kPaper, motion);
   for (nav::FilterConfig* c : {&cfg_full, &cfg_paper}) {

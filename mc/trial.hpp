@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <limits>
 #include <string>
 #include <vector>
@@ -26,6 +27,7 @@
 #include <Eigen/Core>
 
 #include "nav/nav.hpp"
+#include "sim/effective_error.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
 
@@ -69,6 +71,9 @@ struct TrialOptions {
   int covariance_decimation = 0;  // override of the scenario's value when > 0
   // Test-only fault injection, so tests can show the gates fail: multiplies the process noise.
   double fault_q_scale = 1.0;
+  // The drive's motion for the filter-noise rule (sim/effective_error.hpp), the same for every
+  // trial; computed from the truth when null (runMonteCarlo computes it once).
+  std::shared_ptr<const sim::DriveMotion> motion;
 };
 
 // What a trial did: how many IMU epochs it ran and whether its filters started (alignment done and

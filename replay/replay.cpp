@@ -150,6 +150,7 @@ class Engine {
   CsvBuffer csv_;
   ReplayResult res_;
   nav::FilterConfig cfg_;
+  sim::DriveMotion motion_;  // the log's own motion, for the filter-noise rule
   Ekf ekf_;
   Eigen::Matrix3d R_bs_ = Eigen::Matrix3d::Identity();
   std::unique_ptr<GnssLogReader> gnss_;
@@ -410,12 +411,6 @@ ReplayResult Engine<N>::run() {
   const std::clock_t cpu0 = std::clock();
   const sim::Scenario view = scenarioView(c_);
   const std::string& est = c_.filter.estimators.front();
-  // A log has no truth to take the drive's rates from: the bias rule sees the vehicle at rest, so
-  // its sigma carries the g-sensitivity at 1 g but no rate-dependent scale or misalignment term.
-  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull,
-                             sim::DriveMotion::atRest());
-  if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
-    throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");
   R_bs_ = sim::mountingRotation(c_.imu.mounting_rpy);
   interval_ = o_.output_interval.value_or(c_.output_interval);
 
@@ -429,6 +424,28 @@ ReplayResult Engine<N>::run() {
     imu_fmt.max_specific_force = ie.accel_full_scale;
     imu_fmt.limits_are_full_scale = true;
   }
+  // The filter-noise rule needs the drive's motion (sim/effective_error.hpp): a log has no truth,
+  // but its own rates and specific forces are the motion, to the sensor's errors. One pass over
+  // the replayed part of the log before the replay (its problems are reported by the replay's).
+  {
+    LogIssues scratch;
+    ImuLogReader pre(c_.imu_file, imu_fmt, scratch);
+    sim::MotionStatistics ms;
+    ImuRecord pr;
+    double t_first = 0.0;
+    bool first = true;
+    while (pre.next(pr)) {
+      if (first) t_first = pr.t, first = false;
+      const double t_rel = pr.t - t_first;
+      if (t_rel > c_.end_s + kMinSplit) break;
+      if (t_rel < c_.start_s - kMinSplit || pr.dt <= 0.0) continue;
+      ms.add(R_bs_ * pr.omega_ib_s(), R_bs_ * pr.f_ib_s(), pr.dt);
+    }
+    motion_ = ms.result();
+  }
+  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull, motion_);
+  if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
+    throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");
   ImuLogReader imu(c_.imu_file, imu_fmt, res_.issues);
   gnss_ = std::make_unique<GnssLogReader>(c_.gnss_file, c_.gnss_format, res_.issues);
   nextGnss();

@@ -11,16 +11,17 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   const ImuErrors& e = sc.imu.errors;
   nav::FilterConfig c;
   c.model = model;
-  // White noise: the sensor's density and its quantisation, white with variance LSB^2 / 12 per
-  // sample, i.e. density LSB sqrt(dt / 12) (sim/effective_error.hpp).
-  const double dt = 1.0 / sc.imu.rate_hz;
-  const auto withLsb = [&](const Eigen::Vector3d& n, double lsb) {
-    return (n.array().square() + lsb * lsb * dt / 12.0).sqrt().matrix().eval();
-  };
-  c.imu.gyro_arw = f.gyro_arw.value_or(withLsb(e.gyro_arw, e.gyro_lsb));
-  c.imu.accel_vrw = f.accel_vrw.value_or(withLsb(e.accel_vrw, e.accel_lsb));
-  // The bias states carry every error the compensated measurement still has (sim/effective_error.hpp).
+  // The bias states and the white noise carry every error the compensated measurement still has
+  // (sim/effective_error.hpp).
   const MatchedBiasModels rule = matchedBiasModel(e, mountingRotation(sc.imu.mounting_rpy), motion);
+  // White noise: the sensor's density, its quantisation (white with variance LSB^2 / 12 per sample,
+  // i.e. PSD LSB^2 dt / 12) and the fluctuating motion-dependent errors (the rule's extra PSD).
+  const double dt = 1.0 / sc.imu.rate_hz;
+  const auto white = [&](const Eigen::Vector3d& n, double lsb, const Eigen::Vector3d& extra_psd) {
+    return (n.array().square() + lsb * lsb * dt / 12.0 + extra_psd.array()).sqrt().matrix().eval();
+  };
+  c.imu.gyro_arw = f.gyro_arw.value_or(white(e.gyro_arw, e.gyro_lsb, rule.gyro_extra_psd));
+  c.imu.accel_vrw = f.accel_vrw.value_or(white(e.accel_vrw, e.accel_lsb, rule.accel_extra_psd));
   c.imu.gyro_drift.sigma = f.gyro_gm_sigma.value_or(rule.gyro.sigma);
   c.imu.gyro_drift.tau = f.gyro_gm_tau.value_or(rule.gyro.tau);
   c.imu.accel_bias.sigma = f.accel_gm_sigma.value_or(rule.accel.sigma);

@@ -81,9 +81,9 @@ TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_T
   e.accel_turn_on = Eigen::Vector3d::Constant(1.1e-3 * kG0);
   e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
   e.accel_misalign_sigma = 1e-3;
-  // and a drive with a mean-square yaw rate of (10 deg/s)^2 and gravity on z
+  // and a drive turning steadily at 10 deg/s, gravity on z
   sim::DriveMotion motion = sim::DriveMotion::atRest();
-  motion.omega_ib_b_sq(2, 2) = std::pow(10.0 * kDeg, 2);
+  motion.omega_ib_b_mean.z() = 10.0 * kDeg;
   // When the rule derives the filter's bias model
   const sim::MatchedBiasModels m = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), motion);
   // Then each axis' variance is the sum of every term it absorbs
@@ -98,6 +98,53 @@ TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_T
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(2.0 * std::pow(m.gyro.sigma(i), 2) / m.gyro.tau(i) / q, 1.0, 1e-12);
   // And a bias with no in-run wander is a random constant
   EXPECT_GE(m.accel.tau(0), 1e12);
+}
+
+TEST(EffectiveError, GivenAFluctuatingMotion_WhenTheRuleIsApplied_ThenItsErrorsAreEquivalentWhiteNoiseNotBias) {
+  // Given scale factor, misalignment and g-sensitivity, and a motion whose yaw rate fluctuates
+  // (zero mean, (10 deg/s)^2, correlated over 2 s) and whose specific force fluctuates by 1 m/s^2
+  // on x (0.5 s), gravity on z
+  sim::ImuErrors e;
+  e.gyro_scale_sigma = Eigen::Vector3d::Constant(0.002);
+  e.gyro_misalign_sigma = 1e-3;
+  e.gyro_g_sensitivity = 0.1 * kDeg / kG0;
+  e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
+  e.accel_misalign_sigma = 1e-3;
+  sim::DriveMotion motion = sim::DriveMotion::atRest();
+  const double w_var = std::pow(10.0 * kDeg, 2);
+  motion.omega_ib_b_cov(2, 2) = w_var;
+  motion.f_ib_b_cov(0, 0) = 1.0;
+  motion.rate_correlation_time = 2.0;
+  motion.force_correlation_time = 0.5;
+  // When the rule derives the filter's model
+  const sim::MatchedBiasModels m = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), motion);
+  // Then the fluctuation is white noise of PSD 2 tau var: z gyro through its scale factor, x and y
+  // through the misalignment, every axis through the g-sensitivity; the accelerometer likewise
+  const double G2 = std::pow(e.gyro_g_sensitivity, 2);
+  EXPECT_NEAR(m.gyro_extra_psd(2), 2.0 * 2.0 * 4e-6 * w_var + 2.0 * 0.5 * G2 * 1.0, 1e-18);
+  EXPECT_NEAR(m.gyro_extra_psd(0), 2.0 * 2.0 * 1e-6 * w_var + 2.0 * 0.5 * G2 * 1.0, 1e-18);
+  EXPECT_NEAR(m.accel_extra_psd(0), 2.0 * 0.5 * 1e-6 * 1.0, 1e-18);
+  EXPECT_NEAR(m.accel_extra_psd(1), 2.0 * 0.5 * 1e-6 * 1.0, 1e-18);  // the x fluctuation through misalignment
+  // And only the constant part, gravity, is in the bias sigma (g-sensitivity at 1 g)
+  EXPECT_NEAR(m.gyro.sigma(2), e.gyro_g_sensitivity * kG0, 1e-15);
+}
+
+TEST(MotionStatistics, GivenARateThatOscillates_WhenStreamed_ThenItsCorrelationTimeIsTheOnesOfACosine) {
+  // Given a yaw rate of period 10 s sampled at 50 Hz for 1000 s: its autocorrelation is
+  // cos(2 pi L / 10 s), which falls to 1/e at L = 10 s acos(1/e) / (2 pi) = 1.909 s
+  sim::MotionStatistics ms;
+  const double dt = 0.02, P = 10.0;
+  for (int k = 0; k < 50000; ++k) {
+    const double t = (k + 0.5) * dt;
+    ms.add(Eigen::Vector3d(0.0, 0.0, 0.2 * std::cos(2.0 * std::numbers::pi * t / P)), Eigen::Vector3d(0.0, 0.0, 9.8), dt);
+  }
+  // When the statistics are read
+  const sim::DriveMotion m = ms.result();
+  // Then (the 0.1 s block means leave the correlation's shape, to the interpolation's 1 %)
+  EXPECT_NEAR(m.rate_correlation_time, P * std::acos(std::exp(-1.0)) / (2.0 * std::numbers::pi), 0.02);
+  EXPECT_NEAR(m.omega_ib_b_cov(2, 2), 0.02, 1e-5);  // 0.2^2 / 2
+  EXPECT_NEAR(m.f_ib_b_mean.z(), 9.8, 1e-9);
+  EXPECT_EQ(m.force_correlation_time, 0.0);  // a constant has no fluctuation
 }
 
 TEST(EffectiveError, GivenAMountingRotation_WhenTheRuleIsApplied_ThenTheVariancesFollowTheAxesIntoTheBody) {
