@@ -110,8 +110,9 @@ void Ekf<N>::propagatePending(Matrix& P) const {
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
   const Matrix15d F15 = continuousF(cfg_.model, s, f_l, cfg_.imu);
   const Matrix15d Q15 = continuousQ(cfg_, s.q_lb.toRotationMatrix());
-  // Phi P Phi^T + Qd with the third-order Phi and Qd of discretise(), block by block.
-  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P);
+  // Phi P Phi^T + Qd, block by block: third-order in the navigation states, exact in the Gauss-Markov ones.
+  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P,
+                         &gm_cache_);
 }
 
 template <int N>

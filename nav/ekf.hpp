@@ -121,6 +121,9 @@ class Ekf {
   double pending_dt_ = 0.0;
   Eigen::Vector3d pending_dvel_l_ = Eigen::Vector3d::Zero();
   int pending_samples_ = 0;
+  // The Gauss-Markov coefficients of the last propagation interval (error_model.hpp); mutable
+  // because currentCovariance() propagates a copy with the same interval.
+  mutable GaussMarkovCache gm_cache_;
   // Filter time of the first fix of the current run of rejected fixes [s]; NaN after an accepted one.
   double rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   bool initialised_ = false;

@@ -98,6 +98,66 @@ Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb) {
   return Q;
 }
 
+// The Gauss-Markov coefficients (error_model.hpp). Below |z| = kSeriesBelow each is its Taylor
+// series, summed until the next term no longer changes it; above, its closed form from expm1,
+// whose cancellation then costs at most ~ 6 u / z^2 = 1e-14 relative. The series of the largest
+// coefficients, 2^m |z|^m / (m + 1)!, has converged to round-off after at most 17 terms there.
+GaussMarkovCoefficients gaussMarkovCoefficients(double z) {
+  constexpr double kSeriesBelow = 0.25;
+  GaussMarkovCoefficients c;
+  if (std::abs(z) < kSeriesBelow) {
+    // Term m of each series: z^m times  1/(m+1)!, 1/(m+2)!, 1/(m+3)!, 2^m/(m+1)!,
+    // (2^(m+1) - 1)/(m+2)!, (2^(m+2) - m - 3)/(m+3)!, (2^(m+2) - 2)/(m+3)!.
+    double zm = 1.0, two_m = 1.0;
+    double f1 = 1.0, f2 = 0.5, f3 = 1.0 / 6.0;  // 1/(m+1)!, 1/(m+2)!, 1/(m+3)!
+    double p1 = 0.0, p2 = 0.0, p3 = 0.0, q1 = 0.0, x0 = 0.0, x1 = 0.0, ps = 0.0;
+    for (int m = 0; m < 30; ++m) {
+      const double t1 = zm * f1, t2 = zm * f2, t3 = zm * f3;
+      const double tq = two_m * t1;
+      const double tx0 = (2.0 * two_m - 1.0) * t2;
+      const double tx1 = (4.0 * two_m - m - 3.0) * t3;
+      const double tps = (4.0 * two_m - 2.0) * t3;
+      const double q1_old = q1, x1_old = x1, ps_old = ps;
+      p1 += t1;
+      p2 += t2;
+      p3 += t3;
+      q1 += tq;
+      x0 += tx0;
+      x1 += tx1;
+      ps += tps;
+      if (m > 0 && q1 == q1_old && x1 == x1_old && ps == ps_old) break;
+      zm *= z;
+      two_m *= 2.0;
+      f1 *= 1.0 / (m + 2);
+      f2 *= 1.0 / (m + 3);
+      f3 *= 1.0 / (m + 4);
+    }
+    c.exp_z = 1.0 + z * p1;
+    c.phi1 = p1;
+    c.phi2 = p2;
+    c.phi3 = p3;
+    c.phi1_2z = q1;
+    c.chi0 = x0;
+    c.chi1 = x1;
+    c.psi = ps;
+    return c;
+  }
+  const double e1 = std::expm1(z);        // e^z - 1
+  const double ez = std::exp(z);          // not 1 + e1: that loses e^z's relative precision for z << 0
+  const double e2 = e1 * (e1 + 2.0);      // e^(2z) - 1
+  const double z2 = z * z, z3 = z2 * z;
+  c.exp_z = ez;
+  c.phi1 = e1 / z;
+  c.phi2 = (e1 - z) / z2;
+  c.phi3 = (e1 - z - 0.5 * z2) / z3;
+  c.phi1_2z = e2 / (2.0 * z);
+  const double dphi = c.phi1_2z - c.phi1;  // phi1(2z) - phi1(z)
+  c.chi0 = dphi / z;
+  c.chi1 = dphi / z2 - (z * ez - e1) / z3;  // z e^z - e^z + 1
+  c.psi = (c.phi1_2z - 2.0 * c.phi1 + 1.0) / z2;
+  return c;
+}
+
 namespace {
 
 using Mat9 = Eigen::Matrix<double, 9, 9>;
@@ -125,7 +185,7 @@ struct DiscreteBlocks {
 
 template <int N>
 void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                    DiscreteBlocks& b) {
+                    DiscreteBlocks& b, GaussMarkovCache* cache) {
   const Mat9 An = F.template topLeftCorner<9, 9>() * dt;
   const Mat9r An_r = An;
   Mat9r An2;
@@ -153,7 +213,8 @@ void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<do
 
   if constexpr (N == state::kFull) {
     // Ans: gyro drift into attitude (rows a, columns g) and accelerometer bias into velocity
-    // (rows v, columns b); D and Qs are diagonal, so each sensor column is handled on its own.
+    // (rows v, columns b); D and Qs are diagonal, so each sensor column is handled on its own,
+    // with the Gauss-Markov coefficients of its z = -dt / tau (error_model.hpp).
     const Eigen::Matrix3d Aag = F.template block<3, 3>(A, G) * dt;
     const Eigen::Matrix3d Avb = F.template block<3, 3>(V, B) * dt;
     const Vec6 d = F.diagonal().template tail<6>() * dt;
@@ -163,23 +224,33 @@ void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<do
     X2g.noalias() = An2.middleCols<3>(A) * Aag;
     X1b.noalias() = An.middleCols<3>(V) * Avb;
     X2b.noalias() = An2.middleCols<3>(V) * Avb;
-    for (int j = 0; j < 3; ++j) {
-      const double dg = d(j), db = d(3 + j), qg = q(j), qb = q(3 + j);
-      auto phi_g = b.Phi_n.col(9 + j);
-      auto phi_b = b.Phi_n.col(12 + j);
-      phi_g = X1g.col(j) * (0.5 + dg / 6.0) + X2g.col(j) / 6.0;
-      phi_g.segment<3>(A) += Aag.col(j) * (1.0 + dg * (0.5 + dg / 6.0));
-      phi_b = X1b.col(j) * (0.5 + db / 6.0) + X2b.col(j) / 6.0;
-      phi_b.segment<3>(V) += Avb.col(j) * (1.0 + db * (0.5 + db / 6.0));
-      b.Qd_ns.col(j) = X1g.col(j) * (qg * dt / 6.0);
-      b.Qd_ns.col(j).segment<3>(A) += Aag.col(j) * (qg * (0.5 + 0.5 * dg) * dt);
-      b.Qd_ns.col(3 + j) = X1b.col(j) * (qb * dt / 6.0);
-      b.Qd_ns.col(3 + j).segment<3>(V) += Avb.col(j) * (qb * (0.5 + 0.5 * db) * dt);
+    GaussMarkovCache local;
+    GaussMarkovCache& gm = cache ? *cache : local;
+    if (!(gm.z.array() == d.array()).all()) {
+      gm.z = d;
+      for (int j = 0; j < 6; ++j) gm.c[j] = gaussMarkovCoefficients(d(j));
     }
-    b.phi_s = Vec6::Ones() + d + 0.5 * d.cwiseProduct(d) + (1.0 / 6.0) * d.cwiseProduct(d).cwiseProduct(d);
-    b.qd_s = (q + d.cwiseProduct(q) + (2.0 / 3.0) * d.cwiseProduct(d).cwiseProduct(q)) * dt;
-    E.block<3, 3>(V, V).noalias() += Avb * q.tail<3>().asDiagonal() * Avb.transpose();
-    E.block<3, 3>(A, A).noalias() += Aag * q.head<3>().asDiagonal() * Aag.transpose();
+    Vec6 psi3;  // 3 psi(z): the weight of Ans Qs Ans^T in Qd_nn relative to the series' 1/3
+    for (int j = 0; j < 6; ++j) {
+      const GaussMarkovCoefficients& c = gm.c[j];
+      const bool gyro = j < 3;
+      const int col = gyro ? j : j - 3;
+      const Mat93& X1 = gyro ? X1g : X1b;
+      const Mat93& X2 = gyro ? X2g : X2b;
+      const Eigen::Matrix3d& Ans = gyro ? Aag : Avb;
+      const int row = gyro ? A : V;
+      auto phi_col = b.Phi_n.col(9 + j);
+      phi_col = X1.col(col) * c.phi2 + X2.col(col) * c.phi3;
+      phi_col.segment<3>(row) += Ans.col(col) * c.phi1;
+      b.Qd_ns.col(j) = X1.col(col) * (q(j) * dt * c.chi1);
+      b.Qd_ns.col(j).segment<3>(row) += Ans.col(col) * (q(j) * dt * c.chi0);
+      b.phi_s(j) = c.exp_z;
+      b.qd_s(j) = q(j) * dt * c.phi1_2z;
+      psi3(j) = 3.0 * c.psi;
+    }
+    const Vec6 qpsi = q.cwiseProduct(psi3);
+    E.block<3, 3>(V, V).noalias() += Avb * qpsi.tail<3>().asDiagonal() * Avb.transpose();
+    E.block<3, 3>(A, A).noalias() += Aag * qpsi.head<3>().asDiagonal() * Aag.transpose();
   }
   // Qd = [Qc + K + K^T + (A Qc A^T) / 3] dt with K = (A Qc) / 2 + (A^2 Qc) / 6: the dense formula
   // regrouped; K's position columns are zero.
@@ -223,13 +294,14 @@ bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matri
 
 template <int N>
 void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd) {
+                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd,
+                          GaussMarkovCache* cache) {
   if (!hasFilterStructure<N>(F, Qc)) {
     discretise<N>(F, Qc, dt, Phi, Qd);
     return;
   }
   DiscreteBlocks b;
-  discreteBlocks<N>(F, Qc, dt, b);
+  discreteBlocks<N>(F, Qc, dt, b, cache);
   Phi.setZero();
   Qd.setZero();
   Phi.template topRows<9>() = b.Phi_n.template leftCols<N>();
@@ -244,7 +316,7 @@ void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Mat
 
 template <int N>
 void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                         Eigen::Matrix<double, N, N>& P) {
+                         Eigen::Matrix<double, N, N>& P, GaussMarkovCache* cache) {
   using Mat = Eigen::Matrix<double, N, N>;
   if (!hasFilterStructure<N>(F, Qc)) {
     Mat Phi, Qd, PhiP;
@@ -256,7 +328,7 @@ void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matr
     return;
   }
   DiscreteBlocks b;
-  discreteBlocks<N>(F, Qc, dt, b);
+  discreteBlocks<N>(F, Qc, dt, b, cache);
   // Only the navigation rows of Phi P are needed: (Phi P Phi^T)_nn = [Phi P]_n Phi_n^T,
   // (Phi P Phi^T)_ns = [Phi P]_ns Phi_ss, (Phi P Phi^T)_ss = Phi_ss P_ss Phi_ss.
   const auto Phi_n = b.Phi_n.template leftCols<N>();
@@ -277,11 +349,12 @@ void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matr
 
 template bool hasFilterStructure<15>(const Matrix15d&, const Matrix15d&);
 template bool hasFilterStructure<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&);
-template void discretiseStructured<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, Matrix15d&);
+template void discretiseStructured<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, Matrix15d&,
+                                       GaussMarkovCache*);
 template void discretiseStructured<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
-                                      Eigen::Matrix<double, 9, 9>&, Eigen::Matrix<double, 9, 9>&);
-template void propagateCovariance<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&);
+                                      Eigen::Matrix<double, 9, 9>&, Eigen::Matrix<double, 9, 9>&, GaussMarkovCache*);
+template void propagateCovariance<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, GaussMarkovCache*);
 template void propagateCovariance<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
-                                     Eigen::Matrix<double, 9, 9>&);
+                                     Eigen::Matrix<double, 9, 9>&, GaussMarkovCache*);
 
 }  // namespace nav

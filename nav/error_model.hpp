@@ -13,34 +13,57 @@
 // Process noise w: accelerometer white noise (VRW) into dv through R_lb, gyro white noise (ARW) into
 // eps through R_lb, and the Gauss-Markov driving noises sqrt(2 beta sigma^2) w of eqs. 4-5.
 //
-// Discretisation over dt: third-order Taylor series of the matrix exponential and of Van Loan's
-// integral Qd = int_0^dt Phi(s) Qc Phi(s)^T ds (Van Loan 1978), both exact to O((|F| dt)^4):
+// Discretisation over dt (dense, for any F: discretise): third-order Taylor series of the matrix
+// exponential and of Van Loan's integral Qd = int_0^dt Phi(s) Qc Phi(s)^T ds (Van Loan 1978), both
+// exact to O((|F| dt)^4):
 //   Phi = I + F dt + (F dt)^2 / 2 + (F dt)^3 / 6
 //   Qd  = Qc dt + (F Qc + Qc F^T) dt^2 / 2 + (F^2 Qc + 2 F Qc F^T + Qc F^T^2) dt^3 / 6
 // The third-order Qd term matters: the common trapezoid (Phi Qc Phi^T + Qc) dt / 2 overstates the
 // noise that reaches position through velocity, and velocity through tilt, by 50 %, which would
 // make a filter propagated over decimated intervals inconsistent with one propagated every sample.
+// The series needs every |F dt| small; the Gauss-Markov entries -dt / tau are not (dt / tau = 4
+// for tau = 0.05 s over a decimated 0.2 s), and there it diverges. The filter's path below is exact
+// in them instead.
 //
-// Fast path (discretiseStructured, propagateCovariance): the same Phi, Qd and Phi P Phi^T + Qd,
-// evaluated block by block. continuousF has this 3 x 3 block pattern (p position, v velocity,
-// a attitude, g gyro drift, b accelerometer bias; X may be non-zero, D is diagonal):
+// Filter path (discretiseStructured, propagateCovariance). continuousF has this 3 x 3 block
+// pattern (p position, v velocity, a attitude, g gyro drift, b accelerometer bias; X may be
+// non-zero, D is diagonal):
 //          p  v  a  g  b
 //     p  [ X  X  0  0  0 ]
 //     v  [ X  X  X  0  X ]        and continuousQ = blockdiag(0, Qvv, Qaa, diag, diag).
 //     a  [ X  X  X  X  0 ]
 //     g  [ 0  0  0  D  0 ]
 //     b  [ 0  0  0  0  D ]
-// With n the nine navigation states and s the six sensor states, A = F dt = [Ann Ans; 0 D], so every
-// power of A has a zero sn block and a diagonal ss block, and the series above become
-//   Phi_nn = I + Ann + Ann^2/2 + Ann^3/6,     Phi_ss = I + D + D^2/2 + D^3/6,
-//   Phi_ns = Ans (I + D/2 + D^2/6) + Ann Ans (I/2 + D/6) + Ann^2 Ans / 6,
-//   Qd_nn  = [Qn + (C + C^T)/2 + (C2 + C2^T + 2 Ann Qn Ann^T + 2 Ans Qs Ans^T)/6] dt,  C = Ann Qn, C2 = Ann^2 Qn,
-//   Qd_ns  = [Ans Qs (I + D)/2 + Ann Ans Qs / 6] dt,   Qd_ss = Qs (I + D + 2 D^2/3) dt,
-// where Ans has only two non-zero 3 x 3 blocks (R_lb dt at v-b and a-g). Phi P Phi^T needs only the
-// nine navigation rows of Phi P; the sensor blocks are diagonal scalings. These are the dense
-// formulas with the structural zeros left out, so they agree with discretise() to round-off (a
-// test compares them); about a quarter of the dense operation count.
+// With n the nine navigation states and s the six sensor states, F = [Fnn Fns; 0 Fss], Fss =
+// diag(-1/tau_j), A = F dt = [Ann Ans; 0 D]. The navigation part keeps the third-order series in
+// Ann (|Ann| is small: its largest entries, g dt, act along the nilpotent chain p <- v <- a); the
+// Gauss-Markov part is integrated exactly. Per sensor state j, with z = -dt / tau_j and the
+// exponential-integrator functions phi_k(z) = sum_m z^m / (m + k)! (phi_1 = (e^z - 1) / z, ...):
+//   Phi_ss = e^z                                           (exactly exp(-dt / tau))
+//   Qd_ss  = q dt phi_1(2z) = sigma^2 (1 - e^(-2 dt / tau)), q = 2 sigma^2 / tau
+// since Phi_ns(dt) = int_0^dt e^(Fnn (dt - s)) Fns e^(s Fss) ds with the exponential's series in Fnn:
+//   Phi_ns,j = Ans,j phi_1(z) + Ann Ans,j phi_2(z) + Ann^2 Ans,j phi_3(z)
+// (Ans phi_1 = Fns tau (1 - e^(-dt/tau)): the bias integrated over its own correlation time, in place
+// of Fns dt), and from Van Loan's integral with the same Phi(s):
+//   Qd_ns,j = q dt [Ans,j chi_0(z) + Ann Ans,j chi_1(z)]
+//   Qd_nn   = [Qn + (C + C^T)/2 + (C2 + C2^T + 2 Ann Qn Ann^T)/6] dt + sum_j 3 psi(z_j) Ans,j q_j Ans,j^T dt / 3,
+//             C = Ann Qn, C2 = Ann^2 Qn,
+// where, from the double integrals int_0^dt int_0^s (s - u)^k / k! e^(d (u + s)) du ds (k = 0, 1) and
+// int_0^dt (s phi_1(d s))^2 ds (d = -1 / tau):
+//   chi_0(z) = (phi_1(2z) - phi_1(z)) / z                              = sum (2^(m+1) - 1) z^m / (m+2)!
+//   chi_1(z) = (phi_1(2z) - phi_1(z)) / z^2 - (z e^z - e^z + 1) / z^3  = sum (2^(m+2) - m - 3) z^m / (m+3)!
+//   psi(z)   = (phi_1(2z) - 2 phi_1(z) + 1) / z^2                      = sum (2^(m+2) - 2) z^m / (m+3)!
+// At z = 0 these are 1, 1/2, 1/6, 1/2, 1/6, 1/3: the series above term by term (so the two paths
+// agree to O(z^4) for long correlation times). For dt >> tau they stay bounded: the bias acts as
+// white noise of density 2 sigma^2 tau (Qd_nn ~ Fns 2 sigma^2 tau Fns^T dt), its cross covariance
+// with what it drives is Fns sigma^2 tau, and Phi_ns ~ Fns tau. Every coefficient is a weighted
+// integral of e^(z t) with a positive weight, so for z < 0 it lies between 0 and its value at z = 0:
+// the truncation error in Ann is never larger than at tau = infinity, whatever dt / tau.
+// Phi P Phi^T needs only the nine navigation rows of Phi P; the sensor blocks are diagonal scalings.
+// About a quarter of the dense operation count.
 #pragma once
+
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -83,16 +106,33 @@ void discretise(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double
 template <int N>
 bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc);
 
-// Phi and Qd of discretise(), evaluated block by block; discretise() itself when F or Qc lack the
-// structure. N = 15 or 9.
+// The Gauss-Markov coefficients above for one sensor state, z = -dt / tau: exp_z = e^z,
+// phi1..phi3 = phi_k(z), phi1_2z = phi_1(2z), chi0, chi1, psi. Series below |z| = 0.25, closed
+// forms (expm1) above; accurate to ~1e-14 relative for any z <= 0.
+struct GaussMarkovCoefficients {
+  double exp_z, phi1, phi2, phi3, phi1_2z, chi0, chi1, psi;
+};
+GaussMarkovCoefficients gaussMarkovCoefficients(double z);
+
+// The coefficients of the six sensor states for the last z = -dt / tau_j seen: a filter whose
+// propagation interval and correlation times do not change (the usual case) computes them once.
+struct GaussMarkovCache {
+  Eigen::Matrix<double, 6, 1> z = Eigen::Matrix<double, 6, 1>::Constant(std::numeric_limits<double>::quiet_NaN());
+  GaussMarkovCoefficients c[6] = {};
+};
+
+// Phi and Qd of the filter path above (third-order in the navigation block, exact in the
+// Gauss-Markov blocks), block by block; discretise() itself when F or Qc lack the structure.
+// N = 15 or 9 (the nine-state filter has no Gauss-Markov states: there the two are the same).
 template <int N>
 void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd);
+                          Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd,
+                          GaussMarkovCache* cache = nullptr);
 
-// P <- Phi P Phi^T + Qd with the Phi and Qd of discretise() over dt, then symmetrised; block by block
-// when F and Qc have the structure, dense otherwise. N = 15 or 9. No heap, no exceptions.
+// P <- Phi P Phi^T + Qd with the Phi and Qd of discretiseStructured() over dt, then symmetrised;
+// block by block when F and Qc have the structure, dense (discretise()) otherwise. N = 15 or 9. No heap, no exceptions.
 template <int N>
 void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                         Eigen::Matrix<double, N, N>& P);
+                         Eigen::Matrix<double, N, N>& P, GaussMarkovCache* cache = nullptr);
 
 }  // namespace nav

@@ -2,6 +2,8 @@
 // dynamics, `paper` against the paper's equations 1-9 entry by entry; the discretisation.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <numbers>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -160,5 +162,172 @@ TEST(ErrorModel, DiscretisationMatchesVanLoan) {
     // The trapezoid rule many filters use misses the dt^3 / 3 noise of position through velocity.
     const nav::Matrix15d Qd_trap = 0.5 * (Phi * Qc * Phi.transpose() + Qc) * dt;
     EXPECT_GT(std::abs(Qd_trap(0, 0) - Qd_x(0, 0)), 0.3 * Qd_x(0, 0));
+  }
+}
+
+namespace {
+
+// Van Loan (1978): exp([-F Qc; 0 F^T] h) holds Phi^T in its bottom-right block and Phi^-1 Qd in
+// its top-right one. Its top-left block is exp(-F h), e^(h / tau) for the bias states, so for
+// h >> tau the product Phi (Phi^-1 Qd) loses everything to cancellation. The exact Phi and Qd over dt
+// are therefore composed from n = 2^k exact sub-steps h = dt / n with h / tau <= 1/4 (the semigroup
+// property: Phi(2h) = Phi(h)^2, Qd(2h) = Phi(h) Qd(h) Phi(h)^T + Qd(h)): no truncation anywhere.
+void vanLoan(const nav::Matrix15d& F, const nav::Matrix15d& Qc, double dt, nav::Matrix15d& Phi, nav::Matrix15d& Qd) {
+  int k = 0;
+  while (F.diagonal().cwiseAbs().maxCoeff() * dt / std::ldexp(1.0, k) > 0.25) ++k;
+  const double h = std::ldexp(dt, -k);
+  Eigen::Matrix<double, 30, 30> A = Eigen::Matrix<double, 30, 30>::Zero();
+  A.topLeftCorner<15, 15>() = -F * h;
+  A.topRightCorner<15, 15>() = Qc * h;
+  A.bottomRightCorner<15, 15>() = F.transpose() * h;
+  const Eigen::Matrix<double, 30, 30> B = A.exp();
+  Phi = B.bottomRightCorner<15, 15>().transpose();
+  Qd = Phi * B.topRightCorner<15, 15>();
+  for (int i = 0; i < k; ++i) {
+    Qd = (Phi * Qd * Phi.transpose() + Qd).eval();
+    Phi = (Phi * Phi).eval();
+  }
+}
+
+// F (in metres, as above) and Qc (normalised) at the moving point with every Gauss-Markov
+// correlation time tau times 1, 2, 3 per axis.
+void scaledModel(double tau, nav::Matrix15d& F, nav::Matrix15d& Qc) {
+  const Point p = movingPoint();
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(0.3 * kDeg / 60.0);
+  cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);
+  cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
+  cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
+  cfg.imu.gyro_drift.tau = Eigen::Vector3d(1.0, 2.0, 3.0) * tau;
+  cfg.imu.accel_bias.tau = Eigen::Vector3d(1.0, 2.0, 3.0) * tau;
+  const nav::earth::Radii r = nav::earth::radii(p.s.lat);
+  Vec15 unit = Vec15::Ones();
+  unit(0) = r.M + p.s.h;
+  unit(1) = (r.N + p.s.h) * std::cos(p.s.lat);
+  const nav::Matrix15d S = unit.asDiagonal(), Sinv = unit.cwiseInverse().asDiagonal();
+  F = S * nav::continuousF(nav::ErrorModel::kFull, p.s, p.s.q_lb * p.f_ib_b, cfg.imu) * Sinv;
+  Qc = S * nav::continuousQ(cfg, p.s.q_lb.toRotationMatrix()) * S;
+  // Normalised per block so that the navigation noise is not lost beside the 1/tau-sized bias noise.
+  Qc.topLeftCorner<9, 9>() /= Qc.topLeftCorner<9, 9>().lpNorm<Eigen::Infinity>();
+  Qc.bottomRightCorner<6, 6>() /= Qc.bottomRightCorner<6, 6>().lpNorm<Eigen::Infinity>();
+}
+
+// The blocks of a 15 x 15 matrix: nn, ns (and its transpose), ss.
+struct Blocks {
+  double nn, ns, ss;
+};
+Blocks blockNorms(const nav::Matrix15d& M) {
+  return {M.topLeftCorner<9, 9>().norm(), M.topRightCorner<9, 6>().norm() + M.bottomLeftCorner<6, 9>().norm(),
+          M.bottomRightCorner<6, 6>().norm()};
+}
+
+}  // namespace
+
+// Given Gauss-Markov correlation times from 0.01 s to 1e6 s, over one IMU interval (50 Hz) and a
+// decimated one (10 samples), when the filter path discretises F and Qc, then:
+//   - with the navigation dynamics Fnn switched off (what is left is exactly the bias states and
+//     their coupling Fns), Phi and Qd equal Van Loan's exact exponential to round-off: the
+//     Gauss-Markov part is exact, not a series;
+//   - with the full F, every block is within 1.5 times the series' fourth-order remainder in the
+//     navigation block, evaluated with the Gauss-Markov diagonal set to zero (tau = infinity), which
+//     bounds the remainder for every tau (error_model.hpp): a tolerance that does not depend on
+//     dt / tau, which reaches 20 here;
+//   - Phi_ss is exp(-dt/tau) and Qd_ss is sigma^2 (1 - exp(-2 dt/tau)) exactly.
+TEST(ErrorModel, GaussMarkovBlocksMatchVanLoanForAnyCorrelationTime) {
+  for (const double tau : {0.01, 0.05, 0.3, 3.0, 100.0, 3600.0, 1e6}) {
+    for (const double dt : {0.02, 0.2}) {
+      SCOPED_TRACE(testing::Message() << "tau " << tau << " dt " << dt);
+      nav::Matrix15d F, Qc;
+      scaledModel(tau, F, Qc);
+      nav::Matrix15d Phi, Qd, Phi_x, Qd_x;
+
+      // Fnn = 0: nothing is truncated.
+      nav::Matrix15d Fs = F;
+      Fs.topLeftCorner<9, 9>().setZero();
+      nav::discretiseStructured<15>(Fs, Qc, dt, Phi, Qd);
+      vanLoan(Fs, Qc, dt, Phi_x, Qd_x);
+      // Round-off of the 30 x 30 exponential: ~1e-13 of its unit-sized entries (the existing test's floor).
+      EXPECT_LE((Phi - Phi_x).norm(), 1e-13 * Phi_x.norm()) << "Fnn = 0";
+      EXPECT_LE((Qd - Qd_x).norm(), 1e-13 * Qd_x.norm()) << "Fnn = 0";
+
+      // The full F.
+      nav::discretiseStructured<15>(F, Qc, dt, Phi, Qd);
+      vanLoan(F, Qc, dt, Phi_x, Qd_x);
+      nav::Matrix15d F0 = F;
+      for (int i = 9; i < 15; ++i) F0(i, i) = 0.0;
+      const nav::Matrix15d Fd = F0 * dt, Ft = Fd.transpose();
+      const nav::Matrix15d T4_phi = Fd * Fd * Fd * Fd / 24.0;
+      const nav::Matrix15d T4_q =
+          (Fd * Fd * Fd * Qc + 3.0 * Fd * Fd * Qc * Ft + 3.0 * Fd * Qc * Ft * Ft + Qc * Ft * Ft * Ft) * dt / 24.0;
+      const Blocks e_phi = blockNorms(Phi - Phi_x), e_q = blockNorms(Qd - Qd_x);
+      const Blocks t_phi = blockNorms(T4_phi), t_q = blockNorms(T4_q);
+      const double floor = 1e-13;
+      EXPECT_LE(e_phi.nn, 1.5 * t_phi.nn + floor * Phi_x.norm());
+      EXPECT_LE(e_phi.ns, 1.5 * t_phi.ns + floor * Phi_x.norm());
+      EXPECT_LE(e_q.nn, 1.5 * t_q.nn + floor * Qd_x.norm());
+      EXPECT_LE(e_q.ns, 1.5 * t_q.ns + floor * Qd_x.norm());
+      EXPECT_LE(e_q.ss, floor * Qd_x.norm());
+      EXPECT_TRUE(Phi.allFinite() && Qd.allFinite());
+      for (int j = 0; j < 6; ++j) {
+        const double z = F(9 + j, 9 + j) * dt;
+        EXPECT_NEAR(Phi(9 + j, 9 + j), std::exp(z), 1e-15);
+        // Qc(j, j) = 2 sigma^2 / tau, so sigma^2 = Qc tau / 2 = -Qc dt / (2 z).
+        const double sigma2 = -Qc(9 + j, 9 + j) * dt / (2.0 * z);
+        EXPECT_NEAR(Qd(9 + j, 9 + j), sigma2 * (1.0 - std::exp(2.0 * z)), 1e-14 * sigma2);
+      }
+    }
+  }
+}
+
+// Given z = -dt/tau from -1e-8 to -1e3 (both sides of the series/closed-form switch at 0.25), when
+// the Gauss-Markov coefficients are computed, then each equals a long-double evaluation of its
+// defining series or closed form to 1e-13 relative, and they fall monotonically from their z = 0
+// values towards zero as the correlation time shortens (weighted integrals of e^(z t)).
+TEST(ErrorModel, GaussMarkovCoefficientsAreAccurateForAnyStep) {
+  const auto reference = [](long double z) {
+    std::array<long double, 8> r{};
+    if (std::fabs(z) < 0.5L) {
+      long double zm = 1.0L, fact1 = 1.0L, fact2 = 2.0L, fact3 = 6.0L, two_m = 1.0L;
+      for (int m = 0; m < 40; ++m) {
+        r[1] += zm / fact1;
+        r[2] += zm / fact2;
+        r[3] += zm / fact3;
+        r[4] += two_m * zm / fact1;
+        r[5] += (2.0L * two_m - 1.0L) * zm / fact2;
+        r[6] += (4.0L * two_m - m - 3.0L) * zm / fact3;
+        r[7] += (4.0L * two_m - 2.0L) * zm / fact3;
+        zm *= z;
+        two_m *= 2.0L;
+        fact1 *= (m + 2);
+        fact2 *= (m + 3);
+        fact3 *= (m + 4);
+      }
+      r[0] = std::exp(z);
+      return r;
+    }
+    const long double e = std::expm1(z);
+    r[0] = std::exp(z);
+    r[1] = e / z;
+    r[2] = (e - z) / (z * z);
+    r[3] = (e - z - z * z / 2.0L) / (z * z * z);
+    r[4] = std::expm1(2.0L * z) / (2.0L * z);
+    r[5] = (r[4] - r[1]) / z;
+    r[6] = (r[4] - r[1]) / (z * z) - (z * (1.0L + e) - e) / (z * z * z);
+    r[7] = (r[4] - 2.0L * r[1] + 1.0L) / (z * z);
+    return r;
+  };
+  std::array<double, 8> previous{1.0, 1.0, 0.5, 1.0 / 6.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 3.0};
+  for (double lz = -8.0; lz <= 3.0; lz += 0.05) {
+    const double z = -std::pow(10.0, lz);
+    const nav::GaussMarkovCoefficients c = nav::gaussMarkovCoefficients(z);
+    const std::array<double, 8> got{c.exp_z, c.phi1, c.phi2, c.phi3, c.phi1_2z, c.chi0, c.chi1, c.psi};
+    const auto ref = reference(z);
+    for (int i = 0; i < 8; ++i) {
+      EXPECT_NEAR(got[i], static_cast<double>(ref[i]), 1e-13 * std::fabs(static_cast<double>(ref[i])) + 1e-300)
+          << "coefficient " << i << " at z = " << z;
+      EXPECT_LE(got[i], previous[i] * (1.0 + 1e-15)) << "coefficient " << i << " at z = " << z;
+      EXPECT_GE(got[i], 0.0);
+    }
+    previous = got;
   }
 }

@@ -1,8 +1,12 @@
 // The block-structured discretisation and covariance propagation (nav::discretiseStructured,
 // nav::propagateCovariance) against the dense reference (nav::discretise and Phi P Phi^T + Qd).
 //
-// The two evaluate the same sums in a different order and without the structurally zero terms, so
-// they may differ only by round-off. The bound used is the classical one for sums of products
+// Where both are the same expressions, the two evaluate the same sums in a different order and
+// without the structurally zero terms, so they may differ only by round-off. That is so with the
+// Gauss-Markov entries -1/tau of F set to zero: the structured path is exact in them (phi_k(z),
+// error_model.hpp) where the dense series truncates them at third order, so with them the two differ
+// by the series' O(z^4) remainder; test_error_model checks that part against Van Loan's exponential.
+// The comparisons below therefore take F with its Gauss-Markov diagonal zeroed. The bound used is the classical one for sums of products
 // (Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., sec. 3.5): each computed entry
 // is within gamma_n = n u / (1 - n u) of the same expression evaluated on absolute values. Both
 // evaluations obey it, so they differ by at most twice that; we allow c u |.| with c = 64 for
@@ -10,6 +14,7 @@
 // on top of Phi, Qd). An entry whose absolute-value bound is zero must agree exactly (both zero).
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <numbers>
 #include <random>
 
@@ -49,9 +54,12 @@ Mat<N> denseStep(const Mat<N>& F, const Mat<N>& Qc, double dt, const Mat<N>& P) 
   return 0.5 * (out + out.transpose());
 }
 
-// Compares Phi, Qd and one propagation step of the two paths for the given F, Qc, P.
+// Compares Phi, Qd and one propagation step of the two paths for the given F (its Gauss-Markov
+// diagonal zeroed, see above), Qc, P.
 template <int N>
-void compareAt(const Mat<N>& F, const Mat<N>& Qc, const Mat<N>& P, double dt) {
+void compareAt(const Mat<N>& F_in, const Mat<N>& Qc, const Mat<N>& P, double dt) {
+  Mat<N> F = F_in;
+  for (int i = 9; i < N; ++i) F(i, i) = 0.0;
   ASSERT_TRUE(nav::hasFilterStructure<N>(F, Qc));
   Mat<N> Phi_d, Qd_d, Phi_f, Qd_f;
   nav::discretise<N>(F, Qc, dt, Phi_d, Qd_d);
@@ -143,7 +151,7 @@ TEST(Propagation, StructuredEqualsDenseForRandomStructuredMatrices) {
     for (int i = 0; i < 15; ++i)
       for (int j = 0; j < 15; ++j)
         if (allowed(i, j) != 0.0) F(i, j) = (sign(gen) < 0 ? -1.0 : 1.0) * std::pow(10.0, decade(gen));
-    for (int i = 9; i < 15; ++i) F(i, i) = -std::pow(10.0, decade(gen) / 2.0 - 1.0);  // -1/tau
+    for (int i = 9; i < 15; ++i) F(i, i) = -std::pow(10.0, decade(gen) / 2.0 - 1.0);  // -1/tau (compareAt zeroes it)
     Mat<15> Qc = Mat<15>::Zero();
     for (const int blk : {3, 6}) {
       Eigen::Matrix3d L;
@@ -223,4 +231,47 @@ TEST(Propagation, Ekf15CovarianceMatchesADenseReferenceLoop) {
   for (int i = 0; i < 15; ++i)
     for (int j = 0; j < 15; ++j)
       EXPECT_LE(std::abs(Pe(i, j) - P(i, j)), 1e-11 * std::sqrt(P(i, i) * P(j, j))) << i << "," << j;
+}
+
+// Given ekf15 at rest (exact increments) with Gauss-Markov correlation times from 0.01 s to 1e6 s
+// for every sensor state, propagated at 50 Hz every sample and every 10 samples (dt / tau up to
+// 20), when it runs two minutes without aiding, then at every second its covariance is finite and
+// positive definite, and each sensor state's variance stays at its steady state sigma^2 (P0 puts
+// it there): exp(-dt/tau)^2 sigma^2 + sigma^2 (1 - exp(-2 dt/tau)) = sigma^2. Tolerance: the
+// recursion contracts, but for tau >> dt each of the 6000 steps adds ~2 u of round-off that
+// decays only over tau: 6000 x 2 u = 1.3e-12; 1e-11 allows for it. (The third-order series it
+// replaced gave 8e147 m of position sigma within a minute at tau = 0.05 s and decimation 10.)
+TEST(Propagation, GaussMarkovStatesStayAtSigmaSquaredForAnyCorrelationTime) {
+  nav::NavState s;
+  s.lat = 30.09 * kDeg;
+  s.lon = 31.37 * kDeg;
+  s.h = 100.0;
+  s.q_lb = nav::quatLbFromEuler({2.0 * kDeg, -1.0 * kDeg, 40.0 * kDeg});
+  const Eigen::Vector3d w_b = s.q_lb.conjugate() * nav::earth::omegaIeL(s.lat);
+  const Eigen::Vector3d f_b = s.q_lb.conjugate() * Eigen::Vector3d(0, 0, nav::earth::normalGravity(s.lat, s.h).g);
+  for (const double tau : {0.01, 0.05, 0.07, 0.3, 10.0, 1000.0, 1e6}) {
+    for (const int decimation : {1, 10}) {
+      SCOPED_TRACE(testing::Message() << "tau " << tau << " decimation " << decimation);
+      nav::FilterConfig cfg = movingPoint().cfg;
+      cfg.imu.gyro_drift.tau.setConstant(tau);
+      cfg.imu.accel_bias.tau.setConstant(tau);
+      cfg.covariance_decimation = decimation;
+      nav::Ekf15 ekf;
+      ASSERT_EQ(ekf.initialise(cfg, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+      Eigen::Matrix<double, 6, 1> sigma2;
+      sigma2 << cfg.imu.gyro_drift.sigma.cwiseAbs2(), cfg.imu.accel_bias.sigma.cwiseAbs2();
+      const double dt = 0.02;
+      for (int k = 1; k <= 6000; ++k) {
+        ASSERT_EQ(ekf.predict(nav::incrementFromRates(k * dt, dt, w_b, f_b)), nav::Status::kOk);
+        if (k % 50 != 0) continue;
+        const Mat<15> P = ekf.currentCovariance();
+        ASSERT_TRUE(P.allFinite()) << "t " << k * dt;
+        const Eigen::Matrix<double, 15, 1> isd = P.diagonal().cwiseSqrt().cwiseInverse();
+        const Mat<15> C = isd.asDiagonal() * P * isd.asDiagonal();
+        ASSERT_EQ(Eigen::LLT<Mat<15>>(C).info(), Eigen::Success) << "t " << k * dt;
+        for (int j = 0; j < 6; ++j)
+          ASSERT_NEAR(P(9 + j, 9 + j), sigma2(j), 1e-11 * sigma2(j)) << "sensor state " << j << " t " << k * dt;
+      }
+    }
+  }
 }
