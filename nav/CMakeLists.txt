@@ -5,6 +5,7 @@ set(NAV_SOURCES
   ekf.cpp
   gps_update.cpp
   alignment.cpp
+  covariance_health.cpp
 )
 add_library(nav STATIC ${NAV_SOURCES})
 target_include_directories(nav PUBLIC ${PROJECT_SOURCE_DIR})

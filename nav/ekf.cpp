@@ -63,7 +63,11 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
       !nonNegative(m.accel_vrw) || !nonNegative(m.gyro_drift.sigma) || !nonNegative(m.accel_bias.sigma) ||
       cfg.covariance_decimation < 1 || !(cfg.gate_chi2_pos_vel > 0.0) || !(cfg.gate_chi2_pos > 0.0) ||
       !(cfg.gps_reset_after >= 0.0) || !std::isfinite(cfg.gps_reset_after) ||
-      !P0.allFinite() || !gyro_drift0_b.allFinite() || !accel_bias0_b.allFinite()) {
+      cfg.covariance_full_check_interval < 1 || !(cfg.covariance_ceilings.pos_sigma_m > 0.0) ||
+      !(cfg.covariance_ceilings.vel_sigma_mps > 0.0) || !(cfg.covariance_ceilings.att_sigma_rad > 0.0) ||
+      !(cfg.covariance_ceilings.sensor_sigma_factor > 0.0) ||
+      !P0.allFinite() || (P0.diagonal().array() < 0.0).any() || !gyro_drift0_b.allFinite() ||
+      !accel_bias0_b.allFinite()) {
     return Status::kBadInput;
   }
   cfg_ = cfg;
@@ -76,6 +80,21 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   pending_dvel_l_.setZero();
   pending_samples_ = 0;
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
+  Vector sensor_sigma = P_.diagonal().cwiseSqrt();
+  if constexpr (N == state::kFull) {
+    const Eigen::Vector3d g = cfg.imu.gyro_drift.sigma.cwiseMax(cfg.p0.gyro_drift);
+    const Eigen::Vector3d a = cfg.imu.accel_bias.sigma.cwiseMax(cfg.p0.accel_bias);
+    sensor_sigma.template segment<3>(state::kGyroDrift.index) =
+        sensor_sigma.template segment<3>(state::kGyroDrift.index).cwiseMax(g);
+    sensor_sigma.template segment<3>(state::kAccelBias.index) =
+        sensor_sigma.template segment<3>(state::kAccelBias.index).cwiseMax(a);
+  }
+  guard_.reset(P_, ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma),
+               cfg.covariance_full_check_interval);
+  // P0 through the full check: a well-formed one is left as it is; anything else is repaired
+  // like any other P, and counted.
+  guard_.check(P_, s0.t, true);
   initialised_ = true;
   return Status::kOk;
 }
@@ -99,6 +118,7 @@ template <int N>
 void Ekf<N>::flushCovariance() {
   if (pending_samples_ == 0) return;
   propagatePending(P_);
+  guard_.check(P_, mech_.state().t);
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_samples_ = 0;

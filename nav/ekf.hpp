@@ -11,6 +11,9 @@
 // Per IMU sample: predict() compensates the raw increments with the sensor estimates, runs the
 // strapdown mechanization and propagates P (every sample, or every covariance_decimation samples).
 // Per GPS fix: updateGps() (gps_update.cpp) brings P up to date, forms the innovation and applies it.
+// After every propagation and update P goes through the covariance guard (covariance_health.hpp),
+// which repairs and counts what is not a covariance (covarianceHealth()); an update whose
+// correction is not finite changes nothing (kNumericalError).
 // Flight code: fixed-size matrices, no heap, no exceptions, no I/O; failures are reported as Status.
 #pragma once
 
@@ -19,6 +22,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "nav/covariance_health.hpp"
 #include "nav/error_model.hpp"
 #include "nav/error_state.hpp"
 #include "nav/filter_config.hpp"
@@ -95,6 +99,12 @@ class Ekf {
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
+  // What the covariance guard has repaired since initialise (covariance_health.hpp).
+  const CovarianceHealth& covarianceHealth() const { return guard_.health(); }
+
+  // Replaces P as given, without any check: the guard sees it at the next propagation or update.
+  // For tests of the guard (and nothing else: a filter never needs it).
+  void setCovarianceUnchecked(const Matrix& P) { P_ = P; }
 
   // Applies an estimated error dx (error_state.hpp conventions) to the nominal state and the
   // sensor estimates. Public so that other aiding sources and tests share one feedback.
@@ -124,6 +134,7 @@ class Ekf {
   // The Gauss-Markov coefficients of the last propagation interval (error_model.hpp); mutable
   // because currentCovariance() propagates a copy with the same interval.
   mutable GaussMarkovCache gm_cache_;
+  CovarianceGuard<N> guard_;
   // Filter time of the first fix of the current run of rejected fixes [s]; NaN after an accepted one.
   double rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   bool initialised_ = false;

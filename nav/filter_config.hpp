@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 
+#include "nav/covariance_health.hpp"
 #include "nav/error_state.hpp"
 
 namespace nav {
@@ -56,6 +57,11 @@ struct FilterConfig {
   // the mechanization at every sample but propagates P over n samples at once with the averaged
   // specific force (P is always brought up to date before a measurement update).
   int covariance_decimation = 1;
+  // Covariance health (covariance_health.hpp): the ceiling of each state's sigma, and how many
+  // steps (propagations and updates) apart the full check (symmetry, Cholesky) runs when the
+  // cheap one (finiteness, diagonal) finds nothing.
+  CovarianceCeilings covariance_ceilings;
+  int covariance_full_check_interval = 50;
 };
 
 }  // namespace nav

@@ -98,6 +98,10 @@ GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, double gate)
   // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
   const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
   const Eigen::Matrix<double, N, 1> dx = K * nu;
+  if (!dx.allFinite() || !K.allFinite()) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
   ekf.josephUpdate(K, H, R);
   ekf.feedback(dx);
   rep.accepted = true;
@@ -122,16 +126,22 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
     return rep;
   }
   flushCovariance();
+  // P as the update finds it (it may have been set from outside since the last step).
+  guard_.check(P_, mech_.state().t);
   const GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
   rep = fix.has_velocity ? applyGps<N, 6>(*this, m, cfg_.gate_chi2_pos_vel) : applyGps<N, 3>(*this, m, cfg_.gate_chi2_pos);
   const double t = mech_.state().t;
   if (rep.status != Status::kRejectedByGate) {
-    if (rep.accepted) rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+    if (rep.accepted) {
+      rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+      guard_.check(P_, t);
+    }
     return rep;
   }
   if (std::isnan(rejected_since_)) rejected_since_ = t;
   if (cfg_.gps_reset_after > 0.0 && t - rejected_since_ >= cfg_.gps_reset_after) {
     resetToFix(m, fix.has_velocity);
+    guard_.check(P_, t);
     rep.status = Status::kResetToFix;
     rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   }

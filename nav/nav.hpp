@@ -22,6 +22,7 @@
 //   mechanization.hpp  strapdown update at the IMU rate (coning, sculling, Earth and transport rate)
 //   error_state.hpp    error-state order and sign conventions, ErrorModel (paper / full)
 //   error_model.hpp    F, G Q G^T and their discretisation Phi, Qd
+//   covariance_health.hpp  the covariance guard: checks, repairs and their counters
 //   ekf.hpp            Ekf<15> (ekf15) and Ekf<9> (ekf9): predict, feedback, Joseph update
 //   gps_update.hpp     the GPS position and velocity measurement with lever arm and chi-square gate
 //   alignment.hpp      coarse levelling and azimuth from GPS velocity
@@ -29,6 +30,7 @@
 
 #include "nav/alignment.hpp"
 #include "nav/attitude.hpp"
+#include "nav/covariance_health.hpp"
 #include "nav/earth.hpp"
 #include "nav/ekf.hpp"
 #include "nav/error_model.hpp"

@@ -3,6 +3,7 @@
 // aborts through eigen_assert; the death test shows that the check is live.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
 
 #include "nav/nav.hpp"
@@ -43,7 +44,51 @@ void runStepsWithHeapForbidden() {
   EXPECT_NE(rep.status, nav::Status::kNotInitialised);
   EXPECT_EQ(rep3.dim, 3);
 }
+// The covariance guard's repairs (restore, ceiling, eigenvalue floor) inside predict and update,
+// with the heap forbidden: every kind of fault put into P, then steps.
+template <class Filter>
+void runRepairsWithHeapForbidden() {
+  nav::NavState s;
+  s.lat = 30.09 * kDeg;
+  s.lon = 31.37 * kDeg;
+  s.h = 100.0;
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-4);
+  cfg.imu.accel_vrw.setConstant(4e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(5e-5);
+  cfg.imu.accel_bias.sigma.setConstant(0.05);
+  Filter ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::GpsFix fix;
+  fix.lat = s.lat;
+  fix.lon = s.lon;
+  fix.h = s.h;
+  const nav::ImuIncrement imu{0.02, 0.02, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 0.196)};
+  const typename Filter::Matrix P0 = ekf.covariance();
+  for (int fault = 0; fault < 4; ++fault) {
+    typename Filter::Matrix P = P0;
+    if (fault == 0) P(3, 4) = P(4, 3) = std::nan("");
+    if (fault == 1) P(4, 4) = -1.0;
+    if (fault == 2) P(2, 2) = 1e40;
+    if (fault == 3) P(6, 7) = P(7, 6) = 2.0 * std::sqrt(P(6, 6) * P(7, 7));
+    ekf.setCovarianceUnchecked(P);
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int k = 0; k < cfg.covariance_full_check_interval; ++k) ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
+    ekf.setCovarianceUnchecked(P);
+    const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_NE(rep.status, nav::Status::kNotInitialised);
+  }
+  EXPECT_GE(ekf.covarianceHealth().repairs(), 4u);
+  EXPECT_TRUE(ekf.covariance().allFinite());
+}
+
 }  // namespace
+
+TEST(FlightRules, CovarianceRepairsDoNotAllocate) {
+  runRepairsWithHeapForbidden<nav::Ekf15>();
+  runRepairsWithHeapForbidden<nav::Ekf9>();
+}
 
 TEST(FlightRules, Ekf15PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf15>(); }
 TEST(FlightRules, Ekf9PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf9>(); }
