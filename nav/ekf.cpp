@@ -63,6 +63,8 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
       !nonNegative(m.accel_vrw) || !nonNegative(m.gyro_drift.sigma) || !nonNegative(m.accel_bias.sigma) ||
       cfg.covariance_decimation < 1 || !(cfg.gate_chi2_pos_vel > 0.0) || !(cfg.gate_chi2_pos > 0.0) ||
       !(cfg.gps_reset_after >= 0.0) || !std::isfinite(cfg.gps_reset_after) ||
+      !(cfg.gps_min_pos_sigma >= 0.0) || !std::isfinite(cfg.gps_min_pos_sigma) ||
+      !(cfg.gps_min_vel_sigma >= 0.0) || !std::isfinite(cfg.gps_min_vel_sigma) ||
       cfg.covariance_full_check_interval < 1 || !(cfg.covariance_ceilings.pos_sigma_m > 0.0) ||
       !(cfg.covariance_ceilings.vel_sigma_mps > 0.0) || !(cfg.covariance_ceilings.att_sigma_rad > 0.0) ||
       !(cfg.covariance_ceilings.sensor_sigma_factor > 0.0) ||
@@ -80,6 +82,8 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   pending_dvel_l_.setZero();
   pending_samples_ = 0;
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
+  p0_diag_ = P_.diagonal();
   // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
   Vector sensor_sigma = P_.diagonal().cwiseSqrt();
   if constexpr (N == state::kFull) {

@@ -37,8 +37,8 @@ enum class Status {
   kRejectedByGate,  // innovation failed the chi-square gate; nothing was changed
   kNumericalError,  // S not positive definite, or a non-finite value
   kBadInput,        // non-positive dt, non-finite measurement or standard deviation
-  kResetToFix,      // rejected by the gate after cfg.gps_reset_after of rejections: position and
-                    // velocity were reset to the fix, their covariance to the fix's
+  kResetToFix,      // rejected by the gate after cfg.gps_reset_after of rejections: the filter was
+                    // reset to the fix (Ekf::resetToFix)
 };
 
 const char* toString(Status s);
@@ -80,8 +80,10 @@ class Ekf {
   Status predict(const ImuIncrement& imu);
 
   // One GPS fix, applied at the current filter time (the caller feeds IMU samples up to the fix's
-  // time of validity first). Rejected fixes change nothing, unless every fix has been rejected for
-  // cfg.gps_reset_after (Status::kResetToFix); accepted ones are fed back.
+  // time of validity first). Rejected fixes change nothing but the record of the last rejected
+  // fix, unless every fix has been rejected for cfg.gps_reset_after (Status::kResetToFix, see
+  // resetToFix); accepted ones are fed back. The reported sigmas are floored at
+  // cfg.gps_min_pos_sigma and cfg.gps_min_vel_sigma before R is formed.
   GpsUpdateReport updateGps(const GpsFix& fix);
 
   // Brings P up to the current time (needed only with covariance_decimation > 1).
@@ -117,9 +119,31 @@ class Ekf {
 
  private:
   void propagatePending(Matrix& P) const;
-  // Position (and velocity, if the fix has it) set to the fix; their covariance rows and columns
-  // replaced by the fix's variances alone, since the state now comes from the fix.
-  void resetToFix(const GpsMeasurementModel& m, bool with_velocity);
+  // The reset after a run of rejected fixes (PX4 ekf2-style): reset what the fix observes, inflate
+  // what it does not, so that the next fixes pass the gate.
+  //   - Position is set to the fix, its covariance to the fix's R.
+  //   - Velocity: with a velocity fix, set to it, covariance R. Position-only, with the previous
+  //     rejected fix of this run (time t1, innovation nu1, position variance R1; this fix t2, nu2,
+  //     R2; nu = predicted - measured, in metres per axis): the INS velocity error is the change of
+  //     the position innovation, dv = (nu2 - nu1) / dt, dt = t2 - t1, i.e. the fixes' position
+  //     change with the INS's own displacement between them in place of the unknown acceleration.
+  //     It estimates the mean error over [t1, t2]; the end point differs from it by the error's
+  //     drift over dt/2. Variance per axis: (R1 + R2) / dt^2 (the two fixes' noise) +
+  //     (dt/2)^2 (|f_l|^2 max(sigma_att^2) + max(sigma_ba^2)) (the velocity error's drift rate
+  //     -f_l x eps + R_lb b_a, exact at the end point for a constant rate, with the attitude and
+  //     accelerometer-bias sigmas after their inflation below) + VRW^2 dt / 3 (the random walk's
+  //     end point against its mean); its covariance with the new position is R2 / dt (the fix
+  //     enters both). Without a previous rejected fix (or dt <= 0) the velocity is kept and its
+  //     variance raised to at least max(P0, (|nu2| / gps_reset_after)^2) per axis: the error that
+  //     would build |nu2| over one reset timeout.
+  //   - Every cross-covariance with position and velocity is zeroed: they now come from the fix.
+  //   - Attitude and sensor-error variances (the states a run of rejected fixes says nothing about,
+  //     and that may be why the filter lost lock) are raised to at least their initial values
+  //     (P0's diagonal), their correlations among themselves kept: adding a non-negative diagonal
+  //     keeps P positive definite.
+  void resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double t);
+  // Records a rejected fix for the velocity of a later position-only reset.
+  void rememberRejected(const GpsMeasurementModel& m, double t);
 
   FilterConfig cfg_;
   Strapdown mech_;
@@ -137,6 +161,13 @@ class Ekf {
   CovarianceGuard<N> guard_;
   // Filter time of the first fix of the current run of rejected fixes [s]; NaN after an accepted one.
   double rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  // The previous rejected fix of the current run (fixed size): its time (NaN: none), position
+  // innovation (predicted - measured, the fix's position is the prediction minus it) and its
+  // position variances, filter units.
+  double prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector3d prev_rejected_innovation_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d prev_rejected_var_ = Eigen::Vector3d::Zero();
+  Vector p0_diag_ = Vector::Zero();  // the initial covariance's diagonal, the reset's inflation floor
   bool initialised_ = false;
 };
 

@@ -48,9 +48,26 @@ struct FilterConfig {
   double gate_chi2_pos = 21.1075;
   // A filter that has drifted outside its own covariance rejects every fix and never comes back.
   // When every fix for this long [s] has been rejected by the gate, the next rejected fix resets
-  // position and velocity to the fix instead (PX4 ekf2 does the same after its no-aiding
-  // timeout). 0 never resets.
+  // the filter to it instead (PX4 ekf2 does the same after its no-aiding timeout): what the fix
+  // observes is set from it, what it does not is inflated (the rule: Ekf::resetToFix in ekf.hpp).
+  // 0 never resets.
   double gps_reset_after = 10.0;
+  // Floors of the receiver's reported sigmas, applied before R is formed [m, m/s]; 0 disables.
+  // Derivation: the filter compares a fix with its state at the current filter time, an IMU epoch
+  // (updateGps), so it resolves a fix's time of validity to one IMU interval; unless the caller
+  // splits the interval at the fix (replay/ does), the fix is valid anywhere within +-dt_imu / 2
+  // of the epoch it is applied at: a uniform time error of sigma dt_imu / sqrt(12). Over it the
+  // antenna moves v dt and its velocity changes a dt. With the paper's MEMS IMU at 50 Hz
+  // (dt_imu = 20 ms, sigma 5.8 ms) and the land vehicles this filter is for (up to 30 m/s, the
+  // highway scenario, and 0.5 g = 4.9 m/s^2 of braking or cornering):
+  //   position 30 m/s x 5.8 ms = 0.17 m,   velocity 4.9 m/s^2 x 5.8 ms = 0.028 m/s.
+  // The MEMS sensors add less over a 1 s fix interval (MPU-6050: VRW 400 ug/sqrt(Hz) gives
+  // 3.9 mm/s and 2.3 mm), so these are the filter's own resolution: a fix that claims more (a
+  // receiver's 2 cm RTK sigma) makes the gate reject disagreements the filter cannot resolve, and
+  // the filter loses lock (tests/nav/test_lock_loss.cpp). A caller that splits IMU intervals at
+  // the fix, or runs the IMU faster, may lower them.
+  double gps_min_pos_sigma = 0.17;
+  double gps_min_vel_sigma = 0.028;
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]
   InitialUncertainty p0;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates

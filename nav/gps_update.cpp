@@ -1,5 +1,6 @@
 #include "nav/gps_update.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -48,11 +49,13 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
   // A gyro drift residual dw changes the compensated rate by dw: d(v_ant) = R_lb (dw x l_b).
   m.H.block<3, 3>(3, state::kGyroDrift.index) = -R_lb * skew(l_b);
 
+  // The receiver's sigmas, floored at the filter's own resolution (filter_config.hpp).
+  const Eigen::Vector3d pos_std = fix.pos_std_enu.cwiseMax(cfg.gps_min_pos_sigma);
   Eigen::Matrix<double, 6, 1> sd;
-  sd(0) = fix.pos_std_enu.y() / m.metres_per_unit(0);
-  sd(1) = fix.pos_std_enu.x() / m.metres_per_unit(1);
-  sd(2) = fix.pos_std_enu.z();
-  sd.segment<3>(3) = fix.vel_std_enu;
+  sd(0) = pos_std.y() / m.metres_per_unit(0);
+  sd(1) = pos_std.x() / m.metres_per_unit(1);
+  sd(2) = pos_std.z();
+  sd.segment<3>(3) = fix.vel_std_enu.cwiseMax(cfg.gps_min_vel_sigma);
   Eigen::Matrix<double, 6, 1> var = sd.cwiseProduct(sd);
   var.head<3>() *= cfg.r_scale_position;
   var.tail<3>() *= cfg.r_scale_velocity;
@@ -134,39 +137,88 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   if (rep.status != Status::kRejectedByGate) {
     if (rep.accepted) {
       rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+      prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
       guard_.check(P_, t);
     }
     return rep;
   }
   if (std::isnan(rejected_since_)) rejected_since_ = t;
   if (cfg_.gps_reset_after > 0.0 && t - rejected_since_ >= cfg_.gps_reset_after) {
-    resetToFix(m, fix.has_velocity);
+    resetToFix(m, fix, t);
     guard_.check(P_, t);
     rep.status = Status::kResetToFix;
     rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+    prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
+  } else {
+    rememberRejected(m, t);
   }
   return rep;
 }
 
 template <int N>
-void Ekf<N>::resetToFix(const GpsMeasurementModel& m, bool with_velocity) {
+void Ekf<N>::rememberRejected(const GpsMeasurementModel& m, double t) {
+  prev_rejected_t_ = t;
+  prev_rejected_innovation_ = m.innovation.template head<3>();
+  prev_rejected_var_ = m.R.diagonal().template head<3>();
+}
+
+template <int N>
+void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double t) {
+  constexpr int V = state::kVel.index;
+  // Attitude and sensor errors: variances raised to at least their initial values (ekf.hpp).
+  for (int i = state::kAtt.index; i < N; ++i) P_(i, i) = std::max(P_(i, i), p0_diag_(i));
   // The innovation is predicted minus measured in the error-state units (rad, rad, m, m/s), so
   // feeding it back as the position (velocity) error puts the predicted antenna on the fix.
   Vector dx = Vector::Zero();
   dx.template head<3>() = m.innovation.template head<3>();
-  if (with_velocity) dx.template segment<3>(state::kVel.index) = m.innovation.template segment<3>(3);
+  Eigen::Matrix<double, 6, 6> Ppv = Eigen::Matrix<double, 6, 6>::Zero();  // the new position-velocity block
+  for (int i = 0; i < 3; ++i) Ppv(i, i) = m.R(i, i);
+  // Position rows in metres: lat -> north (metres_per_unit 0), lon -> east (1), h -> up (2); the
+  // velocity state is E, N, U, so position row i pairs with velocity axis kAxisOf[i].
+  constexpr int kAxisOf[3] = {1, 0, 2};
+  const double dt = t - prev_rejected_t_;
+  if (fix.has_velocity) {
+    dx.template segment<3>(V) = m.innovation.template segment<3>(3);
+    for (int i = 0; i < 3; ++i) Ppv(3 + i, 3 + i) = m.R(3 + i, 3 + i);
+  } else if (dt > 0.0) {
+    // dv = (nu2 - nu1) / dt per axis, variance (R1 + R2) / dt^2 + drift + random walk.
+    double att_var = 0.0, ba_var = 0.0;
+    for (int i = 0; i < 3; ++i) att_var = std::max(att_var, P_(state::kAtt.index + i, state::kAtt.index + i));
+    if constexpr (N == state::kFull)
+      for (int i = 0; i < 3; ++i) ba_var = std::max(ba_var, P_(state::kAccelBias.index + i, state::kAccelBias.index + i));
+    const double f2 = (pending_samples_ > 0 ? pending_dvel_l_ / pending_dt_ : mech_.lastSpecificForceL()).squaredNorm();
+    const double drift_var = 0.25 * dt * dt * (f2 * att_var + ba_var);
+    for (int i = 0; i < 3; ++i) {
+      const double mpu = m.metres_per_unit(i);
+      const int axis = kAxisOf[i];
+      const double r1 = prev_rejected_var_(i) * mpu * mpu, r2 = m.R(i, i) * mpu * mpu;  // [m^2]
+      const double vrw = cfg_.imu.accel_vrw(axis) * std::sqrt(cfg_.q_scale_velocity);
+      dx(V + axis) = (m.innovation(i) - prev_rejected_innovation_(i)) * mpu / dt;
+      Ppv(3 + axis, 3 + axis) = (r1 + r2) / (dt * dt) + drift_var + vrw * vrw * dt / 3.0;
+      Ppv(i, 3 + axis) = Ppv(3 + axis, i) = r2 / (dt * mpu);  // cov(position row i [unit], velocity [m/s])
+    }
+  } else {
+    // No earlier fix to difference with: keep the velocity, inflate its variance (ekf.hpp).
+    const double T = std::max(cfg_.gps_reset_after, 1e-3);
+    for (int i = 0; i < 3; ++i) {
+      const int axis = kAxisOf[i];
+      const double nu_m = m.innovation(i) * m.metres_per_unit(i);
+      Ppv(3 + axis, 3 + axis) = std::max({P_(V + axis, V + axis), p0_diag_(V + axis), nu_m * nu_m / (T * T)});
+    }
+  }
   feedback(dx);
-  const int rows = with_velocity ? 6 : 3;
-  for (int i = 0; i < rows; ++i) {
+  for (int i = 0; i < 6; ++i) {
     P_.row(i).setZero();
     P_.col(i).setZero();
-    P_(i, i) = m.R(i, i);
   }
+  P_.template topLeftCorner<6, 6>() = Ppv;
 }
 
 template GpsUpdateReport Ekf<state::kFull>::updateGps(const GpsFix&);
 template GpsUpdateReport Ekf<state::kNav>::updateGps(const GpsFix&);
-template void Ekf<state::kFull>::resetToFix(const GpsMeasurementModel&, bool);
-template void Ekf<state::kNav>::resetToFix(const GpsMeasurementModel&, bool);
+template void Ekf<state::kFull>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double);
+template void Ekf<state::kNav>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double);
+template void Ekf<state::kFull>::rememberRejected(const GpsMeasurementModel&, double);
+template void Ekf<state::kNav>::rememberRejected(const GpsMeasurementModel&, double);
 
 }  // namespace nav

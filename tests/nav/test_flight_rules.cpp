@@ -83,7 +83,46 @@ void runRepairsWithHeapForbidden() {
   EXPECT_TRUE(ekf.covariance().allFinite());
 }
 
+// The reset after a run of rejected fixes (position-only, so the velocity comes from the change
+// between the last two rejected fixes), with the heap forbidden.
+template <class Filter>
+void runResetWithHeapForbidden() {
+  nav::NavState s;
+  s.lat = 30.09 * kDeg;
+  s.lon = 31.37 * kDeg;
+  s.h = 100.0;
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-4);
+  cfg.imu.accel_vrw.setConstant(4e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(5e-5);
+  cfg.imu.accel_bias.sigma.setConstant(0.05);
+  cfg.p0.pos_enu.setConstant(1.0);
+  Filter ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::GpsFix fix;
+  fix.lat = s.lat + 300.0 / 6.4e6;
+  fix.lon = s.lon;
+  fix.h = s.h;
+  fix.has_velocity = false;
+  int resets = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int sec = 1; sec <= 12; ++sec) {
+    for (int k = 1; k <= 50; ++k) {
+      const nav::ImuIncrement imu{sec - 1 + k * 0.02, 0.02, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 0.196)};
+      ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
+    }
+    resets += ekf.updateGps(fix).status == nav::Status::kResetToFix;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(resets, 1);
+}
+
 }  // namespace
+
+TEST(FlightRules, ResetToFixDoesNotAllocate) {
+  runResetWithHeapForbidden<nav::Ekf15>();
+  runResetWithHeapForbidden<nav::Ekf9>();
+}
 
 TEST(FlightRules, CovarianceRepairsDoNotAllocate) {
   runRepairsWithHeapForbidden<nav::Ekf15>();
