@@ -63,7 +63,13 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
       !nonNegative(m.accel_vrw) || !nonNegative(m.gyro_drift.sigma) || !nonNegative(m.accel_bias.sigma) ||
       cfg.covariance_decimation < 1 || !(cfg.gate_chi2_pos_vel > 0.0) || !(cfg.gate_chi2_pos > 0.0) ||
       !(cfg.gps_reset_after >= 0.0) || !std::isfinite(cfg.gps_reset_after) ||
-      !P0.allFinite() || !gyro_drift0_b.allFinite() || !accel_bias0_b.allFinite()) {
+      !(cfg.gps_min_pos_sigma >= 0.0) || !std::isfinite(cfg.gps_min_pos_sigma) ||
+      !(cfg.gps_min_vel_sigma >= 0.0) || !std::isfinite(cfg.gps_min_vel_sigma) ||
+      cfg.covariance_full_check_interval < 1 || !(cfg.covariance_ceilings.pos_sigma_m > 0.0) ||
+      !(cfg.covariance_ceilings.vel_sigma_mps > 0.0) || !(cfg.covariance_ceilings.att_sigma_rad > 0.0) ||
+      !(cfg.covariance_ceilings.sensor_sigma_factor > 0.0) ||
+      !P0.allFinite() || (P0.diagonal().array() < 0.0).any() || !gyro_drift0_b.allFinite() ||
+      !accel_bias0_b.allFinite()) {
     return Status::kBadInput;
   }
   cfg_ = cfg;
@@ -76,6 +82,23 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   pending_dvel_l_.setZero();
   pending_samples_ = 0;
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
+  p0_diag_ = P_.diagonal();
+  // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
+  Vector sensor_sigma = P_.diagonal().cwiseSqrt();
+  if constexpr (N == state::kFull) {
+    const Eigen::Vector3d g = cfg.imu.gyro_drift.sigma.cwiseMax(cfg.p0.gyro_drift);
+    const Eigen::Vector3d a = cfg.imu.accel_bias.sigma.cwiseMax(cfg.p0.accel_bias);
+    sensor_sigma.template segment<3>(state::kGyroDrift.index) =
+        sensor_sigma.template segment<3>(state::kGyroDrift.index).cwiseMax(g);
+    sensor_sigma.template segment<3>(state::kAccelBias.index) =
+        sensor_sigma.template segment<3>(state::kAccelBias.index).cwiseMax(a);
+  }
+  guard_.reset(P_, ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma),
+               cfg.covariance_full_check_interval);
+  // P0 through the full check: a well-formed one is left as it is; anything else is repaired
+  // like any other P, and counted.
+  guard_.check(P_, s0.t, true);
   initialised_ = true;
   return Status::kOk;
 }
@@ -99,6 +122,7 @@ template <int N>
 void Ekf<N>::flushCovariance() {
   if (pending_samples_ == 0) return;
   propagatePending(P_);
+  guard_.check(P_, mech_.state().t);
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_samples_ = 0;
@@ -110,8 +134,9 @@ void Ekf<N>::propagatePending(Matrix& P) const {
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
   const Matrix15d F15 = continuousF(cfg_.model, s, f_l, cfg_.imu);
   const Matrix15d Q15 = continuousQ(cfg_, s.q_lb.toRotationMatrix());
-  // Phi P Phi^T + Qd with the third-order Phi and Qd of discretise(), block by block.
-  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P);
+  // Phi P Phi^T + Qd, block by block: third-order in the navigation states, exact in the Gauss-Markov ones.
+  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P,
+                         &gm_cache_);
 }
 
 template <int N>
