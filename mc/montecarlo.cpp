@@ -140,6 +140,8 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       row.windows = window_sums[i].values();
     }
     out.imu_epochs = run.imu_epochs;
+    for (std::size_t i = 0; i < specs.size() && i < run.covariance_repairs.size(); ++i)
+      out.row.estimators[i].covariance_repairs = static_cast<std::int64_t>(run.covariance_repairs[i]);
     out.row.started = run.started;
     out.row.start_t = run.start_t;
     out.row.not_started_reason = run.not_started_reason;
@@ -206,6 +208,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.putVector(e.probe_h_err_m);
       w.putVector(e.windows);
       w.put<std::int64_t>(e.nonfinite_epochs);
+      w.put<std::int64_t>(e.covariance_repairs);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -236,6 +239,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.probe_h_err_m = r.getVector<double>();
       e.windows = r.getVector<analysis::TrialWindowValues>();
       e.nonfinite_epochs = r.get<std::int64_t>();
+      e.covariance_repairs = r.get<std::int64_t>();
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -319,6 +323,8 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         }
         res.estimators[i].trial_means.addTrial(out.row.estimators[i].windows);
         res.estimators[i].nonfinite_epochs += out.row.estimators[i].nonfinite_epochs;
+        res.estimators[i].covariance_repairs += out.row.estimators[i].covariance_repairs;
+        if (out.row.estimators[i].covariance_repairs > 0) ++res.estimators[i].trials_with_repairs;
       }
       res.imu_epochs += out.imu_epochs;
       if (!out.row.started) {

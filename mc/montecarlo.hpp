@@ -57,6 +57,7 @@ struct TrialEstimatorRow {
   // Output epochs whose estimate or covariance held a non-finite value: their records carry NaN,
   // which the statistics cannot use; counted so that no statistic skips them silently.
   std::int64_t nonfinite_epochs = 0;
+  std::int64_t covariance_repairs = 0;  // nav::CovarianceHealth::repairs() of the trial's filter
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
@@ -75,6 +76,8 @@ struct EstimatorResult {
   analysis::OutageStatistics outages;
   analysis::TrialMeanStatistics trial_means;  // per window: the whole run, each outage, after each
   std::int64_t nonfinite_epochs = 0;  // summed over the trials (TrialEstimatorRow::nonfinite_epochs)
+  std::int64_t covariance_repairs = 0;  // summed over the trials
+  std::int64_t trials_with_repairs = 0;
 };
 
 struct MonteCarloResult {

@@ -240,6 +240,10 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   }
   result.imu_epochs = k - 1;
   result.started = started;
+  for (const Runner& rn : runners)
+    result.covariance_repairs.push_back(rn.ekf15 ? rn.ekf15->covarianceHealth().repairs()
+                                        : rn.ekf9 ? rn.ekf9->covarianceHealth().repairs()
+                                                  : 0);
   if (!started) {
     char why[320];
     if (!aligner.levelled())

@@ -83,6 +83,9 @@ struct TrialRun {
   bool started = false;
   double start_t = std::numeric_limits<double>::quiet_NaN();  // [s]
   std::string not_started_reason;  // "" when started
+  // Per estimator (list order): the covariance repairs of its filter (nav/covariance_health.hpp;
+  // 0 for ins_only's never, gps_only has no filter).
+  std::vector<std::uint64_t> covariance_repairs;
 };
 
 // Runs trial `trial` of the scenario on the shared truth. `sink` receives every TrialEpoch in

@@ -602,6 +602,7 @@ ReplayResult Engine<N>::run() {
     res_.epochs = epoch_stats_->summary();
     res_.outage_summary = outage_stats_->summary(*epoch_stats_);
   }
+  res_.covariance = ekf_.covarianceHealth();
   res_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res_.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return std::move(res_);

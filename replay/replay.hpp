@@ -33,6 +33,7 @@
 
 #include "analysis/consistency.hpp"
 #include "nav/attitude.hpp"
+#include "nav/covariance_health.hpp"
 #include "replay/log_text.hpp"
 #include "replay/replay_config.hpp"
 
@@ -73,6 +74,7 @@ struct ReplayResult {
   // silently (the statistics leave them out and say how many).
   std::size_t nonfinite_rows = 0;
   std::size_t nonfinite_reference_epochs = 0;
+  nav::CovarianceHealth covariance;  // what the filter's covariance guard repaired
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]
   double t_last = 0.0;    // last IMU epoch [s]

@@ -36,6 +36,8 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.gate_chi2_pos_vel = bm::quantile(bm::chi_squared(6.0), f.gate_probability);
   c.gate_chi2_pos = bm::quantile(bm::chi_squared(3.0), f.gate_probability);
   c.gps_reset_after = f.gps_reset_after;
+  if (f.gps_min_pos_sigma) c.gps_min_pos_sigma = *f.gps_min_pos_sigma;
+  if (f.gps_min_vel_sigma) c.gps_min_vel_sigma = *f.gps_min_vel_sigma;
   c.lever_arm_b = sc.gps.lever_arm_b;
   c.covariance_decimation = f.covariance_decimation;
   c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);

@@ -106,6 +106,9 @@ struct FilterSettings {
   double r_scale_position = 1.0, r_scale_velocity = 1.0;
   double gate_probability = 0.9999;     // chi-square gate on the GPS innovation [-]
   double gps_reset_after = 10.0;        // all fixes rejected this long: reset to the fix [s]; 0 never
+  // Floors on the receiver's reported sigmas (nav::FilterConfig::gps_min_pos_sigma); unset: nav's
+  // derived defaults (0.17 m, 0.028 m/s).
+  std::optional<double> gps_min_pos_sigma, gps_min_vel_sigma;  // [m], [m/s]
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]

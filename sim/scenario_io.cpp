@@ -20,7 +20,8 @@
 //        reported_sigmas: {pos_h_m, pos_v_m, vel_mps}
 //   trials, seed
 //   filter: estimators, the IMU noise keys (as in imu:), q_scale_{attitude,velocity,gyro,accel},
-//        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, alignment_speed_mps, azimuth (given | gps),
+//        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, gps_min_pos_sigma_m,
+//        gps_min_vel_sigma_mps, alignment_speed_mps, azimuth (given | gps),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
 //        covariance_decimation
 #include "sim/scenario_io.hpp"
@@ -639,6 +640,8 @@ FilterSettings readFilterSettings(MapReader& m) {
   setIf(f.r_scale_velocity, m.number("r_scale_velocity", Range::positive()));
   setIf(f.gate_probability, m.number("gate_probability", Range::open(0.0, 1.0)));
   setIf(f.gps_reset_after, m.number("gps_reset_after_s", Range::nonNegative()));
+  f.gps_min_pos_sigma = m.number("gps_min_pos_sigma_m", Range::closed(0.0, 100.0));
+  f.gps_min_vel_sigma = m.number("gps_min_vel_sigma_mps", Range::closed(0.0, 10.0));
   setIf(f.alignment_speed, m.number("alignment_speed_mps", Range::positive()));
   if (auto az = m.choice("azimuth", {"given", "gps"}, "azimuth source")) f.azimuth_given = (*az == "given");
   if (auto s = m.number("azimuth_sigma_deg", Range::closed(0.0, 180.0), kDeg)) {

@@ -124,11 +124,11 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
       if (!g.IsSequence() || g.size() == 0)
         sim::yamlio::fail(file, line, t->keyPath("groups"), "must be a list of NEES groups (state, position, velocity, attitude, gyro, accel)");
       for (const auto& x : g) {
-        const std::string name = x.as<std::string>();
+        const std::string group = x.as<std::string>();
         std::size_t k = 0;
-        while (k < analysis::kNeesGroups && name != analysis::trialMeanGroupName(k)) ++k;
+        while (k < analysis::kNeesGroups && group != analysis::trialMeanGroupName(k)) ++k;
         if (k == analysis::kNeesGroups)
-          sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + name + "' (state, position, velocity, attitude, gyro, accel)");
+          sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + group + "' (state, position, velocity, attitude, gyro, accel)");
         a.groups.push_back(k);
       }
     } else {

@@ -57,6 +57,15 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
     result.warnings.push_back({"nonfinite_rows",
                                std::to_string(r.nonfinite_rows) + " solution rows hold a non-finite value (nan in solution.csv)",
                                cfg.filter.estimators.front(), static_cast<std::int64_t>(r.nonfinite_rows)});
+  if (r.covariance.repairs() > 0)
+    result.warnings.push_back({"covariance_repaired",
+                               "the filter's covariance was repaired " + std::to_string(r.covariance.repairs()) +
+                                   " times (non-finite " + std::to_string(r.covariance.restored_non_finite) + ", negative " +
+                                   std::to_string(r.covariance.restored_negative) + ", at its ceiling " +
+                                   std::to_string(r.covariance.clamped_to_ceiling) + ", not positive definite " +
+                                   std::to_string(r.covariance.eigenvalue_floored) + "; the last at t = " +
+                                   std::to_string(r.covariance.last_repair_t) + " s)",
+                               cfg.filter.estimators.front(), static_cast<std::int64_t>(r.covariance.repairs())});
   if (r.nonfinite_reference_epochs > 0)
     result.warnings.push_back({"nonfinite_reference_epochs",
                                std::to_string(r.nonfinite_reference_epochs) +

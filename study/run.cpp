@@ -120,6 +120,13 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
                    name + ": " + std::to_string(e.nonfinite_epochs) +
                        " output epochs had a non-finite estimate or covariance; they are absent from its statistics",
                    name, e.nonfinite_epochs});
+    if (e.covariance_repairs > 0)
+      w.push_back({"covariance_repaired",
+                   name + ": the filter's covariance was repaired " + std::to_string(e.covariance_repairs) + " times in " +
+                       std::to_string(e.trials_with_repairs) +
+                       " trials (not finite, negative, beyond its ceiling or not positive definite: "
+                       "nav/covariance_health.hpp); those trials' consistency figures are not a filter's own",
+                   name, e.covariance_repairs});
     if (failed > 0)
       w.push_back({"nees_failed",
                    name + ": " + std::to_string(failed) +

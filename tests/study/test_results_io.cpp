@@ -288,8 +288,11 @@ TEST(EndToEnd, GivenATinyScenarioWhenRunOnOneAndTwoThreadsThenEveryResultIsByteI
   for (int k = 0; k < 4; ++k) EXPECT_EQ(splitLine(tl[static_cast<std::size_t>(k) + 1])[0], std::to_string(k));
 
   // No temporaries left behind: the one hidden file is the lock r1 still holds (study/result_dir.hpp).
-  for (const auto& e : fs::directory_iterator(dir / "t1"))
-    if (e.path().filename() != study::ResultDir::kLockName) EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+  for (const auto& e : fs::directory_iterator(dir / "t1")) {
+    if (e.path().filename() != study::ResultDir::kLockName) {
+      EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+    }
+  }
   fs::remove_all(dir);
 }
 

@@ -54,8 +54,7 @@ filter:
   estimators: [ekf15_full]
 )";
 
-// A filter told an absurd angle random walk: its covariance outgrows double precision's
-// condition limit and the NEES solves fail.
+// A filter told an absurd angle random walk: its attitude covariance outgrows its ceiling at once.
 const char* kAbsurdNoise = R"(name: absurd_noise
 alignment_s: 20
 segments:
@@ -120,23 +119,23 @@ TEST(RunFailures, GivenSomeTrialsThatNeverStart_WhenRun_ThenTheyAreAWarningWhose
   EXPECT_EQ(j["estimators"][0]["epochs"]["trials"], 20 - w.count);
 }
 
-TEST(RunFailures, GivenNeesSolvesThatFail_WhenRun_ThenTheyAreAWarningWithTheirCount) {
-  // Given a filter whose covariance outgrows what a NEES solve can use
-  const fs::path d = freshDir("nees_failed");
+TEST(RunFailures, GivenACovarianceThatOutgrowsItsCeiling_WhenRun_ThenItsRepairsAreAWarningWithTheirCount) {
+  // Given a filter whose covariance outgrows what any working filter has (nav/covariance_health.hpp)
+  const fs::path d = freshDir("cov_repaired");
   study::RunConfig cfg;
   cfg.scenario = writeFile(d / "absurd_noise.yaml", kAbsurdNoise);
   cfg.out_dir = d / "out";
   // When it is run
   const study::RunOutput out = study::runScenario(cfg, {});
-  // Then the failed solves are a warning of that estimator alone
-  ASSERT_EQ(out.warnings.size(), 1u);
-  EXPECT_EQ(out.warnings[0].code, "nees_failed");
+  // Then the repairs are a warning of that estimator alone, with their count
+  ASSERT_EQ(out.warnings.size(), 1u) << out.warnings[0].message;
+  EXPECT_EQ(out.warnings[0].code, "covariance_repaired");
   EXPECT_EQ(out.warnings[0].estimator, "ekf15_full");
-  // And its count is the summary's nees_failed over every group
+  EXPECT_GT(out.warnings[0].count, 0);
+  // And the guard kept the covariance one: no NEES solve failed, no estimate went non-finite
   std::int64_t failed = 0;
   for (const auto& [group, n] : out.summary["estimators"][0]["epochs"]["nees_failed"].items()) failed += n.get<std::int64_t>();
-  EXPECT_EQ(out.warnings[0].count, failed);
-  EXPECT_GT(failed, 0);
+  EXPECT_EQ(failed, 0);
 }
 
 }  // namespace
