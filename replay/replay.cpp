@@ -72,41 +72,54 @@ bool inWindow(const std::vector<sim::OutageWindow>& w, double t_rel) {
   return false;
 }
 
-ErrorStats stats(const std::vector<double>& h, const std::vector<double>& v, const std::vector<double>& vel,
-                 const std::vector<double>& att) {
-  ErrorStats s;
-  s.count = static_cast<std::int64_t>(h.size());
-  if (h.empty()) return s;
-  auto rms = [](const std::vector<double>& x) {
-    double a = 0.0;
-    std::size_t n = 0;
-    for (double y : x)
-      if (std::isfinite(y)) {
-        a += y * y;
-        ++n;
-      }
-    return n ? std::sqrt(a / static_cast<double>(n)) : analysis::kNaN;
-  };
-  s.h_rms = rms(h);
-  s.h_p50 = analysis::percentile(h, 0.5);
-  s.h_p95 = analysis::percentile(h, 0.95);
-  s.h_max = *std::max_element(h.begin(), h.end());
-  s.v_rms = rms(v);
-  double vmax = 0.0;
-  for (double y : v) vmax = std::max(vmax, std::abs(y));
-  s.v_max = vmax;
-  s.vel_rms = rms(vel);
-  s.att_rms_deg = att.empty() ? analysis::kNaN : rms(att);
-  return s;
-}
+// The error statistics of one class of reference epochs, streamed: sums for the RMS and a
+// QuantileSketch for the horizontal percentiles (within 0.25 % of the exact type-7 value,
+// analysis/consistency.hpp), so the memory does not grow with the log. A non-finite error is
+// counted in `count` and in ReplayResult::nonfinite_reference_epochs, and left out of the rest.
+struct ErrorAccumulator {
+  std::int64_t count = 0;
+  std::int64_t n_h = 0, n_v = 0, n_vel = 0, n_att = 0;
+  double ss_h = 0.0, ss_v = 0.0, ss_vel = 0.0, ss_att = 0.0;
+  double max_h = -1.0, max_v = -1.0;
+  analysis::QuantileSketch h;
 
-struct ErrorSamples {
-  std::vector<double> h, v, vel, att;
   void add(double hh, double vv, double ve, double a) {
-    h.push_back(hh);
-    v.push_back(vv);
-    vel.push_back(ve);
-    if (std::isfinite(a)) att.push_back(a);
+    ++count;
+    if (std::isfinite(hh)) {
+      ++n_h;
+      ss_h += hh * hh;
+      max_h = std::max(max_h, hh);
+      h.add(hh);
+    }
+    if (std::isfinite(vv)) {
+      ++n_v;
+      ss_v += vv * vv;
+      max_v = std::max(max_v, std::abs(vv));
+    }
+    if (std::isfinite(ve)) {
+      ++n_vel;
+      ss_vel += ve * ve;
+    }
+    if (std::isfinite(a)) {
+      ++n_att;
+      ss_att += a * a;
+    }
+  }
+
+  ErrorStats result() const {
+    const auto rms = [](double ss, std::int64_t n) { return n ? std::sqrt(ss / static_cast<double>(n)) : analysis::kNaN; };
+    ErrorStats s;
+    s.count = count;
+    if (count == 0) return s;
+    s.h_rms = rms(ss_h, n_h);
+    s.h_p50 = h.percentile(0.5);
+    s.h_p95 = h.percentile(0.95);
+    s.h_max = n_h ? max_h : analysis::kNaN;
+    s.v_rms = rms(ss_v, n_v);
+    s.v_max = n_v ? max_v : analysis::kNaN;
+    s.vel_rms = rms(ss_vel, n_vel);
+    s.att_rms_deg = rms(ss_att, n_att);
+    return s;
   }
 };
 
@@ -174,8 +187,12 @@ class Engine {
   std::optional<analysis::EpochStatistics> epoch_stats_;
   std::optional<analysis::OutageStatistics> outage_stats_;
   analysis::EpochGrid grid_;
-  ErrorSamples all_, gps_, out_;
-  std::vector<std::vector<double>> drift_h_, drift_v_;
+  // The statistics grid: every stats_stride_-th epoch of the comparison grid (EpochStatistics holds
+  // 1,104 bytes per epoch, so a 100 Hz reference would cost 110 kB per second of log).
+  analysis::EpochGrid stats_grid_;
+  std::int64_t stats_stride_ = 1;
+  ErrorAccumulator all_, gps_, out_;
+  std::vector<OutageDrift> drift_;  // running per outage window
 
   int accepted_since_row_ = 0;
   double next_row_t_ = 0.0;
@@ -350,12 +367,23 @@ void Engine<N>::compareReferences(double t_upto) {
       for (std::size_t w = 0; w < res_.outages.size(); ++w) {
         const auto& o = res_.outages[w];
         if (t_rel >= o.start && t_rel < o.start + o.duration) {
-          drift_h_[w].push_back(he);
-          drift_v_[w].push_back(e_enu.z());
+          OutageDrift& d = drift_[w];
+          ++d.reference_epochs;
+          d.end_h_err_m = he;
+          d.end_v_err_m = e_enu.z();
+          if (std::isfinite(he) && !(he <= d.max_h_err_m)) d.max_h_err_m = he;
+          // The filter's own horizontal covariance there (east, north) [m^2].
+          Eigen::Matrix2d P_h;
+          P_h << P(1, 1) * mE * mE, P(0, 1) * mE * mN, P(0, 1) * mE * mN, P(0, 0) * mN * mN;
+          d.end_sigma_h_m = std::sqrt(P_h.trace());
+          d.end_nees_h = analysis::nees(Eigen::Vector2d(e_enu.x(), e_enu.y()), P_h).value;
         }
       }
-      epoch_stats_->add(rec);
-      outage_stats_->add(rec);
+      const double k = (r.t - stats_grid_.t0) / stats_grid_.dt;
+      if (std::abs(k - std::round(k)) < 1e-3 / static_cast<double>(stats_stride_)) {
+        epoch_stats_->add(rec);
+        outage_stats_->add(rec);
+      }
     }
     nextReference();
   }
@@ -464,8 +492,12 @@ ReplayResult Engine<N>::run() {
   for (std::size_t i = 1; i < res_.outages.size(); ++i)
     if (res_.outages[i].start < res_.outages[i - 1].start + res_.outages[i - 1].duration)
       throw std::runtime_error("outage windows overlap (at " + std::to_string(res_.outages[i].start) + " s)");
-  drift_h_.resize(res_.outages.size());
-  drift_v_.resize(res_.outages.size());
+  for (const auto& w : res_.outages) {
+    OutageDrift d;
+    d.start = w.start;
+    d.duration = w.duration;
+    drift_.push_back(d);
+  }
 
   if (c_.reference_file) {
     ref_ = std::make_unique<ReferenceLogReader>(*c_.reference_file, c_.reference_format, res_.issues);
@@ -489,10 +521,15 @@ ReplayResult Engine<N>::run() {
       have_r_ = true;
       if (b.t > a.t) pushback_ = b;  // the record that set the interval is on the grid too
       res_.has_reference = true;
-      epoch_stats_.emplace(grid_, 0.95);
+      // Consistency statistics on the Monte Carlo engine's 1 Hz epochs (or the reference's own
+      // interval if it is longer): the error statistics above see every reference epoch.
+      stats_stride_ = std::max<std::int64_t>(1, std::llround(kStatisticsInterval / dt));
+      stats_grid_ = {a.t, dt * static_cast<double>(stats_stride_)};
+      res_.statistics_interval = stats_grid_.dt;
+      epoch_stats_.emplace(stats_grid_, 0.95);
       std::vector<analysis::OutageSpan> spans;
       for (const auto& w : res_.outages) spans.push_back({t0_ + w.start, w.duration});
-      outage_stats_.emplace(spans, grid_);
+      outage_stats_.emplace(spans, stats_grid_);
     } else {
       ref_.reset();
     }
@@ -578,20 +615,13 @@ ReplayResult Engine<N>::run() {
   if (!aligner_.levelled()) throw std::runtime_error(c_.source_path + ": the IMU log ended before the levelling period");
   if (!res_.started) throw std::runtime_error(neverStartedReason());
 
-  res_.all = stats(all_.h, all_.v, all_.vel, all_.att);
-  res_.gps_available = stats(gps_.h, gps_.v, gps_.vel, gps_.att);
-  res_.in_outage = stats(out_.h, out_.v, out_.vel, out_.att);
+  res_.all = all_.result();
+  res_.gps_available = gps_.result();
+  res_.in_outage = out_.result();
   double sum_sq = 0.0;
   std::size_t n_drift = 0;
-  for (std::size_t w = 0; w < res_.outages.size(); ++w) {
-    OutageDrift d;
-    d.start = res_.outages[w].start;
-    d.duration = res_.outages[w].duration;
-    d.reference_epochs = static_cast<std::int64_t>(drift_h_[w].size());
-    if (!drift_h_[w].empty()) {
-      d.end_h_err_m = drift_h_[w].back();
-      d.end_v_err_m = drift_v_[w].back();
-      d.max_h_err_m = *std::max_element(drift_h_[w].begin(), drift_h_[w].end());
+  for (const OutageDrift& d : drift_) {
+    if (d.reference_epochs > 0 && std::isfinite(d.max_h_err_m)) {
       sum_sq += d.max_h_err_m * d.max_h_err_m;
       ++n_drift;
     }

@@ -39,6 +39,10 @@
 
 namespace replay {
 
+// Interval of the consistency statistics' grid [s]: the Monte Carlo engine's output epochs
+// (ReplayResult::statistics_interval).
+inline constexpr double kStatisticsInterval = 1.0;
+
 struct ReplayOptions {
   std::vector<sim::OutageWindow> extra_outages;     // --outage, [s] from the first IMU record
   std::vector<sim::OutageWindow> extra_outages_at;  // --outage-at, [s] in the logs' own time
@@ -61,6 +65,10 @@ struct OutageDrift {
   double end_h_err_m = analysis::kNaN;  // at the last reference epoch inside the window
   double max_h_err_m = analysis::kNaN;  // largest inside the window
   double end_v_err_m = analysis::kNaN;
+  // The filter's own view at that last epoch: sqrt(trace) of its horizontal position covariance
+  // [m] and the 2-dof NEES of the horizontal error (chi-square(2) for a consistent filter).
+  double end_sigma_h_m = analysis::kNaN;
+  double end_nees_h = analysis::kNaN;
 };
 
 struct ReplayResult {
@@ -84,6 +92,9 @@ struct ReplayResult {
   bool started = false;
   std::vector<sim::OutageWindow> outages;  // all windows, [s] from t_first
   bool has_reference = false;
+  // The consistency statistics (epochs, outage_summary) use every reference epoch on a grid of
+  // this interval [s]: kStatisticsInterval, or the reference's own interval if longer.
+  double statistics_interval = analysis::kNaN;
   std::optional<analysis::EpochStatisticsSummary> epochs;
   std::optional<analysis::OutageSummary> outage_summary;
   ErrorStats all, gps_available, in_outage;

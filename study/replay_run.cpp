@@ -116,8 +116,11 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                        {"reference_epochs", d.reference_epochs},
                        {"end_h_err_m", jsonNumber(d.end_h_err_m)},
                        {"max_h_err_m", jsonNumber(d.max_h_err_m)},
-                       {"end_v_err_m", jsonNumber(d.end_v_err_m)}});
+                       {"end_v_err_m", jsonNumber(d.end_v_err_m)},
+                       {"end_sigma_h_m", jsonNumber(d.end_sigma_h_m)},
+                       {"end_nees_h", jsonNumber(d.end_nees_h)}});
     j["outage_drift"] = drift;
+    j["statistics_interval_s"] = jsonNumber(r.statistics_interval);
     j["rms_max_h_drift_m"] = jsonNumber(r.rms_max_drift_m);
     // The Monte Carlo's per-estimator blocks, from one "trial" against the reference.
     nlohmann::json e;
@@ -155,8 +158,10 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
     pr("GNSS available", r.gps_available);
     pr("in outage", r.in_outage);
     for (const auto& d : r.drifts) {
-      std::snprintf(line, sizeof line, "  outage %g s at %g s: horizontal drift end %.3f m, max %.3f m; vertical end %.3f m\n",
-                    d.duration, d.start, d.end_h_err_m, d.max_h_err_m, d.end_v_err_m);
+      std::snprintf(line, sizeof line,
+                    "  outage %g s at %g s: horizontal drift end %.3f m, max %.3f m; vertical end %.3f m; the filter's "
+                    "sigma_h at the end %.3f m, NEES_h %.2f (2 dof)\n",
+                    d.duration, d.start, d.end_h_err_m, d.max_h_err_m, d.end_v_err_m, d.end_sigma_h_m, d.end_nees_h);
       s << line;
     }
     if (!r.drifts.empty()) {

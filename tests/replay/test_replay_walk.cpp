@@ -2,6 +2,8 @@
 // checkout) replayed from the committed scenarios/replay/walk_0827.yaml through ekf15_full.
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/chi_squared.hpp>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -28,21 +30,22 @@ fs::path sourceDir() {
   if (!fs::is_directory(sourceDir() / ".." / "shared" / "data" / "walk_0827"))                          \
   GTEST_SKIP() << "../shared/data/walk_0827 is not beside the checkout (" << sourceDir().string() << ")"
 
-replay::ReplayConfig walkConfig() {
-  return replay::loadReplayConfig((sourceDir() / "scenarios" / "replay" / "walk_0827.yaml").string());
+replay::ReplayConfig walkConfig(const char* name = "walk_0827.yaml") {
+  return replay::loadReplayConfig((sourceDir() / "scenarios" / "replay" / name).string());
 }
 
 // Error budget of a filter that follows the RTK fixes, per horizontal axis, at the reference epochs
 // (the solution just before each 4 Hz fix, i.e. 0.25 s of prediction):
-//   - the fixes are weighted at the 5 cm floor of the config (the unknown IMU-antenna lever arm of a
-//     hand-held unit), so the filter sits within ~5 cm of them;
+//   - the fixes are weighted at the filter's receiver-sigma floor, 0.17 m (nav/filter_config.hpp;
+//     the config's own 5 cm floor for the unknown lever arm lies below it); a filter that takes
+//     every fix at that weight stays within about that sigma of them;
 //   - RTK fixed (Q = 1, the reference epochs) is good to 1-2 cm (sdn/sde ~1 cm in the file);
 //   - 0.25 s of prediction: 0.05 m/s of velocity error x 0.25 s + 1/2 x (1 deg of tilt = 0.17 m/s^2)
 //     x 0.25^2 s^2 = 1.8 cm.
-// Root-sum-square 5.7 cm per axis, 8 cm horizontal RMS (x sqrt 2). A filter that does not follow
+// Root-sum-square 0.17 m per axis, 0.24 m horizontal RMS (x sqrt 2). A filter that does not follow
 // the fixes (gated out and coasting) is metres off within seconds (consumer MEMS free-inertial,
-// references.md: 2-3 m after 10 s). The bound, 0.25 m, is three times the following budget and a
-// tenth of the coasting level, so it separates the two.
+// references.md: 2-3 m after 10 s). The bound, 0.25 m, is that budget and a tenth of the coasting
+// level, so it separates the two.
 constexpr double kFollowRmsBound = 0.25;  // [m]
 
 // Drift budget of a 10 s outage started after ~35 s of RTK-aided walking, from the closed form
@@ -86,6 +89,44 @@ TEST(ReplayWalk0827, GivenA10sOutageWhileWalkingWhenReplayedThenTheDriftStaysWit
   EXPECT_EQ(r.gnss_in_outage, 40u);
   EXPECT_GE(r.drifts[0].reference_epochs, 30);
   EXPECT_LT(r.drifts[0].max_h_err_m, kOutageDriftBound);
+}
+
+// The datasheet path (issue 13, part 7): scenarios/replay/walk_0827_datasheet.yaml has no filter
+// noise, q_scale or p0 key; the filter follows from the uncalibrated datasheet profile and the
+// log's own measured motion (sim/effective_error.hpp). It must follow the fixes as the hand-tuned
+// config does (same budget), and in an outage its own covariance must cover its drift.
+TEST(ReplayWalk0827, GivenTheDatasheetConfig_WhenReplayed_ThenItFollowsTheRtkFixesWithinTheSameBudget) {
+  REQUIRE_WALK_DATA();
+  // Given
+  const replay::ReplayConfig cfg = walkConfig("walk_0827_datasheet.yaml");
+  ASSERT_FALSE(cfg.filter.gyro_arw.has_value());
+  ASSERT_EQ(cfg.filter.q_scale_attitude, 1.0);
+  ASSERT_EQ(cfg.filter.q_scale_velocity, 1.0);
+  // When
+  const replay::ReplayResult r = replay::runReplay(cfg, {}, {});
+  // Then
+  ASSERT_TRUE(r.started);
+  EXPECT_GE(r.gps_available.count, 250);
+  EXPECT_LT(r.gps_available.h_rms, kFollowRmsBound);
+  EXPECT_GT(r.gnss_accepted, (r.gnss_accepted + r.gnss_rejected) / 2);
+  EXPECT_EQ(r.covariance.repairs(), 0u);
+}
+
+TEST(ReplayWalk0827, GivenTheDatasheetConfigAndA10sOutage_WhenReplayed_ThenTheFiltersCovarianceCoversItsDrift) {
+  REQUIRE_WALK_DATA();
+  // Given
+  const replay::ReplayConfig cfg = walkConfig("walk_0827_datasheet.yaml");
+  replay::ReplayOptions opt;
+  opt.extra_outages.push_back(replay::parseOutage("50:10"));
+  // When
+  const replay::ReplayResult r = replay::runReplay(cfg, opt, {});
+  // Then: the 2-dof horizontal NEES at the outage's last reference epoch is chi-square(2) for a
+  // consistent filter; one log, so the bound is its 99 % quantile (a 1 % false alarm).
+  ASSERT_EQ(r.drifts.size(), 1u);
+  ASSERT_GE(r.drifts[0].reference_epochs, 30);
+  const double bound = boost::math::quantile(boost::math::chi_squared(2.0), 0.99);  // 9.21
+  EXPECT_LT(r.drifts[0].end_nees_h, bound) << "drift " << r.drifts[0].end_h_err_m << " m against sigma_h "
+                                           << r.drifts[0].end_sigma_h_m << " m";
 }
 
 // Input faults at the input (replay/imu_log.hpp): one corrupted line of the real log, of each kind
