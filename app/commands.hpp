@@ -4,7 +4,7 @@
 // Exit codes shared by every command: 0 success, 1 any error, 2 a scenario or config file error
 // (the message names FILE:LINE and the key), 3 a check failed (insmc gate), 4 the results are
 // complete but carry warnings (printed on stderr, listed in summary.json: a trial whose filters
-// never started, non-finite estimates, failed NEES solves).
+// never started, non-finite estimates, failed NEES solves, covariance repairs).
 #pragma once
 
 #include <functional>

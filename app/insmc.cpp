@@ -1,6 +1,7 @@
 // insmc: the command line of the Monte Carlo harness. Every subcommand lives in its own file and
 // registers itself here (app/commands.hpp); `insmc --help` lists them.
-// Exit codes: 0 success, 1 error, 2 scenario or config file error (FILE:LINE: ...), 3 a check failed.
+// Exit codes: 0 success, 1 error, 2 scenario or config file error (FILE:LINE: ...), 3 a check failed,
+// 4 complete results that carry warnings (app/commands.hpp).
 #include <exception>
 #include <iostream>
 #include <string>
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
   const mc::ClusterSession session(argc, argv);
   const mc::Cluster& cluster = mc::Cluster::world();
   CLI::App cli{"insmc: Monte Carlo simulation of a loosely coupled MEMS INS/GPS EKF.\n"
-               "Exit codes: 0 ok, 1 error, 2 scenario or config file error, 3 a check failed."};
+               "Exit codes: 0 ok, 1 error, 2 scenario or config file error, 3 a check failed, 4 complete results with warnings (see summary.json)."};
   cli.require_subcommand(1);
 
   // An action returns -1 when its subcommand was not the one chosen.
