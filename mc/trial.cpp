@@ -74,7 +74,6 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   const Eigen::Matrix3d R_bs = imu.R_bs();
-  const double dt = truth.dt();
 
   const sim::DriveMotion motion = opt.motion ? *opt.motion : sim::driveMotion(truth);
   nav::FilterConfig cfg_full = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion);

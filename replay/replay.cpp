@@ -471,7 +471,9 @@ ReplayResult Engine<N>::run() {
     }
     motion_ = ms.result();
   }
-  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull, motion_);
+  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull, motion_,
+                             c_.gyro_bias_from_static && c_.level_s > 0.0 ? c_.level_s : 0.0);
+  res_.filter = cfg_;
   if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");
   ImuLogReader imu(c_.imu_file, imu_fmt, res_.issues);

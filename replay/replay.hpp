@@ -83,6 +83,7 @@ struct ReplayResult {
   std::size_t nonfinite_rows = 0;
   std::size_t nonfinite_reference_epochs = 0;
   nav::CovarianceHealth covariance;  // what the filter's covariance guard repaired
+  nav::FilterConfig filter;          // the configuration the filter ran with (keys + the noise rule)
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]
   double t_last = 0.0;    // last IMU epoch [s]

@@ -1,12 +1,16 @@
 #include "sim/filter_setup.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <boost/math/distributions/chi_squared.hpp>
 
 #include "sim/imu_model.hpp"
 
 namespace sim {
 
-nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion) {
+nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
+                                 double static_gyro_average_s) {
   const FilterSettings& f = sc.filter;
   const ImuErrors& e = sc.imu.errors;
   nav::FilterConfig c;
@@ -41,6 +45,17 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.lever_arm_b = sc.gps.lever_arm_b;
   c.covariance_decimation = f.covariance_decimation;
   c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);
+  if (!f.p0_gyro_bias && !f.gyro_gm_sigma && static_gyro_average_s > 0.0) {
+    // The static mean rate has measured the turn-on bias: what is left uncertain at the start is
+    // the rest of the rule's sigma and the mean's own noise, ARW / sqrt(T). The turn-on variances
+    // follow the mounting into body axes (element-wise squared R_bs).
+    const Eigen::Matrix3d R_bs = mountingRotation(sc.imu.mounting_rpy);
+    const Eigen::Vector3d turn_on_var_b = R_bs.cwiseAbs2() * e.gyro_turn_on.cwiseAbs2();
+    for (int i = 0; i < 3; ++i) {
+      const double rest = std::max(0.0, c.imu.gyro_drift.sigma(i) * c.imu.gyro_drift.sigma(i) - turn_on_var_b(i));
+      c.p0.gyro_drift(i) = std::sqrt(rest + c.imu.gyro_arw(i) * c.imu.gyro_arw(i) / static_gyro_average_s);
+    }
+  }
   c.p0.accel_bias = f.p0_accel_bias.value_or(c.imu.accel_bias.sigma);
   if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
   if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;

@@ -18,8 +18,13 @@ namespace sim {
 // sim/effective_error.hpp (the bias states' sigma and tau cover the turn-on, Gauss-Markov,
 // g-sensitivity, scale-factor and misalignment terms at the drive's `motion`; the white noise
 // gains the quantisation), tuning scales, chi-square gates from gate_probability (Boost.Math), the
-// lever arm, covariance decimation, the initial sensor-error sigmas.
-nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion);
+// lever arm, covariance decimation, the initial sensor-error sigmas. static_gyro_average_s > 0:
+// the alignment takes the mean rate at rest over that long as the initial gyro-drift estimate
+// (nav::AlignmentSettings::gyro_bias_from_static), so unless a key gives it the initial gyro sigma
+// is the rule's without the turn-on term, which that mean measured, plus the mean's own noise
+// ARW / sqrt(T).
+nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
+                                 double static_gyro_average_s = 0.0);
 
 // The alignment of the scenario: static levelling over alignment_s, the azimuth given (its sigma)
 // or from the GPS course above alignment_speed_mps, the p0 keys in place of the derived sigmas.

@@ -79,6 +79,27 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
   j["files"] = {{"imu_log", fileJson(cfg.imu_file)}, {"gnss_log", fileJson(cfg.gnss_file)}};
   if (cfg.reference_file) j["files"]["reference_log"] = fileJson(*cfg.reference_file);
   j["estimator"] = cfg.filter.estimators.front();
+  {
+    // What the filter ran with, SI per body axis: the config's keys where given, else the noise
+    // rule's values (sim/effective_error.hpp), so a derived tuning can be read and reused.
+    const nav::FilterConfig& f = r.filter;
+    const auto v3 = [](const Eigen::Vector3d& v) { return nlohmann::json{jsonNumber(v.x()), jsonNumber(v.y()), jsonNumber(v.z())}; };
+    j["filter_noise"] = {{"source", cfg.filter.gyro_arw || cfg.filter.accel_vrw || cfg.filter.gyro_gm_sigma || cfg.filter.accel_gm_sigma
+                                        ? "the config's filter keys, the rest by the noise rule"
+                                        : "the noise rule from the imu: block and the log's motion (no filter noise key)"},
+                         {"gyro_arw_rad_rts", v3(f.imu.gyro_arw)},
+                         {"accel_vrw_mps_rts", v3(f.imu.accel_vrw)},
+                         {"gyro_drift_sigma_radps", v3(f.imu.gyro_drift.sigma)},
+                         {"gyro_drift_tau_s", v3(f.imu.gyro_drift.tau)},
+                         {"accel_bias_sigma_mps2", v3(f.imu.accel_bias.sigma)},
+                         {"accel_bias_tau_s", v3(f.imu.accel_bias.tau)},
+                         {"p0_gyro_drift_radps", v3(f.p0.gyro_drift)},
+                         {"p0_accel_bias_mps2", v3(f.p0.accel_bias)},
+                         {"q_scale", {{"velocity", f.q_scale_velocity}, {"attitude", f.q_scale_attitude},
+                                      {"gyro", f.q_scale_gyro}, {"accel", f.q_scale_accel}}},
+                         {"gps_min_pos_sigma_m", f.gps_min_pos_sigma},
+                         {"gps_min_vel_sigma_mps", f.gps_min_vel_sigma}};
+  }
   j["time"] = {{"base", "the logs' common time scale [s]; outages, output.start_s and end_s count from first_imu_s, "
                        "--outage-at takes this time itself"},
                {"first_imu_s", r.t_first},

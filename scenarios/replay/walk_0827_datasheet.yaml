@@ -13,13 +13,14 @@
 #     fluctuation an equivalent white noise (PSD 2 tau var). For a hand-held unit turning at 30-60
 #     deg/s that is ~0.02 rad/s and ~0.04 m/s^2 correlated over ~1 s, far above the sensor noise;
 #   - the bias models: the profile's Gauss-Markov bias instability; the initial bias sigmas: the
-#     turn-on tolerances (the gyro's removed by the static mean at rest, alignment below);
+#     rule's sigma, for the gyro without its turn-on tolerance, which the static mean at rest
+#     measures (alignment below), plus that mean's noise ARW / sqrt(level_s);
 #   - the receiver sigma floors: nav/filter_config.hpp's defaults (0.17 m, 0.028 m/s), and the
 #     unknown lever arm's (gnss_log.noise below).
-# Measured (the README's replay section): GNSS-available horizontal RMS 0.19 m with 9 of 475 fixes
-# gated; a 10 s outage at 50 s drifts 26.6 m against the filter's own 1-sigma per axis of ~19 m,
-# i.e. the derived filter is honest about its outage error, where the hand-tuned one drifts 4.8 m
-# against a sigma of 1.0 m per axis (4.9 sigma, overconfident).
+# Measured (the README's replay section): GNSS-available horizontal RMS 0.185 m with 9 of 475 fixes
+# gated; a 10 s outage at 50 s drifts 19.9 m against the filter's own sigma_h of 25.3 m (NEES_h
+# 1.2 for 2 dof), i.e. the derived filter is honest about its outage error, where the hand-tuned
+# one drifts 4.8 m against a sigma_h of 1.33 m (NEES_h 26, overconfident).
 name: walk_0827_datasheet
 description: handheld consumer MEMS + RTK walk (rtklibexplorer walk_0827), ekf15_full, filter from the datasheet
 

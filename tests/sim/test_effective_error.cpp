@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "sim/effective_error.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/imu_model.hpp"
 #include "tests/sim/static_truth.hpp"
 
@@ -161,3 +162,30 @@ TEST(EffectiveError, GivenAMountingRotation_WhenTheRuleIsApplied_ThenTheVariance
 }
 
 }  // namespace
+
+// The initial gyro sigma when the alignment takes the static mean rate as the drift estimate
+// (sim::filterConfigOf's static_gyro_average_s): the turn-on, which that mean measured, leaves the
+// rule's sigma; the mean's own noise ARW / sqrt(T) joins it; a p0 key still wins.
+TEST(FilterSetup, GivenAStaticGyroMean_WhenTheFilterIsConfigured_ThenTheInitialGyroSigmaDropsTheTurnOnAndAddsTheMeansNoise) {
+  // Given a sensor with a large turn-on bias and a Gauss-Markov drift, at rest
+  sim::Scenario sc;
+  sc.imu.rate_hz = 100.0;
+  sc.imu.errors.gyro_turn_on = Eigen::Vector3d::Constant(20.0 * kDeg);
+  sc.imu.errors.gyro_gm_sigma = Eigen::Vector3d::Constant(0.01 * kDeg);
+  sc.imu.errors.gyro_gm_tau = Eigen::Vector3d::Constant(100.0);
+  sc.imu.errors.gyro_arw = Eigen::Vector3d::Constant(0.005 * kDeg);
+  const sim::DriveMotion rest = sim::DriveMotion::atRest();
+  // When configured without and with an 8 s static mean
+  const nav::FilterConfig plain = sim::filterConfigOf(sc, nav::ErrorModel::kFull, rest);
+  const nav::FilterConfig averaged = sim::filterConfigOf(sc, nav::ErrorModel::kFull, rest, 8.0);
+  sc.filter.p0_gyro_bias = Eigen::Vector3d::Constant(1e-4);
+  const nav::FilterConfig keyed = sim::filterConfigOf(sc, nav::ErrorModel::kFull, rest, 8.0);
+  // Then
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(plain.p0.gyro_drift(i), std::hypot(20.0, 0.01) * kDeg, 1e-12);
+    const double expected = std::sqrt(std::pow(0.01 * kDeg, 2) + std::pow(averaged.imu.gyro_arw(i), 2) / 8.0);
+    EXPECT_NEAR(averaged.p0.gyro_drift(i) / expected, 1.0, 1e-9);
+    EXPECT_EQ(averaged.imu.gyro_drift.sigma(i), plain.imu.gyro_drift.sigma(i));  // the model itself is unchanged
+    EXPECT_EQ(keyed.p0.gyro_drift(i), 1e-4);
+  }
+}
