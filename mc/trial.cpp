@@ -74,7 +74,6 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   const Eigen::Matrix3d R_bs = imu.R_bs();
-  const double dt = truth.dt();
 
   const sim::DriveMotion motion = opt.motion ? *opt.motion : sim::driveMotion(truth);
   nav::FilterConfig cfg_full = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion);
@@ -91,8 +90,12 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     runners[i].updates = estimators[i].kind != EstimatorKind::kInsOnly;
   }
 
+  TrialRun result;
+  result.config_full = cfg_full;
+  result.config_paper = cfg_paper;
+  result.alignment = sim::alignmentSettingsOf(sc);
   nav::Aligner aligner;
-  if (aligner.configure(sim::alignmentSettingsOf(sc), cfg_full) != nav::Status::kOk)
+  if (aligner.configure(result.alignment, cfg_full) != nav::Status::kOk)
     throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
   bool started = false;
   sim::RandomStream az_noise(sc.seed, trial, sim::NoiseSource::FilterInitialAttitude);
@@ -126,7 +129,6 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
 
   sim::GpsMeasurement gm;
   bool have_gm = gps.next(gm);
-  TrialRun result;
   std::size_t fixes_after_levelling = 0;
   double fastest_fix_mps = 0.0;  // horizontal speed of the fastest fix after levelling
   const double grid = opt.output_dt;
@@ -136,6 +138,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     inc.dtheta_b = R_bs * inc.dtheta_b;
     inc.dvel_b = R_bs * inc.dvel_b;
     const double t = truth[k].state.t;
+    if (opt.on_imu) opt.on_imu(t, inc);
 
     if (started) {
       for (Runner& rn : runners) {
@@ -151,6 +154,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     // GPS fixes delivered up to now (latency: a fix reaches the filter at t_arrival and is applied
     // then, as a flight filter without a state buffer would).
     while (have_gm && gm.t_arrival <= t + kOnGrid) {
+      if (opt.on_fix) opt.on_fix(gm, t);
       if (started) {
         for (Runner& rn : runners) {
           if (rn.spec.kind == EstimatorKind::kGpsOnly) {
@@ -175,6 +179,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         if (aligner.tryStart(gm.fix, t, given_azimuth, st) == nav::AlignWait::kNone) {
           start(st, gm.fix);
           result.start_t = t;
+          result.start_fix_t = gm.fix.t;
+          if (sc.filter.azimuth_given) result.given_azimuth = given_azimuth;
         }
       }
       have_gm = gps.next(gm);

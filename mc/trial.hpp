@@ -28,6 +28,7 @@
 
 #include "nav/nav.hpp"
 #include "sim/effective_error.hpp"
+#include "sim/gps_model.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
 
@@ -74,6 +75,13 @@ struct TrialOptions {
   // The drive's motion for the filter-noise rule (sim/effective_error.hpp), the same for every
   // trial; computed from the truth when null (runMonteCarlo computes it once).
   std::shared_ptr<const sim::DriveMotion> motion;
+  // Taps on the data the filters see, for `insmc export` (study/export.hpp), which writes them out
+  // so that a replay runs on exactly this trial. on_imu: every IMU epoch t [s] with its increment in
+  // the body frame, as the filters (or the alignment) take it. on_fix: every delivered fix with the
+  // IMU epoch t_applied [s] at which the trial hands it to the alignment or the filters (its
+  // arrival, on the IMU grid). Empty: not called.
+  std::function<void(double t, const nav::ImuIncrement& inc_b)> on_imu;
+  std::function<void(const sim::GpsMeasurement& gm, double t_applied)> on_fix;
 };
 
 // What a trial did: how many IMU epochs it ran and whether its filters started (alignment done and
@@ -86,6 +94,14 @@ struct TrialRun {
   // Per estimator (list order): the covariance repairs of its filter (nav/covariance_health.hpp;
   // 0 for ins_only's never, gps_only has no filter).
   std::vector<std::uint64_t> covariance_repairs;
+  // What the filters were configured with, so a replay can be given the same values: the filter
+  // configurations of the two error models (sim::filterConfigOf after the decimation override and
+  // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is
+  // `given` (the truth's plus its drawn error [rad]; NaN otherwise or when not started).
+  nav::FilterConfig config_full, config_paper;
+  nav::AlignmentSettings alignment;
+  double given_azimuth = std::numeric_limits<double>::quiet_NaN();
+  double start_fix_t = std::numeric_limits<double>::quiet_NaN();  // time of validity of the fix it started on [s]
 };
 
 // Runs trial `trial` of the scenario on the shared truth. `sink` receives every TrialEpoch in
