@@ -652,8 +652,11 @@ FilterSettings readFilterSettings(MapReader& m) {
   f.p0_pos = m.vector3("p0_pos_m", kSigma);
   f.p0_vel = m.vector3("p0_vel_mps", kSigma);
   f.p0_att = m.vector3("p0_att_deg", Range::closed(0.0, 180.0), kDeg);
-  f.p0_gyro_bias = quantity3(m, {{"p0_gyro_bias_dph", kDegPerHour}, {"p0_gyro_bias_dps", kDeg}}, kSigma);
-  f.p0_accel_bias = quantity3(m, {{"p0_accel_bias_mg", kMg}, {"p0_accel_bias_ug", kUg}}, kSigma);
+  // The SI forms let a written-out configuration (insmc export) read back to the same bits.
+  f.p0_gyro_bias =
+      quantity3(m, {{"p0_gyro_bias_dph", kDegPerHour}, {"p0_gyro_bias_dps", kDeg}, {"p0_gyro_bias_rad_s", 1.0}}, kSigma);
+  f.p0_accel_bias =
+      quantity3(m, {{"p0_accel_bias_mg", kMg}, {"p0_accel_bias_ug", kUg}, {"p0_accel_bias_mps2", 1.0}}, kSigma);
   if (auto n = m.integer("covariance_decimation", 1, 1000)) f.covariance_decimation = static_cast<int>(*n);
   return f;
 }
