@@ -109,6 +109,7 @@ GnssLogFormat readGnssLogFormat(sim::yamlio::MapReader& m) {
   if (auto l = m.integer("leap_seconds", 0, 100)) f.leap_seconds = static_cast<int>(*l);
   if (auto h = m.integer("header_lines", 0, 1000000)) f.header_lines = static_cast<int>(*h);
   if (auto g = m.number("gap_factor", Range{1.0, 1e6, true, false})) f.gap_factor = *g;
+  if (auto l = m.number("latency_s", Range::closed(0.0, 5.0))) f.latency_s = *l;  // gps.latency_s's range
   return f;
 }
 

@@ -49,9 +49,16 @@ struct GnssLogFormat {
   int leap_seconds = 18;       // nmea: GPST - UTC [s] (18 since 2017-01-01)
   int header_lines = 0;        // csv: lines skipped at the top
   double gap_factor = 3.0;     // an interval > gap_factor x nominal is reported as a gap
+  // The log stamps each fix when it reached the filter (a logger that stamps the receiver's output
+  // on arrival; `insmc export` of a scenario with gps.latency_s), latency_s after its time of
+  // validity [s]. The replay applies a fix at its stamp, as a real-time filter without a state
+  // buffer does (the Monte Carlo's rule, mc/trial.cpp), and the alignment carries the start fix
+  // over the latency with its velocity (nav::Aligner::tryStart). The reader itself ignores it.
+  double latency_s = 0.0;
 };
 
-// Keys: format, time_offset_s, leap_seconds, header_lines, gap_factor (finish() left to the caller).
+// Keys: format, time_offset_s, leap_seconds, header_lines, gap_factor, latency_s (finish() left to
+// the caller).
 GnssLogFormat readGnssLogFormat(sim::yamlio::MapReader& m);
 
 struct GnssRecord {

@@ -22,7 +22,10 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kDph = kRadToDeg * 3600.0;  // rad/s -> deg/h
 constexpr double kMg = 1e3 / 9.80665;        // m/s^2 -> mg
 // A fix closer than this to an IMU sample boundary is applied at the boundary: splitting off a
-// microsecond of increment would only add rounding.
+// microsecond of increment would only add rounding. On either side: a fix stamped up to this much
+// after an IMU epoch belongs to that epoch (applied there, before its row and before the next
+// sample), so the rounding of its time stamp cannot move it to the next epoch (RTKLIB's calendar
+// time, read as seconds since 1970, resolves 0.24 us).
 constexpr double kMinSplit = 1e-6;  // [s]
 
 // CSV rows built with std::to_chars into one large buffer, handed to the sink in chunks.
@@ -217,7 +220,9 @@ template <int N>
 void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
   ++fixes_offered_;
   nav::AlignedStart st;
-  last_wait_ = aligner_.tryStart(g.fix, t_now, c_.azimuth, st);
+  nav::GpsFix valid = g.fix;  // at its time of validity, which the alignment carries it from
+  valid.t -= c_.gnss_format.latency_s;
+  last_wait_ = aligner_.tryStart(valid, t_now, c_.azimuth, st);
   if (last_wait_ != nav::AlignWait::kNone) return;
   if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0.template topLeftCorner<N, N>()) !=
       nav::Status::kOk)
@@ -499,13 +504,14 @@ ReplayResult Engine<N>::run() {
   }
 
   writeHeader();
+  const auto fixBy = [this](double t) { return have_g_ && g_.fix.t <= t + kMinSplit; };  // due at IMU epoch t
   do {
     const double t = rec.t;
     const double t_rel = t - t0_;
     t_last_rec_ = t;
     if (t_rel > c_.end_s + kMinSplit) break;
     if (t_rel < c_.start_s - kMinSplit || rec.dt <= 0.0) {
-      while (have_g_ && g_.fix.t <= t) nextGnss();
+      while (fixBy(t)) nextGnss();
       continue;
     }
     const nav::ImuIncrement inc = toIncrement(rec, R_bs_);
@@ -518,7 +524,7 @@ ReplayResult Engine<N>::run() {
                                  " s (mean specific force not near 1 g: the log does not start at rest, or the "
                                  "accelerometer unit is wrong)");
       if (!was_levelled && aligner_.levelled()) checkLevelling();
-      while (have_g_ && g_.fix.t <= t) {
+      while (fixBy(t)) {
         if (!res_.started && aligner_.levelled() && g_.fix.t > ts - rec.dt && !inWindow(res_.outages, g_.fix.t - t0_))
           startFilter(g_, t);
         nextGnss();
@@ -533,7 +539,7 @@ ReplayResult Engine<N>::run() {
 
     // Running: GNSS at its exact time inside [ts, t].
     double tc = ts;
-    while (have_g_ && g_.fix.t <= t) {
+    while (fixBy(t)) {
       const double tg = g_.fix.t;
       if (tg > tc) {
         if (tg - tc >= kMinSplit && t - tg >= kMinSplit) {

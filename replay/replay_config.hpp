@@ -6,6 +6,7 @@
 //   name, description
 //   imu_log:       file (required) + the format keys of replay::readImuLogFormat (imu_log.hpp)
 //   gnss_log:      file (required), format, time_offset_s, leap_seconds, header_lines, gap_factor,
+//                  latency_s (stamps are arrival times; gnss_log.hpp GnssLogFormat),
 //                  noise: {quality_scale, min_pos_sigma_m, ...} (gnss_log.hpp GnssNoise)
 //   reference_log: (optional) file, format (i2nav_nav | rtklib_pos), time_offset_s, max_quality
 //   imu:           profile, mounting_rpy_deg (IMU axes -> body right-forward-up, R_bs of

@@ -46,6 +46,7 @@ insmc_test(test_replay_readers replay/test_replay_readers.cpp LIBS replay sim na
 insmc_test(test_replay_timing replay/test_replay_timing.cpp LIBS replay mc sim analysis nav)
 insmc_test(test_replay_walk replay/test_replay_walk.cpp LIBS replay mc sim analysis nav)
 insmc_test(test_replay_analytic replay/test_replay_analytic.cpp LIBS replay sim analysis nav)
+insmc_test(test_replay_fix_stamps replay/test_replay_fix_stamps.cpp LIBS replay sim analysis nav)
 
 # The command line's exit codes (app/commands.hpp), through the real binary.
 if(INSMC_BUILD_SIM)
