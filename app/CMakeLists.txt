@@ -6,6 +6,7 @@ add_library(insmc_app STATIC
   sweep_cmd.cpp
   gate_cmd.cpp
   replay_cmd.cpp
+  export_cmd.cpp
 )
 target_include_directories(insmc_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(insmc_app PUBLIC study CLI11::CLI11)

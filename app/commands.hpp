@@ -22,6 +22,7 @@ CommandAction addSweepCommand(CLI::App& root);   // app/sweep_cmd.cpp: insmc swe
 CommandAction addGateCommand(CLI::App& root);    // app/gate_cmd.cpp: insmc gate
 CommandAction addAllanCommand(CLI::App& root);   // app/allan_cmd.cpp: insmc allan
 CommandAction addReplayCommand(CLI::App& root);  // app/replay_cmd.cpp: insmc replay
+CommandAction addExportCommand(CLI::App& root);  // app/export_cmd.cpp: insmc export
 // Further commands add their declaration here and one line in insmc.cpp.
 
 }  // namespace app

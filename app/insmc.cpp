@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   commands.push_back(app::addSweepCommand(cli));
   commands.push_back(app::addGateCommand(cli));
   commands.push_back(app::addReplayCommand(cli));
+  commands.push_back(app::addExportCommand(cli));
 
   try {
     cli.parse(argc, argv);

@@ -9,6 +9,7 @@ add_library(study STATIC
   gate.cpp
   allan.cpp
   replay_run.cpp
+  export.cpp
 )
 target_include_directories(study PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(study PUBLIC mc replay sim analysis nav nlohmann_json::nlohmann_json)

@@ -42,6 +42,7 @@ insmc_test(test_run_failures study/test_run_failures.cpp LIBS study mc sim analy
 insmc_test(test_gate study/test_gate.cpp LIBS study mc sim analysis nav)
 insmc_test(test_gate_power study/test_gate_power.cpp LIBS study mc sim analysis nav)
 insmc_test(test_allan study/test_allan.cpp LIBS study replay mc sim analysis nav)
+insmc_test(test_export study/test_export.cpp LIBS study replay mc sim analysis nav)
 insmc_test(test_replay_readers replay/test_replay_readers.cpp LIBS replay sim nav)
 insmc_test(test_replay_timing replay/test_replay_timing.cpp LIBS replay mc sim analysis nav)
 insmc_test(test_replay_walk replay/test_replay_walk.cpp LIBS replay mc sim analysis nav)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The exit codes of `insmc run` (app/commands.hpp): 0 clean, 1 a run that cannot give statistics,
-# 2 a scenario file error with FILE:LINE, 4 complete results with warnings on stderr.
+# 2 a scenario file error with FILE:LINE, 4 complete results with warnings on stderr; and of
+# `insmc export` (0, 1, 2).
 # Usage: tests/app/exit_codes.sh BUILD_DIR
 set -u
 insmc="$1/insmc"
@@ -56,4 +57,27 @@ expect 0 "trials" "$dir/clean.yaml"
 expect 1 "never started in any of the 2 trials" "$dir/never.yaml"
 expect 2 "bad.yaml:4: key 'segments\[0\].cruise.duration_s'" "$dir/bad.yaml"
 expect 4 "warning \[trials_not_started\]" "$dir/barely.yaml"
+# insmc export: 0 written, 2 a scenario file error, 1 an estimator the replay cannot run.
+expect_export() {  # expect_export CODE PATTERN ARGS...: exit code and a line of its output
+  local code=$1 pattern=$2; shift 2
+  "$insmc" export "$@" >"$dir/out" 2>"$dir/err"
+  local got=$?
+  if [ "$got" -ne "$code" ] || ! cat "$dir/out" "$dir/err" | grep -q -- "$pattern"; then
+    echo "FAIL: export $*: exit $got (expected $code), stderr:"; cat "$dir/err"; fail=1
+  else
+    echo "ok: export $(basename "$1") exit $got"
+  fi
+}
+expect_export 0 "IMU lines" "$dir/clean.yaml" --trial 0 --out "$dir/export_clean"
+expect_export 2 "bad.yaml:4: key 'segments\[0\].cruise.duration_s'" "$dir/bad.yaml" --trial 0 --out "$dir/export_bad"
+cat > "$dir/ins_only.yaml" <<'Y'
+name: ins_only
+alignment_s: 20
+segments:
+  - accelerate: {speed_mps: 10, accel_mps2: 1}
+  - cruise: {duration_s: 20}
+filter: {estimators: [ins_only, gps_only]}
+Y
+expect_export 1 "none of the scenario's estimators can be replayed" "$dir/ins_only.yaml" --trial 0 --out "$dir/export_ins"
+expect_export 1 "never started" "$dir/never.yaml" --trial 0 --out "$dir/export_never"
 exit $fail
