@@ -120,11 +120,14 @@ bool CovarianceGuard<N>::fullCheck(Matrix& P, double t) {
   return true;
 }
 
-template class CovarianceGuard<state::kFull>;
-template class CovarianceGuard<state::kNav>;
-template Eigen::Matrix<double, 15, 1> ceilingVariances<15>(const CovarianceCeilings&, double, double,
-                                                          const Eigen::Matrix<double, 15, 1>&);
-template Eigen::Matrix<double, 9, 1> ceilingVariances<9>(const CovarianceCeilings&, double, double,
-                                                        const Eigen::Matrix<double, 9, 1>&);
+#define NAV_GUARD_INSTANTIATE(N)   \
+  template class CovarianceGuard<N>; \
+  template Eigen::Matrix<double, N, 1> ceilingVariances<N>(const CovarianceCeilings&, double, double, const Eigen::Matrix<double, N, 1>&);
+NAV_GUARD_INSTANTIATE(9)
+NAV_GUARD_INSTANTIATE(15)
+NAV_GUARD_INSTANTIATE(18)
+NAV_GUARD_INSTANTIATE(21)
+NAV_GUARD_INSTANTIATE(24)
+#undef NAV_GUARD_INSTANTIATE
 
 }  // namespace nav

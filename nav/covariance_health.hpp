@@ -112,5 +112,8 @@ Eigen::Matrix<double, N, 1> ceilingVariances(const CovarianceCeilings& c, double
 
 extern template class CovarianceGuard<state::kFull>;
 extern template class CovarianceGuard<state::kNav>;
+extern template class CovarianceGuard<state::kGps>;
+extern template class CovarianceGuard<state::kScale>;
+extern template class CovarianceGuard<state::kAll>;
 
 }  // namespace nav

@@ -41,9 +41,16 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
   sd(2) = cfg.p0.pos_enu.z();
   sd.template segment<3>(state::kVel.index) = cfg.p0.vel_enu;
   sd.template segment<3>(state::kAtt.index) = cfg.p0.att_enu;
-  if constexpr (N == state::kFull) {
-    sd.template segment<3>(state::kGyroDrift.index) = orIfZero(cfg.p0.gyro_drift, cfg.imu.gyro_drift.sigma);
-    sd.template segment<3>(state::kAccelBias.index) = orIfZero(cfg.p0.accel_bias, cfg.imu.accel_bias.sigma);
+  using L = StateLayout<N>;
+  if constexpr (L::kHasBias) {
+    sd.template segment<3>(L::kGyroDrift.index) = orIfZero(cfg.p0.gyro_drift, cfg.imu.gyro_drift.sigma);
+    sd.template segment<3>(L::kAccelBias.index) = orIfZero(cfg.p0.accel_bias, cfg.imu.accel_bias.sigma);
+  }
+  if constexpr (L::kHasGpsError)
+    sd.template segment<3>(L::kGpsError.index) = orIfZero(cfg.p0.gps_error, cfg.gps_pos_error.sigma);
+  if constexpr (L::kHasScale) {
+    sd.template segment<3>(L::kGyroScale.index) = orIfZero(cfg.p0.gyro_scale, cfg.imu.gyro_scale.sigma);
+    sd.template segment<3>(L::kAccelScale.index) = orIfZero(cfg.p0.accel_scale, cfg.imu.accel_scale.sigma);
   }
   return sd.cwiseProduct(sd).asDiagonal();
 }
@@ -72,27 +79,43 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
       !accel_bias0_b.allFinite()) {
     return Status::kBadInput;
   }
+  using L = StateLayout<N>;
+  if constexpr (L::kHasGpsError)
+    if (!positive(cfg.gps_pos_error.tau) || !nonNegative(cfg.gps_pos_error.sigma)) return Status::kBadInput;
+  if constexpr (L::kHasScale)
+    if (!positive(m.gyro_scale.tau) || !positive(m.accel_scale.tau) || !nonNegative(m.gyro_scale.sigma) ||
+        !nonNegative(m.accel_scale.sigma))
+      return Status::kBadInput;
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
   gyro_drift_b_ = gyro_drift0_b;
   accel_bias_b_ = accel_bias0_b;
   omega_ib_b_.setZero();
+  gps_error_enu_.setZero();
+  gyro_scale_b_.setZero();
+  accel_scale_b_.setZero();
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
+  pending_dtheta_b_.setZero();
+  pending_dvel_b_.setZero();
   pending_samples_ = 0;
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
   p0_diag_ = P_.diagonal();
   // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
   Vector sensor_sigma = P_.diagonal().cwiseSqrt();
-  if constexpr (N == state::kFull) {
-    const Eigen::Vector3d g = cfg.imu.gyro_drift.sigma.cwiseMax(cfg.p0.gyro_drift);
-    const Eigen::Vector3d a = cfg.imu.accel_bias.sigma.cwiseMax(cfg.p0.accel_bias);
-    sensor_sigma.template segment<3>(state::kGyroDrift.index) =
-        sensor_sigma.template segment<3>(state::kGyroDrift.index).cwiseMax(g);
-    sensor_sigma.template segment<3>(state::kAccelBias.index) =
-        sensor_sigma.template segment<3>(state::kAccelBias.index).cwiseMax(a);
+  const auto atLeast = [&](StateBlock b, const Eigen::Vector3d& gm_sigma, const Eigen::Vector3d& p0) {
+    sensor_sigma.template segment<3>(b.index) = sensor_sigma.template segment<3>(b.index).cwiseMax(gm_sigma.cwiseMax(p0));
+  };
+  if constexpr (L::kHasBias) {
+    atLeast(L::kGyroDrift, cfg.imu.gyro_drift.sigma, cfg.p0.gyro_drift);
+    atLeast(L::kAccelBias, cfg.imu.accel_bias.sigma, cfg.p0.accel_bias);
+  }
+  if constexpr (L::kHasGpsError) atLeast(L::kGpsError, cfg.gps_pos_error.sigma, cfg.p0.gps_error);
+  if constexpr (L::kHasScale) {
+    atLeast(L::kGyroScale, cfg.imu.gyro_scale.sigma, cfg.p0.gyro_scale);
+    atLeast(L::kAccelScale, cfg.imu.accel_scale.sigma, cfg.p0.accel_scale);
   }
   guard_.reset(P_, ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma),
                cfg.covariance_full_check_interval);
@@ -110,10 +133,24 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   ImuIncrement c = imu;
   c.dtheta_b -= gyro_drift_b_ * imu.dt;
   c.dvel_b -= accel_bias_b_ * imu.dt;
+  using L = StateLayout<N>;
+  if constexpr (L::kHasScale) {
+    // measured = (1 + s) true + b: the bias first, then the scale.
+    c.dtheta_b = c.dtheta_b.cwiseQuotient(Eigen::Vector3d::Ones() + gyro_scale_b_);
+    c.dvel_b = c.dvel_b.cwiseQuotient(Eigen::Vector3d::Ones() + accel_scale_b_);
+  }
+  if constexpr (L::kHasGpsError) {
+    // The estimate follows its Gauss-Markov mean, e' = -e / tau.
+    for (int i = 0; i < 3; ++i) gps_error_enu_(i) *= std::exp(-imu.dt / cfg_.gps_pos_error.tau(i));
+  }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
   pending_dt_ += imu.dt;
   pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;
+  if constexpr (L::kHasScale) {
+    pending_dtheta_b_ += c.dtheta_b;
+    pending_dvel_b_ += c.dvel_b;
+  }
   if (++pending_samples_ >= cfg_.covariance_decimation) flushCovariance();
   return Status::kOk;
 }
@@ -125,6 +162,8 @@ void Ekf<N>::flushCovariance() {
   guard_.check(P_, mech_.state().t);
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
+  pending_dtheta_b_.setZero();
+  pending_dvel_b_.setZero();
   pending_samples_ = 0;
 }
 
@@ -132,11 +171,10 @@ template <int N>
 void Ekf<N>::propagatePending(Matrix& P) const {
   const NavState& s = mech_.state();
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
-  const Matrix15d F15 = continuousF(cfg_.model, s, f_l, cfg_.imu);
-  const Matrix15d Q15 = continuousQ(cfg_, s.q_lb.toRotationMatrix());
+  Matrix F, Qc;
+  layoutModel<N>(cfg_.model, s, f_l, pending_dtheta_b_ / pending_dt_, pending_dvel_b_ / pending_dt_, cfg_, F, Qc);
   // Phi P Phi^T + Qd, block by block: third-order in the navigation states, exact in the Gauss-Markov ones.
-  propagateCovariance<N>(F15.template topLeftCorner<N, N>(), Q15.template topLeftCorner<N, N>(), pending_dt_, P,
-                         &gm_cache_);
+  propagateCovariance<N>(F, Qc, pending_dt_, P, &gm_cache_);
 }
 
 template <int N>
@@ -156,10 +194,17 @@ void Ekf<N>::feedback(const Vector& dx) {
   // R_true = exp(-[eps x]) R_computed.
   s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
   mech_.correct(s);
-  if constexpr (N == state::kFull) {
+  using L = StateLayout<N>;
+  if constexpr (L::kHasBias) {
     // The states are residual errors (true minus estimate), so the estimates grow by them.
-    gyro_drift_b_ += dx.template segment<3>(state::kGyroDrift.index);
-    accel_bias_b_ += dx.template segment<3>(state::kAccelBias.index);
+    gyro_drift_b_ += dx.template segment<3>(L::kGyroDrift.index);
+    accel_bias_b_ += dx.template segment<3>(L::kAccelBias.index);
+  }
+  // The GPS error state is estimate minus truth, like position; the scale factors are residuals.
+  if constexpr (L::kHasGpsError) gps_error_enu_ -= dx.template segment<3>(L::kGpsError.index);
+  if constexpr (L::kHasScale) {
+    gyro_scale_b_ += dx.template segment<3>(L::kGyroScale.index);
+    accel_scale_b_ += dx.template segment<3>(L::kAccelScale.index);
   }
 }
 
@@ -182,17 +227,18 @@ void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Mat
   P_ = 0.5 * (P_ + P_.transpose()).eval();
 }
 
-template class Ekf<state::kFull>;
-template class Ekf<state::kNav>;
-template Eigen::Matrix<double, 15, 15> initialCovariance<15>(const FilterConfig&, const NavState&);
-template Eigen::Matrix<double, 9, 9> initialCovariance<9>(const FilterConfig&, const NavState&);
-template void Ekf<15>::josephUpdate<6>(const Eigen::Matrix<double, 15, 6>&, const Eigen::Matrix<double, 6, 15>&,
-                                       const Eigen::Matrix<double, 6, 6>&);
-template void Ekf<15>::josephUpdate<3>(const Eigen::Matrix<double, 15, 3>&, const Eigen::Matrix<double, 3, 15>&,
-                                       const Eigen::Matrix<double, 3, 3>&);
-template void Ekf<9>::josephUpdate<6>(const Eigen::Matrix<double, 9, 6>&, const Eigen::Matrix<double, 6, 9>&,
-                                      const Eigen::Matrix<double, 6, 6>&);
-template void Ekf<9>::josephUpdate<3>(const Eigen::Matrix<double, 9, 3>&, const Eigen::Matrix<double, 3, 9>&,
-                                      const Eigen::Matrix<double, 3, 3>&);
+#define NAV_EKF_INSTANTIATE(N)                                                                                  \
+  template class Ekf<N>;                                                                                       \
+  template Eigen::Matrix<double, N, N> initialCovariance<N>(const FilterConfig&, const NavState&);             \
+  template void Ekf<N>::josephUpdate<6>(const Eigen::Matrix<double, N, 6>&, const Eigen::Matrix<double, 6, N>&, \
+                                        const Eigen::Matrix<double, 6, 6>&);                                   \
+  template void Ekf<N>::josephUpdate<3>(const Eigen::Matrix<double, N, 3>&, const Eigen::Matrix<double, 3, N>&, \
+                                        const Eigen::Matrix<double, 3, 3>&);
+NAV_EKF_INSTANTIATE(9)
+NAV_EKF_INSTANTIATE(15)
+NAV_EKF_INSTANTIATE(18)
+NAV_EKF_INSTANTIATE(21)
+NAV_EKF_INSTANTIATE(24)
+#undef NAV_EKF_INSTANTIATE
 
 }  // namespace nav

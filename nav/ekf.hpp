@@ -7,6 +7,8 @@
 //
 // Ekf<15> is the paper's full filter (`ekf15`); Ekf<9> is its real-time variant (`ekf9`), which does
 // not estimate the sensor errors: its drift and bias stay at the values given at initialisation.
+// Ekf<18>, Ekf<21>, Ekf<24> add the optional blocks of error_state.hpp (GPS Gauss-Markov position
+// error, gyro and accelerometer scale factors, both): N names the layout (StateLayout<N>).
 //
 // Per IMU sample: predict() compensates the raw increments with the sensor estimates, runs the
 // strapdown mechanization and propagates P (every sample, or every covariance_decimation samples).
@@ -60,11 +62,10 @@ struct GpsMeasurementModel;  // nav/gps_update.hpp
 
 template <int N>
 class Ekf {
-  static_assert(N == state::kFull || N == state::kNav, "Ekf supports the ekf15 and ekf9 state sets");
-
  public:
+  using Layout = StateLayout<N>;
   static constexpr int kStates = N;
-  static constexpr bool kEstimatesSensorErrors = (N == state::kFull);
+  static constexpr bool kEstimatesSensorErrors = Layout::kHasBias;
   using Vector = Eigen::Matrix<double, N, 1>;
   using Matrix = Eigen::Matrix<double, N, N>;
 
@@ -98,6 +99,11 @@ class Ekf {
   const Matrix& covariance() const { return P_; }  // as of the last propagation (see currentCovariance)
   const Eigen::Vector3d& gyroDrift() const { return gyro_drift_b_; }  // estimate [rad/s]
   const Eigen::Vector3d& accelBias() const { return accel_bias_b_; }  // estimate [m/s^2]
+  // Estimates of the optional blocks (zero in layouts without them): the GPS position error
+  // E, N, U [m] and the scale factors per body axis [-].
+  const Eigen::Vector3d& gpsError() const { return gps_error_enu_; }
+  const Eigen::Vector3d& gyroScale() const { return gyro_scale_b_; }
+  const Eigen::Vector3d& accelScale() const { return accel_scale_b_; }
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
@@ -151,9 +157,15 @@ class Ekf {
   Eigen::Vector3d gyro_drift_b_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_b_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d omega_ib_b_ = Eigen::Vector3d::Zero();
-  // Covariance propagation pending since the last flush.
+  Eigen::Vector3d gps_error_enu_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_scale_b_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_scale_b_ = Eigen::Vector3d::Zero();
+  // Covariance propagation pending since the last flush: time, and the compensated increments
+  // in l (specific force) and b (rate and specific force, for the scale-factor blocks).
   double pending_dt_ = 0.0;
   Eigen::Vector3d pending_dvel_l_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pending_dtheta_b_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pending_dvel_b_ = Eigen::Vector3d::Zero();
   int pending_samples_ = 0;
   // The Gauss-Markov coefficients of the last propagation interval (error_model.hpp); mutable
   // because currentCovariance() propagates a copy with the same interval.
@@ -173,9 +185,15 @@ class Ekf {
 
 using Ekf15 = Ekf<state::kFull>;
 using Ekf9 = Ekf<state::kNav>;
+using Ekf18 = Ekf<state::kGps>;
+using Ekf21 = Ekf<state::kScale>;
+using Ekf24 = Ekf<state::kAll>;
 
 extern template class Ekf<state::kFull>;
 extern template class Ekf<state::kNav>;
+extern template class Ekf<state::kGps>;
+extern template class Ekf<state::kScale>;
+extern template class Ekf<state::kAll>;
 
 // P0 (N x N) from the configured 1-sigma values at the position of s0.
 template <int N>

@@ -98,6 +98,49 @@ Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb) {
   return Q;
 }
 
+template <int N>
+void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l, const Eigen::Vector3d& omega_ib_b,
+                 const Eigen::Vector3d& f_ib_b, const FilterConfig& cfg, Eigen::Matrix<double, N, N>& F,
+                 Eigen::Matrix<double, N, N>& Qc) {
+  using L = StateLayout<N>;
+  const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+  const Matrix15d F15 = continuousF(model, s, f_l, cfg.imu);
+  const Matrix15d Q15 = continuousQ(cfg, R_lb);
+  constexpr int kCore = N < 15 ? N : 15;
+  F.setZero();
+  Qc.setZero();
+  F.template topLeftCorner<kCore, kCore>() = F15.template topLeftCorner<kCore, kCore>();
+  Qc.template topLeftCorner<kCore, kCore>() = Q15.template topLeftCorner<kCore, kCore>();
+  const auto gaussMarkov = [&](const StateBlock& b, const GaussMarkov3& gm, double q_scale) {
+    for (int i = 0; i < 3; ++i) {
+      F(b.index + i, b.index + i) = -1.0 / gm.tau(i);
+      Qc(b.index + i, b.index + i) = 2.0 * gm.sigma(i) * gm.sigma(i) / gm.tau(i) * q_scale;
+    }
+  };
+  if constexpr (L::kHasGpsError) gaussMarkov(L::kGpsError, cfg.gps_pos_error, 1.0);
+  if constexpr (L::kHasScale) {
+    gaussMarkov(L::kGyroScale, cfg.imu.gyro_scale, cfg.q_scale_gyro);
+    gaussMarkov(L::kAccelScale, cfg.imu.accel_scale, cfg.q_scale_accel);
+    F.template block<3, 3>(A, L::kGyroScale.index) = R_lb * omega_ib_b.asDiagonal();
+    F.template block<3, 3>(V, L::kAccelScale.index) = R_lb * f_ib_b.asDiagonal();
+  }
+}
+
+template void layoutModel<9>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                             const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 9, 9>&,
+                             Eigen::Matrix<double, 9, 9>&);
+template void layoutModel<15>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Matrix15d&, Matrix15d&);
+template void layoutModel<18>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 18, 18>&,
+                              Eigen::Matrix<double, 18, 18>&);
+template void layoutModel<21>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 21, 21>&,
+                              Eigen::Matrix<double, 21, 21>&);
+template void layoutModel<24>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 24, 24>&,
+                              Eigen::Matrix<double, 24, 24>&);
+
 // The Gauss-Markov coefficients (error_model.hpp). Below |z| = kSeriesBelow each is its Taylor
 // series, summed until the next term no longer changes it; above, its closed form from expm1,
 // whose cancellation then costs at most ~ 6 u / z^2 = 1e-14 relative. The series of the largest
@@ -162,37 +205,50 @@ namespace {
 
 using Mat9 = Eigen::Matrix<double, 9, 9>;
 using Mat9r = Eigen::Matrix<double, 9, 9, Eigen::RowMajor>;
-using Mat96 = Eigen::Matrix<double, 9, 6>;
 using Mat96r = Eigen::Matrix<double, 9, 6, Eigen::RowMajor>;
-using Mat93 = Eigen::Matrix<double, 9, 3>;
-using Mat915r = Eigen::Matrix<double, 9, 15, Eigen::RowMajor>;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat96 = Eigen::Matrix<double, 9, 6>;
+using Vec9 = Eigen::Matrix<double, 9, 1>;
 
-// The blocks of Phi and Qd that are not structurally zero (error_model.hpp); the sensor members
-// are unused for the nine-state filter.
+// The navigation block (V: velocity, A: attitude, -1: none) that sensor state j (index 9 + j)
+// drives in the layout of N states (error_model.hpp).
+template <int N>
+constexpr int drivenBlock(int j) {
+  using L = StateLayout<N>;
+  const int i = 9 + j;
+  const auto in = [i](StateBlock b) { return i >= b.index && i < b.end(); };
+  if (in(L::kGyroDrift) || in(L::kGyroScale)) return A;
+  if (in(L::kAccelBias) || in(L::kAccelScale)) return V;
+  return -1;
+}
+
+// The blocks of Phi and Qd that are not structurally zero (error_model.hpp), S = N - 9 sensor
+// states (none for the nine-state filter).
 //
 // Layout: the left factor of every 9 x k product is row-major and the right one column-major, so
 // Eigen's coefficient-based product (lazyProduct; its blocked GEMM costs more than it saves at
 // these sizes) runs contiguous dot products. At the odd sizes 9 and 15, without AVX, that is about
 // twice as fast as the column-major default.
+template <int N>
 struct DiscreteBlocks {
-  Mat915r Phi_n;  // navigation rows of Phi: [Phi_nn Phi_ns]
-  Vec6 phi_s;     // diagonal of Phi_ss
+  static constexpr int S = N - 9;
+  Eigen::Matrix<double, 9, N, Eigen::RowMajor> Phi_n;  // navigation rows of Phi: [Phi_nn Phi_ns]
+  Eigen::Matrix<double, S, 1> phi_s;                   // diagonal of Phi_ss
   Mat9 Qd_nn;
-  Mat96 Qd_ns;
-  Vec6 qd_s;      // diagonal of Qd_ss
+  Eigen::Matrix<double, 9, S> Qd_ns;
+  Eigen::Matrix<double, S, 1> qd_s;                    // diagonal of Qd_ss
 };
 
 template <int N>
 void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
-                    DiscreteBlocks& b, GaussMarkovCache* cache) {
+                    DiscreteBlocks<N>& b, GaussMarkovCache* cache) {
+  constexpr int S = N - 9;
   const Mat9 An = F.template topLeftCorner<9, 9>() * dt;
   const Mat9r An_r = An;
   Mat9r An2;
   An2.noalias() = An_r.lazyProduct(An);
   Mat9r An3;
   An3.noalias() = An2.lazyProduct(An);
-  auto Phi_nn = b.Phi_n.leftCols<9>();
+  auto Phi_nn = b.Phi_n.template leftCols<9>();
   Phi_nn = An + 0.5 * An2 + (1.0 / 6.0) * An3;
   Phi_nn.diagonal().array() += 1.0;
 
@@ -211,53 +267,47 @@ void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<do
   Mat9 E;
   E.noalias() = C6.lazyProduct(An_r.rightCols<6>().transpose());
 
-  if constexpr (N == state::kFull) {
-    // Ans: gyro drift into attitude (rows a, columns g) and accelerometer bias into velocity
-    // (rows v, columns b); D and Qs are diagonal, so each sensor column is handled on its own,
-    // with the Gauss-Markov coefficients of its z = -dt / tau (error_model.hpp).
-    const Eigen::Matrix3d Aag = F.template block<3, 3>(A, G) * dt;
-    const Eigen::Matrix3d Avb = F.template block<3, 3>(V, B) * dt;
-    const Vec6 d = F.diagonal().template tail<6>() * dt;
-    const Vec6 q = Qc.diagonal().template tail<6>();
-    Mat93 X1g, X2g, X1b, X2b;  // Ann Ans and Ann^2 Ans, per sensor triad
-    X1g.noalias() = An.middleCols<3>(A) * Aag;
-    X2g.noalias() = An2.middleCols<3>(A) * Aag;
-    X1b.noalias() = An.middleCols<3>(V) * Avb;
-    X2b.noalias() = An2.middleCols<3>(V) * Avb;
+  if constexpr (S > 0) {
+    // Ans: each sensor column drives one 3-row navigation block (drivenBlock) or none; D and Qs are
+    // diagonal, so each sensor column is handled on its own, with the Gauss-Markov coefficients
+    // of its z = -dt / tau (error_model.hpp).
+    const Eigen::Matrix<double, S, 1> d = F.diagonal().template tail<S>() * dt;
+    const Eigen::Matrix<double, S, 1> q = Qc.diagonal().template tail<S>();
     GaussMarkovCache local;
     GaussMarkovCache& gm = cache ? *cache : local;
-    if (!(gm.z.array() == d.array()).all()) {
-      gm.z = d;
-      for (int j = 0; j < 6; ++j) gm.c[j] = gaussMarkovCoefficients(d(j));
+    if (!(gm.z.template head<S>().array() == d.array()).all()) {
+      gm.z.template head<S>() = d;
+      for (int j = 0; j < S; ++j) gm.c[j] = gaussMarkovCoefficients(d(j));
     }
-    Vec6 psi3;  // 3 psi(z): the weight of Ans Qs Ans^T in Qd_nn relative to the series' 1/3
-    for (int j = 0; j < 6; ++j) {
+    for (int j = 0; j < S; ++j) {
       const GaussMarkovCoefficients& c = gm.c[j];
-      const bool gyro = j < 3;
-      const int col = gyro ? j : j - 3;
-      const Mat93& X1 = gyro ? X1g : X1b;
-      const Mat93& X2 = gyro ? X2g : X2b;
-      const Eigen::Matrix3d& Ans = gyro ? Aag : Avb;
-      const int row = gyro ? A : V;
-      auto phi_col = b.Phi_n.col(9 + j);
-      phi_col = X1.col(col) * c.phi2 + X2.col(col) * c.phi3;
-      phi_col.segment<3>(row) += Ans.col(col) * c.phi1;
-      b.Qd_ns.col(j) = X1.col(col) * (q(j) * dt * c.chi1);
-      b.Qd_ns.col(j).segment<3>(row) += Ans.col(col) * (q(j) * dt * c.chi0);
       b.phi_s(j) = c.exp_z;
       b.qd_s(j) = q(j) * dt * c.phi1_2z;
-      psi3(j) = 3.0 * c.psi;
+      const int row = drivenBlock<N>(j);
+      auto phi_col = b.Phi_n.col(9 + j);
+      if (row < 0) {
+        phi_col.setZero();
+        b.Qd_ns.col(j).setZero();
+        continue;
+      }
+      const Eigen::Vector3d ans = F.template block<3, 1>(row, 9 + j) * dt;
+      Vec9 X1, X2;  // Ann Ans and Ann^2 Ans of this column
+      X1.noalias() = An.middleCols<3>(row) * ans;
+      X2.noalias() = An2.middleCols<3>(row) * ans;
+      phi_col = X1 * c.phi2 + X2 * c.phi3;
+      phi_col.template segment<3>(row) += ans * c.phi1;
+      b.Qd_ns.col(j) = X1 * (q(j) * dt * c.chi1);
+      b.Qd_ns.col(j).template segment<3>(row) += ans * (q(j) * dt * c.chi0);
+      // 3 psi(z): the weight of Ans Qs Ans^T in Qd_nn relative to the series' 1/3.
+      E.block<3, 3>(row, row).noalias() += (q(j) * 3.0 * c.psi) * ans * ans.transpose();
     }
-    const Vec6 qpsi = q.cwiseProduct(psi3);
-    E.block<3, 3>(V, V).noalias() += Avb * qpsi.tail<3>().asDiagonal() * Avb.transpose();
-    E.block<3, 3>(A, A).noalias() += Aag * qpsi.head<3>().asDiagonal() * Aag.transpose();
   }
   // Qd = [Qc + K + K^T + (A Qc A^T) / 3] dt with K = (A Qc) / 2 + (A^2 Qc) / 6: the dense formula
   // regrouped; K's position columns are zero.
   const Mat96 K6 = 0.5 * C6 + (1.0 / 6.0) * C26;
   b.Qd_nn = Qc.template topLeftCorner<9, 9>() + (1.0 / 3.0) * E;
-  b.Qd_nn.rightCols<6>() += K6;
-  b.Qd_nn.bottomRows<6>() += K6.transpose();
+  b.Qd_nn.template rightCols<6>() += K6;
+  b.Qd_nn.template bottomRows<6>() += K6.transpose();
   b.Qd_nn *= dt;
 }
 
@@ -279,15 +329,21 @@ double offDiagonal(const Block& blk) {
 
 template <int N>
 bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc) {
+  constexpr int S = N - 9;
   // F: position rows see only position and velocity; Q: no position noise, no v-a coupling.
   double off = offStructure(F.template block<3, 3>(P, A)) + offStructure(Qc.template block<3, N>(P, 0)) +
                offStructure(Qc.template block<N, 3>(0, P)) + offStructure(Qc.template block<3, 3>(V, A)) +
                offStructure(Qc.template block<3, 3>(A, V));
-  if constexpr (N == state::kFull) {
-    off += offStructure(F.template block<3, 6>(P, G)) + offStructure(F.template block<3, 3>(V, G)) +
-           offStructure(F.template block<3, 3>(A, B)) + offStructure(F.template block<6, 9>(G, 0)) +
-           offDiagonal(F.template block<6, 6>(G, G)) + offStructure(Qc.template block<9, 6>(0, G)) +
-           offStructure(Qc.template block<6, 9>(G, 0)) + offDiagonal(Qc.template block<6, 6>(G, G));
+  if constexpr (S > 0) {
+    // Sensor rows: diagonal only; sensor columns: only their driven navigation block.
+    off += offStructure(F.template block<S, 9>(9, 0)) + offDiagonal(F.template block<S, S>(9, 9)) +
+           offStructure(Qc.template block<9, S>(0, 9)) + offStructure(Qc.template block<S, 9>(9, 0)) +
+           offDiagonal(Qc.template block<S, S>(9, 9));
+    for (int j = 0; j < S; ++j) {
+      const int row = drivenBlock<N>(j);
+      for (int r : {P, V, A})
+        if (r != row) off += offStructure(F.template block<3, 1>(r, 9 + j));
+    }
   }
   return off == 0.0;
 }
@@ -296,27 +352,29 @@ template <int N>
 void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
                           Eigen::Matrix<double, N, N>& Phi, Eigen::Matrix<double, N, N>& Qd,
                           GaussMarkovCache* cache) {
+  constexpr int S = N - 9;
   if (!hasFilterStructure<N>(F, Qc)) {
     discretise<N>(F, Qc, dt, Phi, Qd);
     return;
   }
-  DiscreteBlocks b;
+  DiscreteBlocks<N> b;
   discreteBlocks<N>(F, Qc, dt, b, cache);
   Phi.setZero();
   Qd.setZero();
-  Phi.template topRows<9>() = b.Phi_n.template leftCols<N>();
+  Phi.template topRows<9>() = b.Phi_n;
   Qd.template topLeftCorner<9, 9>() = b.Qd_nn;
-  if constexpr (N == state::kFull) {
-    Phi.template bottomRightCorner<6, 6>().diagonal() = b.phi_s;
-    Qd.template topRightCorner<9, 6>() = b.Qd_ns;
-    Qd.template bottomLeftCorner<6, 9>() = b.Qd_ns.transpose();
-    Qd.template bottomRightCorner<6, 6>().diagonal() = b.qd_s;
+  if constexpr (S > 0) {
+    Phi.template bottomRightCorner<S, S>().diagonal() = b.phi_s;
+    Qd.template topRightCorner<9, S>() = b.Qd_ns;
+    Qd.template bottomLeftCorner<S, 9>() = b.Qd_ns.transpose();
+    Qd.template bottomRightCorner<S, S>().diagonal() = b.qd_s;
   }
 }
 
 template <int N>
 void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
                          Eigen::Matrix<double, N, N>& P, GaussMarkovCache* cache) {
+  constexpr int S = N - 9;
   using Mat = Eigen::Matrix<double, N, N>;
   if (!hasFilterStructure<N>(F, Qc)) {
     Mat Phi, Qd, PhiP;
@@ -327,34 +385,37 @@ void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matr
     P = 0.5 * (P + P.transpose()).eval();
     return;
   }
-  DiscreteBlocks b;
+  DiscreteBlocks<N> b;
   discreteBlocks<N>(F, Qc, dt, b, cache);
   // Only the navigation rows of Phi P are needed: (Phi P Phi^T)_nn = [Phi P]_n Phi_n^T,
   // (Phi P Phi^T)_ns = [Phi P]_ns Phi_ss, (Phi P Phi^T)_ss = Phi_ss P_ss Phi_ss.
-  const auto Phi_n = b.Phi_n.template leftCols<N>();
   Eigen::Matrix<double, 9, N, Eigen::RowMajor> M;
-  M.noalias() = Phi_n.lazyProduct(P);
+  M.noalias() = b.Phi_n.lazyProduct(P);
   Mat9 Pnn = b.Qd_nn;
-  Pnn.noalias() += M.lazyProduct(Phi_n.transpose());
-  if constexpr (N == state::kFull) {
-    const Mat96 Pns = M.template rightCols<6>() * b.phi_s.asDiagonal() + b.Qd_ns;
-    Eigen::Matrix<double, 6, 6> Pss = b.phi_s.asDiagonal() * P.template bottomRightCorner<6, 6>() * b.phi_s.asDiagonal();
+  Pnn.noalias() += M.lazyProduct(b.Phi_n.transpose());
+  if constexpr (S > 0) {
+    const Eigen::Matrix<double, 9, S> Pns = M.template rightCols<S>() * b.phi_s.asDiagonal() + b.Qd_ns;
+    Eigen::Matrix<double, S, S> Pss = b.phi_s.asDiagonal() * P.template bottomRightCorner<S, S>() * b.phi_s.asDiagonal();
     Pss.diagonal() += b.qd_s;
-    P.template topRightCorner<9, 6>() = Pns;
-    P.template bottomLeftCorner<6, 9>() = Pns.transpose();
-    P.template bottomRightCorner<6, 6>() = 0.5 * (Pss + Pss.transpose());
+    P.template topRightCorner<9, S>() = Pns;
+    P.template bottomLeftCorner<S, 9>() = Pns.transpose();
+    P.template bottomRightCorner<S, S>() = 0.5 * (Pss + Pss.transpose());
   }
   P.template topLeftCorner<9, 9>() = 0.5 * (Pnn + Pnn.transpose());
 }
 
-template bool hasFilterStructure<15>(const Matrix15d&, const Matrix15d&);
-template bool hasFilterStructure<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&);
-template void discretiseStructured<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, Matrix15d&,
-                                       GaussMarkovCache*);
-template void discretiseStructured<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
-                                      Eigen::Matrix<double, 9, 9>&, Eigen::Matrix<double, 9, 9>&, GaussMarkovCache*);
-template void propagateCovariance<15>(const Matrix15d&, const Matrix15d&, double, Matrix15d&, GaussMarkovCache*);
-template void propagateCovariance<9>(const Eigen::Matrix<double, 9, 9>&, const Eigen::Matrix<double, 9, 9>&, double,
-                                     Eigen::Matrix<double, 9, 9>&, GaussMarkovCache*);
+#define NAV_ERROR_MODEL_INSTANTIATE(N)                                                                            \
+  template bool hasFilterStructure<N>(const Eigen::Matrix<double, N, N>&, const Eigen::Matrix<double, N, N>&);    \
+  template void discretiseStructured<N>(const Eigen::Matrix<double, N, N>&, const Eigen::Matrix<double, N, N>&,   \
+                                        double, Eigen::Matrix<double, N, N>&, Eigen::Matrix<double, N, N>&,       \
+                                        GaussMarkovCache*);                                                       \
+  template void propagateCovariance<N>(const Eigen::Matrix<double, N, N>&, const Eigen::Matrix<double, N, N>&,    \
+                                       double, Eigen::Matrix<double, N, N>&, GaussMarkovCache*);
+NAV_ERROR_MODEL_INSTANTIATE(9)
+NAV_ERROR_MODEL_INSTANTIATE(15)
+NAV_ERROR_MODEL_INSTANTIATE(18)
+NAV_ERROR_MODEL_INSTANTIATE(21)
+NAV_ERROR_MODEL_INSTANTIATE(24)
+#undef NAV_ERROR_MODEL_INSTANTIATE
 
 }  // namespace nav

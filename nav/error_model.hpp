@@ -25,8 +25,11 @@
 // for tau = 0.05 s over a decimated 0.2 s), and there it diverges. The filter's path below is exact
 // in them instead.
 //
-// Filter path (discretiseStructured, propagateCovariance). continuousF has this 3 x 3 block
-// pattern (p position, v velocity, a attitude, g gyro drift, b accelerometer bias; X may be
+// Filter path (discretiseStructured, propagateCovariance). For every layout each state after the
+// nine navigation states is Gauss-Markov (diagonal in F and Qc) and drives at most one 3-row block
+// of the navigation states (gyro drift and gyro scale: attitude; accelerometer bias and scale:
+// velocity; GPS error: none), so the per-column formulas below hold for all. For the 15 states
+// continuousF has this 3 x 3 block pattern (p position, v velocity, a attitude, g gyro drift, b accelerometer bias; X may be
 // non-zero, D is diagonal):
 //          p  v  a  g  b
 //     p  [ X  X  0  0  0 ]
@@ -81,6 +84,18 @@ Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d
 // Qc = G Q G^T (15 x 15) at the attitude R_lb, with the tuning multipliers of the config.
 Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb);
 
+// F and Qc of the N-state layout (error_state.hpp StateLayout): the 15-state model above (its
+// first nine states for N = 9) plus the optional blocks, each a first-order Gauss-Markov state:
+//   GPS error:     de' = -de / tau_gps (no coupling into the navigation states; it enters by H),
+//   scale factors: ds' = -ds / tau_s, and they drive what the biases drive, scaled by the motion:
+//                  eps' += R_lb diag(omega_ib_b) ds_g,  dv' += R_lb diag(f_ib_b) ds_a,
+// with omega_ib_b and f_ib_b the compensated rate and specific force over the interval (body).
+// Their driving noise is 2 sigma^2 / tau.
+template <int N>
+void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l, const Eigen::Vector3d& omega_ib_b,
+                 const Eigen::Vector3d& f_ib_b, const FilterConfig& cfg, Eigen::Matrix<double, N, N>& F,
+                 Eigen::Matrix<double, N, N>& Qc);
+
 // Phi and Qd over dt from F and Qc (top-left N x N blocks for a reduced state set).
 template <int N>
 void discretise(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
@@ -114,11 +129,14 @@ struct GaussMarkovCoefficients {
 };
 GaussMarkovCoefficients gaussMarkovCoefficients(double z);
 
-// The coefficients of the six sensor states for the last z = -dt / tau_j seen: a filter whose
-// propagation interval and correlation times do not change (the usual case) computes them once.
+// The coefficients of the sensor states (up to 15, the 24-state layout) for the last z = -dt / tau_j
+// seen: a filter whose propagation interval and correlation times do not change (the usual case)
+// computes them once.
 struct GaussMarkovCache {
-  Eigen::Matrix<double, 6, 1> z = Eigen::Matrix<double, 6, 1>::Constant(std::numeric_limits<double>::quiet_NaN());
-  GaussMarkovCoefficients c[6] = {};
+  static constexpr int kMaxStates = 15;
+  Eigen::Matrix<double, kMaxStates, 1> z =
+      Eigen::Matrix<double, kMaxStates, 1>::Constant(std::numeric_limits<double>::quiet_NaN());
+  GaussMarkovCoefficients c[kMaxStates] = {};
 };
 
 // Phi and Qd of the filter path above (third-order in the navigation block, exact in the

@@ -14,6 +14,17 @@
 //                                sim/effective_error.hpp).
 // The ekf9 state set is the first nine entries: the paper's real-time filter, which leaves the
 // sensor errors to the calibration.
+//
+// Optional blocks after the fifteen (StateLayout below), same sign rule:
+//   de_gps [m] (E, N, U):        the estimated GPS position error minus the receiver's true
+//                                coloured (Gauss-Markov) error; the measurement is then the fix
+//                                minus the estimated error, and R carries only the white part;
+//   ds_g, ds_a [-] (IMU axes):   residual gyro and accelerometer scale factor, true minus estimate,
+//                                like the biases: the compensated rate is (w_meas - b) / (1 + s),
+//                                so a residual ds leaves ds * w in it (ds * f for the accelerometer).
+// A filter is an instantiation of one layout, named by its size: 9 (nav core), 15 (+ biases),
+// 18 (+ GPS error), 21 (+ scale factors), 24 (all). Every block has a constexpr {index, dof}; an
+// absent block has dof 0, so per-block code is written once with `if constexpr (L::kX.dof)`.
 #pragma once
 
 namespace nav {
@@ -21,6 +32,7 @@ namespace nav {
 struct StateBlock {
   int index;
   int dof;
+  constexpr int end() const { return index + dof; }
 };
 
 namespace state {
@@ -31,7 +43,31 @@ inline constexpr StateBlock kGyroDrift{9, 3};
 inline constexpr StateBlock kAccelBias{12, 3};
 inline constexpr int kFull = 15;  // ekf15
 inline constexpr int kNav = 9;    // ekf9
+inline constexpr int kGps = 18;   // ekf18_gps: + GPS position error
+inline constexpr int kScale = 21;  // ekf21_sf: + gyro and accelerometer scale factors
+inline constexpr int kAll = 24;   // ekf24: + both
 }  // namespace state
+
+// The state layout of an N-state filter (N one of the sizes above).
+template <int N>
+struct StateLayout {
+  static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll,
+                "a filter's size names its layout: 9, 15, 18, 21 or 24 states");
+  static constexpr bool kHasBias = N >= state::kFull;
+  static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll;
+  static constexpr bool kHasScale = N == state::kScale || N == state::kAll;
+  static constexpr StateBlock kPos = state::kPos;
+  static constexpr StateBlock kVel = state::kVel;
+  static constexpr StateBlock kAtt = state::kAtt;
+  static constexpr StateBlock kGyroDrift{9, kHasBias ? 3 : 0};
+  static constexpr StateBlock kAccelBias{kGyroDrift.end(), kHasBias ? 3 : 0};
+  static constexpr StateBlock kGpsError{kAccelBias.end(), kHasGpsError ? 3 : 0};
+  static constexpr StateBlock kGyroScale{kGpsError.end(), kHasScale ? 3 : 0};
+  static constexpr StateBlock kAccelScale{kGyroScale.end(), kHasScale ? 3 : 0};
+  static constexpr int kSize = kAccelScale.end();
+  static constexpr int kSensor = kSize - 9;  // the states after the navigation core
+  static_assert(kSize == N);
+};
 
 // Which continuous error dynamics the filter linearises.
 enum class ErrorModel {

@@ -21,6 +21,10 @@ struct ImuNoiseModel {
   Eigen::Vector3d accel_vrw = Eigen::Vector3d::Zero();  // velocity random walk [m/s/sqrt(s)]
   GaussMarkov3 gyro_drift;  // [rad/s]
   GaussMarkov3 accel_bias;  // [m/s^2]
+  // Scale-factor states of the 21- and 24-state layouts, per body axis [-] (a large tau makes
+  // them random constants). Unused by the other layouts.
+  GaussMarkov3 gyro_scale{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1e12)};
+  GaussMarkov3 accel_scale{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1e12)};
 };
 
 struct InitialUncertainty {
@@ -29,6 +33,10 @@ struct InitialUncertainty {
   Eigen::Vector3d att_enu = Eigen::Vector3d::Constant(0.02);  // 1-sigma misalignment E, N, U [rad]
   Eigen::Vector3d gyro_drift = Eigen::Vector3d::Zero();       // 1-sigma [rad/s]; zero: use the GM sigma
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();       // 1-sigma [m/s^2]; zero: use the GM sigma
+  // Optional layout blocks (error_state.hpp); zero: their Gauss-Markov sigma.
+  Eigen::Vector3d gps_error = Eigen::Vector3d::Zero();   // 1-sigma E, N, U [m]
+  Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero();  // 1-sigma [-]
+  Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero(); // 1-sigma [-]
 };
 
 struct FilterConfig {
@@ -68,6 +76,10 @@ struct FilterConfig {
   // the fix, or runs the IMU faster, may lower them.
   double gps_min_pos_sigma = 0.17;
   double gps_min_vel_sigma = 0.028;
+  // The receiver's coloured position error, E, N, U [m] as a first-order Gauss-Markov process: the
+  // state of the 18- and 24-state layouts. Those layouts take it out of R: each position variance
+  // is the reported one minus sigma^2 (the white part), floored at gps_min_pos_sigma^2.
+  GaussMarkov3 gps_pos_error{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(60.0)};
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]
   InitialUncertainty p0;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates

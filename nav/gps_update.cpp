@@ -63,14 +63,53 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
   return m;
 }
 
+template <int N>
+void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::Vector3d& omega_ib_b,
+                       const Eigen::Vector3d& gps_error_enu, const GpsFix& fix, GpsMeasurementModel& m,
+                       Eigen::Matrix<double, 6, N>& H) {
+  using L = StateLayout<N>;
+  constexpr int kCore = N < 15 ? N : 15;
+  H.setZero();
+  H.template leftCols<kCore>() = m.H.template leftCols<kCore>();
+  if constexpr (L::kHasGpsError) {
+    constexpr int kAxisOfRow[3] = {1, 0, 2};  // lat <- N, lon <- E, h <- U
+    for (int i = 0; i < 3; ++i) {
+      const int axis = kAxisOfRow[i];
+      const double mpu = m.metres_per_unit(i);
+      m.innovation(i) += gps_error_enu(axis) / mpu;
+      H(i, L::kGpsError.index + axis) = 1.0 / mpu;
+      const double rep_sd = std::max(fix.pos_std_enu(axis), cfg.gps_min_pos_sigma);
+      const double gm_sd = cfg.gps_pos_error.sigma(axis);
+      const double white_var = std::max(rep_sd * rep_sd - gm_sd * gm_sd, cfg.gps_min_pos_sigma * cfg.gps_min_pos_sigma);
+      m.R(i, i) = white_var / (mpu * mpu) * cfg.r_scale_position;
+    }
+  }
+  if constexpr (L::kHasScale) {
+    const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+    H.template block<3, 3>(3, L::kGyroScale.index) = -R_lb * skew(cfg.lever_arm_b) * omega_ib_b.asDiagonal();
+  }
+}
+
+#define NAV_LAYOUT_MEASUREMENT(N)                                                                                \
+  template void layoutMeasurement<N>(const FilterConfig&, const NavState&, const Eigen::Vector3d&,              \
+                                     const Eigen::Vector3d&, const GpsFix&, GpsMeasurementModel&,              \
+                                     Eigen::Matrix<double, 6, N>&);
+NAV_LAYOUT_MEASUREMENT(9)
+NAV_LAYOUT_MEASUREMENT(15)
+NAV_LAYOUT_MEASUREMENT(18)
+NAV_LAYOUT_MEASUREMENT(21)
+NAV_LAYOUT_MEASUREMENT(24)
+#undef NAV_LAYOUT_MEASUREMENT
+
 namespace {
 
 template <int N, int M>
-GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, double gate) {
+GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen::Matrix<double, 6, N>& H_n,
+                         double gate) {
   GpsUpdateReport rep;
   rep.dim = M;
   rep.gate = gate;
-  const Eigen::Matrix<double, M, N> H = m.H.template topLeftCorner<M, N>();
+  const Eigen::Matrix<double, M, N> H = H_n.template topRows<M>();
   const Eigen::Matrix<double, M, M> R = m.R.template topLeftCorner<M, M>();
   const Eigen::Matrix<double, M, 1> nu = m.innovation.template head<M>();
   rep.innovation.template head<M>() = nu;
@@ -131,8 +170,11 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   flushCovariance();
   // P as the update finds it (it may have been set from outside since the last step).
   guard_.check(P_, mech_.state().t);
-  const GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
-  rep = fix.has_velocity ? applyGps<N, 6>(*this, m, cfg_.gate_chi2_pos_vel) : applyGps<N, 3>(*this, m, cfg_.gate_chi2_pos);
+  GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
+  Eigen::Matrix<double, 6, N> H;
+  layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, gps_error_enu_, fix, m, H);
+  rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel)
+                         : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos);
   const double t = mech_.state().t;
   if (rep.status != Status::kRejectedByGate) {
     if (rep.accepted) {
@@ -184,7 +226,7 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
     // dv = (nu2 - nu1) / dt per axis, variance (R1 + R2) / dt^2 + drift + random walk.
     double att_var = 0.0, ba_var = 0.0;
     for (int i = 0; i < 3; ++i) att_var = std::max(att_var, P_(state::kAtt.index + i, state::kAtt.index + i));
-    if constexpr (N == state::kFull)
+    if constexpr (StateLayout<N>::kHasBias)
       for (int i = 0; i < 3; ++i) ba_var = std::max(ba_var, P_(state::kAccelBias.index + i, state::kAccelBias.index + i));
     const double f2 = (pending_samples_ > 0 ? pending_dvel_l_ / pending_dt_ : mech_.lastSpecificForceL()).squaredNorm();
     const double drift_var = 0.25 * dt * dt * (f2 * att_var + ba_var);
@@ -214,11 +256,15 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
   P_.template topLeftCorner<6, 6>() = Ppv;
 }
 
-template GpsUpdateReport Ekf<state::kFull>::updateGps(const GpsFix&);
-template GpsUpdateReport Ekf<state::kNav>::updateGps(const GpsFix&);
-template void Ekf<state::kFull>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double);
-template void Ekf<state::kNav>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double);
-template void Ekf<state::kFull>::rememberRejected(const GpsMeasurementModel&, double);
-template void Ekf<state::kNav>::rememberRejected(const GpsMeasurementModel&, double);
+#define NAV_GPS_INSTANTIATE(N)                                                  \
+  template GpsUpdateReport Ekf<N>::updateGps(const GpsFix&);                   \
+  template void Ekf<N>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double); \
+  template void Ekf<N>::rememberRejected(const GpsMeasurementModel&, double);
+NAV_GPS_INSTANTIATE(9)
+NAV_GPS_INSTANTIATE(15)
+NAV_GPS_INSTANTIATE(18)
+NAV_GPS_INSTANTIATE(21)
+NAV_GPS_INSTANTIATE(24)
+#undef NAV_GPS_INSTANTIATE
 
 }  // namespace nav

@@ -131,6 +131,44 @@ TEST(Propagation, StructuredEqualsDenseForBothErrorModels) {
   }
 }
 
+// Given every layout of error_state.hpp (the optional GPS-error and scale-factor blocks with the
+// sigmas of a MEMS IMU and receiver) at the moving vehicle, when discretised and propagated, then
+// the structured path equals the dense one within round-off, and its 15-state core is the 15-state
+// filter's exactly as far as the optional blocks do not reach it (zero sigma, zero motion: equal).
+template <int N>
+void compareLayout(const Point& p, std::mt19937& gen) {
+  nav::FilterConfig cfg = p.cfg;
+  cfg.gps_pos_error.sigma.setConstant(2.0);
+  cfg.imu.gyro_scale = {Eigen::Vector3d::Constant(0.02), Eigen::Vector3d::Constant(3600.0)};
+  cfg.imu.accel_scale = {Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(3600.0)};
+  const Eigen::Vector3d omega_b(0.1, -0.05, 0.3), f_b = p.s.q_lb.conjugate() * p.f_l;
+  Mat<N> F, Qc;
+  nav::layoutModel<N>(nav::ErrorModel::kFull, p.s, p.f_l, omega_b, f_b, cfg, F, Qc);
+  // A correlated P: the 15-state one, the optional states' own sigmas on the diagonal.
+  Mat<N> P = Mat<N>::Zero();
+  const Mat<15> P15 = correlatedCovariance(gen, p.s);
+  constexpr int kCore = N < 15 ? N : 15;
+  P.template topLeftCorner<kCore, kCore>() = P15.topLeftCorner<kCore, kCore>();
+  for (int i = 15; i < N; ++i) P(i, i) = 1e-4;
+  for (const double dt : {0.02, 0.2}) {
+    SCOPED_TRACE(testing::Message() << N << " states, dt " << dt);
+    compareAt<N>(F, Qc, P, dt);
+  }
+}
+
+TEST(Propagation, StructuredEqualsDenseForEveryLayout) {
+  const Point p = movingPoint();
+  std::mt19937 gen(17);
+  compareLayout<18>(p, gen);
+  compareLayout<21>(p, gen);
+  compareLayout<24>(p, gen);
+  // With the optional blocks' sigmas zero the core of layoutModel is continuousF / continuousQ.
+  Mat<24> F, Qc;
+  nav::layoutModel<24>(nav::ErrorModel::kFull, p.s, p.f_l, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p.cfg, F, Qc);
+  EXPECT_EQ(Mat<15>(F.topLeftCorner<15, 15>()), nav::continuousF(nav::ErrorModel::kFull, p.s, p.f_l, p.cfg.imu));
+  EXPECT_EQ(Mat<15>(Qc.topLeftCorner<15, 15>()), nav::continuousQ(p.cfg, p.s.q_lb.toRotationMatrix()));
+}
+
 // Given random F and Qc that fill every entry the structure allows, with magnitudes spread over
 // eight decades, when discretised and propagated, then the structured path still equals the dense
 // one within round-off: no allowed term is dropped, however small or large.
