@@ -18,7 +18,8 @@ int EstimatorSpec::states() const {
   switch (kind) {
     case EstimatorKind::kInsOnly:
     case EstimatorKind::kEkf15Full:
-    case EstimatorKind::kEkf15Paper: return 15;
+    case EstimatorKind::kEkf15Paper:
+    case EstimatorKind::kEkf18Gps: return 15;  // the core the harness scores
     case EstimatorKind::kEkf9Paper:
     case EstimatorKind::kEkf9Full: return 9;
     case EstimatorKind::kGpsOnly: return 6;
@@ -36,6 +37,7 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf15_paper") k = EstimatorKind::kEkf15Paper;
     else if (n == "ekf9_paper") k = EstimatorKind::kEkf9Paper;
     else if (n == "ekf9_full") k = EstimatorKind::kEkf9Full;
+    else if (n == "ekf18_gps") k = EstimatorKind::kEkf18Gps;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + n + "'");
     out.push_back({n, k});
   }
@@ -61,6 +63,7 @@ struct Runner {
   EstimatorSpec spec;
   std::unique_ptr<nav::Ekf15> ekf15;
   std::unique_ptr<nav::Ekf9> ekf9;
+  std::unique_ptr<nav::Ekf18> ekf18;
   bool updates = true;  // false for ins_only
   nav::GpsFix last_fix;  // gps_only: the last fix
   bool has_nis = false;
@@ -121,6 +124,16 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
             throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
           break;
         }
+        case EstimatorKind::kEkf18Gps: {
+          rn.ekf18 = std::make_unique<nav::Ekf18>();
+          Eigen::Matrix<double, 18, 18> P0 = Eigen::Matrix<double, 18, 18>::Zero();
+          P0.topLeftCorner<15, 15>() = st.P0;
+          const Eigen::Vector3d& sg = cfg_full.gps_pos_error.sigma;
+          P0.bottomRightCorner<3, 3>() = sg.cwiseProduct(sg).asDiagonal();
+          if (rn.ekf18->initialise(cfg_full, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) != nav::Status::kOk)
+            throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
+          break;
+        }
         case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
       }
     }
@@ -144,6 +157,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       for (Runner& rn : runners) {
         if (rn.ekf15) rn.ekf15->predict(inc);
         if (rn.ekf9) rn.ekf9->predict(inc);
+        if (rn.ekf18) rn.ekf18->predict(inc);
       }
     } else {
       aligner.addImu(inc);
@@ -162,7 +176,9 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
             continue;
           }
           if (!rn.updates) continue;
-          rn.last_report = rn.ekf15 ? rn.ekf15->updateGps(gm.fix) : rn.ekf9->updateGps(gm.fix);
+          rn.last_report = rn.ekf15   ? rn.ekf15->updateGps(gm.fix)
+                           : rn.ekf18 ? rn.ekf18->updateGps(gm.fix)
+                                      : rn.ekf9->updateGps(gm.fix);
           // A reset fix was gated out first: its NIS counts like any other rejected one.
           rn.has_nis = rn.last_report.status == nav::Status::kOk || rn.last_report.status == nav::Status::kRejectedByGate ||
                        rn.last_report.status == nav::Status::kResetToFix;
@@ -223,6 +239,13 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         ep.accel_bias_est = rn.ekf15->accelBias();
         ep.P = rn.ekf15->currentCovariance();
         ep.states = 15;
+      } else if (rn.ekf18) {
+        // The 15-state core and its marginal covariance (the GPS-error states are not scored yet).
+        ep.estimate = rn.ekf18->state();
+        ep.gyro_drift_est = rn.ekf18->gyroDrift();
+        ep.accel_bias_est = rn.ekf18->accelBias();
+        ep.P = rn.ekf18->currentCovariance().topLeftCorner<15, 15>();
+        ep.states = 15;
       } else {
         ep.estimate = rn.ekf9->state();
         ep.gyro_drift_est = rn.ekf9->gyroDrift();
@@ -247,9 +270,10 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   result.imu_epochs = k - 1;
   result.started = started;
   for (const Runner& rn : runners)
-    result.covariance_repairs.push_back(rn.ekf15 ? rn.ekf15->covarianceHealth().repairs()
-                                        : rn.ekf9 ? rn.ekf9->covarianceHealth().repairs()
-                                                  : 0);
+    result.covariance_repairs.push_back(rn.ekf15   ? rn.ekf15->covarianceHealth().repairs()
+                                        : rn.ekf18 ? rn.ekf18->covarianceHealth().repairs()
+                                        : rn.ekf9  ? rn.ekf9->covarianceHealth().repairs()
+                                                   : 0);
   if (!started) {
     char why[320];
     if (!aligner.levelled())

@@ -34,7 +34,9 @@
 
 namespace mc {
 
-enum class EstimatorKind { kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full };
+// kEkf18Gps: nav::Ekf<18> (the 15 states + the receiver's Gauss-Markov position error, whose sigma
+// and correlation time it takes from the scenario's gps: block); it reports its 15-state core.
+enum class EstimatorKind { kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps };
 
 struct EstimatorSpec {
   std::string name;

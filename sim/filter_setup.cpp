@@ -43,6 +43,10 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   if (f.gps_min_pos_sigma) c.gps_min_pos_sigma = *f.gps_min_pos_sigma;
   if (f.gps_min_vel_sigma) c.gps_min_vel_sigma = *f.gps_min_vel_sigma;
   c.lever_arm_b = sc.gps.lever_arm_b;
+  // The receiver's coloured error, for the layouts that carry it (nav::StateLayout<18>, <24>):
+  // the truth's own Gauss-Markov model (sim/gps_model.hpp), horizontal per axis and vertical.
+  c.gps_pos_error.sigma = Eigen::Vector3d(sc.gps.gm_sigma_h, sc.gps.gm_sigma_h, sc.gps.gm_sigma_v);
+  if (sc.gps.gm_tau > 0.0) c.gps_pos_error.tau.setConstant(sc.gps.gm_tau);
   c.covariance_decimation = f.covariance_decimation;
   c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);
   if (!f.p0_gyro_bias && !f.gyro_gm_sigma && static_gyro_average_s > 0.0) {

@@ -453,7 +453,7 @@ void setIf(T& dst, const std::optional<T>& v) {
 }  // namespace
 
 const std::vector<std::string>& estimatorNames() {
-  static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full"};
+  static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps"};
   return names;
 }
 

@@ -137,9 +137,9 @@ class Results:
 
     def integrated(self):
         """The integrated filters, best first (the full 15-state filter is the headline one)."""
-        order = ["ekf15_full", "ekf15_paper", "ekf9_full", "ekf9_paper"]
+        order = ["ekf18_gps", "ekf15_full", "ekf15_paper", "ekf9_full", "ekf9_paper"]
         return [n for n in order if n in self.estimators]
 
     def sensor_estimators(self):
         """Filters that estimate the six sensor-error states (ins_only carries them in P only)."""
-        return [n for n in self.estimators if n.startswith("ekf15")]
+        return [n for n in self.estimators if n.startswith("ekf15") or n.startswith("ekf18")]

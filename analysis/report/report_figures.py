@@ -25,7 +25,7 @@ plt.rcParams.update({
 # One colour per estimator, the same in every figure.
 COLOURS = {
     "ekf15_full": "tab:red", "ekf15_paper": "tab:orange", "ekf9_paper": "tab:purple", "ekf9_full": "tab:brown",
-    "ins_only": "tab:blue", "gps_only": "tab:green",
+    "ekf18_gps": "tab:pink", "ins_only": "tab:blue", "gps_only": "tab:green",
 }
 OUTAGE_COLOUR = "#f2c14e"
 
