@@ -12,20 +12,16 @@
 #include <vector>
 
 #include "nav/nav.hpp"
+#include "tests/nav/mpu_filter.hpp"
 
 namespace testdrive {
 
-inline constexpr double kDeg = std::numbers::pi / 180.0;
+using testnav::kDeg;
 inline constexpr double kImuDt = 0.02;  // 50 Hz
 
+// The shared MPU-6050 noise model, its covariance propagated every 10 samples.
 inline nav::FilterConfig mpuConfig() {
-  nav::FilterConfig cfg;
-  cfg.imu.gyro_arw.setConstant(0.005 * kDeg);       // 0.005 deg/s/sqrt(Hz), MPU-6050 datasheet
-  cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);  // 400 ug/sqrt(Hz)
-  cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
-  cfg.imu.gyro_drift.tau.setConstant(300.0);
-  cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
-  cfg.imu.accel_bias.tau.setConstant(1000.0);
+  nav::FilterConfig cfg = testnav::mpuConfig();
   cfg.covariance_decimation = 10;
   return cfg;
 }

@@ -10,31 +10,14 @@
 #include <random>
 
 #include "nav/nav.hpp"
+#include "tests/nav/mpu_filter.hpp"
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
+using testnav::kDeg;
+using testnav::mpuConfig;
+using testnav::restState;
 constexpr double kDt = 0.02;
 using Mat15 = Eigen::Matrix<double, 15, 15>;
-
-nav::NavState restState() {
-  nav::NavState s;
-  s.lat = 30.093283 * kDeg;
-  s.lon = 31.376692 * kDeg;
-  s.h = 101.4;
-  s.q_lb = nav::quatLbFromEuler({1.0 * kDeg, -2.0 * kDeg, 30.0 * kDeg});
-  return s;
-}
-
-nav::FilterConfig mpuConfig() {
-  nav::FilterConfig cfg;
-  cfg.imu.gyro_arw.setConstant(0.005 * kDeg);
-  cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);
-  cfg.imu.gyro_drift.sigma.setConstant(10.0 * kDeg / 3600.0);
-  cfg.imu.gyro_drift.tau.setConstant(300.0);
-  cfg.imu.accel_bias.sigma.setConstant(5e-3 * 9.80665);
-  cfg.imu.accel_bias.tau.setConstant(1000.0);
-  return cfg;
-}
 
 // Exact increments of an IMU at rest at s.
 struct Rest {
