@@ -15,6 +15,8 @@ const char* toString(Status s) {
     case Status::kNumericalError: return "numerical error";
     case Status::kResetToFix: return "reset to the fix after a run of rejected fixes";
     case Status::kBadInput: return "bad input";
+    case Status::kFixTooOld: return "fix older than the state history";
+    case Status::kFixInFuture: return "fix valid after the current filter time";
   }
   return "unknown";
 }
@@ -103,6 +105,8 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
   p0_diag_ = P_.diagonal();
+  history_.clear();
+  pushHistory(Eigen::Vector3d::Zero());
   // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
   Vector sensor_sigma = P_.diagonal().cwiseSqrt();
   const auto atLeast = [&](StateBlock b, const Eigen::Vector3d& gm_sigma, const Eigen::Vector3d& p0) {
@@ -145,6 +149,7 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
+  pushHistory(c.dvel_b / imu.dt);
   pending_dt_ += imu.dt;
   pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;
   if constexpr (L::kHasScale) {
@@ -153,6 +158,16 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   }
   if (++pending_samples_ >= cfg_.covariance_decimation) flushCovariance();
   return Status::kOk;
+}
+
+template <int N>
+void Ekf<N>::pushHistory(const Eigen::Vector3d& f_ib_b) {
+  HistorySample h;
+  h.state = mech_.state();
+  h.omega_ib_b = omega_ib_b_;
+  h.f_ib_b = f_ib_b;
+  h.f_ib_l = mech_.lastSpecificForceL();
+  history_.push(h);
 }
 
 template <int N>
@@ -194,6 +209,21 @@ void Ekf<N>::feedback(const Vector& dx) {
   // R_true = exp(-[eps x]) R_computed.
   s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
   mech_.correct(s);
+  // The same correction for the history, each sample at its own time (ekf.hpp).
+  const earth::Radii r = earth::radii(s.lat);
+  const double m_n = r.M + s.h, m_e = (r.N + s.h) * std::cos(s.lat);
+  const Eigen::Vector3d dv = dx.template segment<3>(state::kVel.index);
+  const Eigen::Quaterniond dq = quatFromRotationVector(-dx.template segment<3>(state::kAtt.index));
+  for (int i = 0; i < history_.size(); ++i) {
+    NavState& h = history_.fromNewest(i).state;
+    const double tau = s.t - h.t;
+    h.lat -= dx(0) - dv.y() * tau / m_n;
+    h.lon -= dx(1) - dv.x() * tau / m_e;
+    h.h -= dx(2) - dv.z() * tau;
+    h.v_l -= dv;
+    h.q_lb = (dq * h.q_lb).normalized();
+  }
+  if (history_.size() > 0) history_.fromNewest(0).state = mech_.state();
   using L = StateLayout<N>;
   if constexpr (L::kHasBias) {
     // The states are residual errors (true minus estimate), so the estimates grow by them.

@@ -30,6 +30,7 @@
 #include "nav/filter_config.hpp"
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
+#include "nav/state_history.hpp"
 
 namespace nav {
 
@@ -41,6 +42,8 @@ enum class Status {
   kBadInput,        // non-positive dt, non-finite measurement or standard deviation
   kResetToFix,      // rejected by the gate after cfg.gps_reset_after of rejections: the filter was
                     // reset to the fix (Ekf::resetToFix)
+  kFixTooOld,       // the fix's time of validity is older than the state history holds; nothing changed
+  kFixInFuture,     // the fix's time of validity is after the current filter time; nothing changed
 };
 
 const char* toString(Status s);
@@ -55,6 +58,7 @@ struct GpsUpdateReport {
   Eigen::Matrix<double, 6, 6> S = Eigen::Matrix<double, 6, 6>::Zero();             // innovation covariance (filter units)
   double nis = 0.0;    // innovation' S^-1 innovation
   double gate = 0.0;   // chi-square threshold it was compared with
+  double lag = 0.0;    // filter time minus the fix's time of validity [s] (0: applied at its epoch)
   bool accepted = false;
 };
 
@@ -68,6 +72,10 @@ class Ekf {
   static constexpr bool kEstimatesSensorErrors = Layout::kHasBias;
   using Vector = Eigen::Matrix<double, N, 1>;
   using Matrix = Eigen::Matrix<double, N, N>;
+  // IMU epochs of nominal solution kept for delayed fixes: 1.28 s at 50 Hz, 0.64 s at 100 Hz.
+  using History = StateHistory<64>;
+  // A fix this close to an IMU epoch [s] is valid at it (the replay's split tolerance).
+  static constexpr double kFixTimeTolerance = 1e-6;
 
   // Starts the filter at s0 with sensor-error estimates (IMU body axes) and P0 built from
   // cfg.p0. Returns kBadInput for a non-positive noise parameter or correlation time.
@@ -80,11 +88,15 @@ class Ekf {
   // One IMU sample of raw (uncompensated) increments in the body frame.
   Status predict(const ImuIncrement& imu);
 
-  // One GPS fix, applied at the current filter time (the caller feeds IMU samples up to the fix's
-  // time of validity first). Rejected fixes change nothing but the record of the last rejected
-  // fix, unless every fix has been rejected for cfg.gps_reset_after (Status::kResetToFix, see
-  // resetToFix); accepted ones are fed back. The reported sigmas are floored at
-  // cfg.gps_min_pos_sigma and cfg.gps_min_vel_sigma before R is formed.
+  // One GPS fix at its time of validity fix.t, at or before the current filter time (the caller
+  // feeds the IMU samples up to the fix's arrival first). A fix valid at the current epoch (within
+  // kFixTimeTolerance) is compared with the current solution. An older one, as a receiver's
+  // latency makes it, is compared with the solution at fix.t from the state history
+  // (state_history.hpp) and its measurement matrix referred to now (gps_update.cpp); older than
+  // the history: kFixTooOld; later than now: kFixInFuture. Rejected fixes change nothing but the
+  // record of the last rejected fix, unless every fix has been rejected for cfg.gps_reset_after
+  // (Status::kResetToFix, see resetToFix); accepted ones are fed back. The reported sigmas are
+  // floored at cfg.gps_min_pos_sigma and cfg.gps_min_vel_sigma before R is formed.
   GpsUpdateReport updateGps(const GpsFix& fix);
 
   // Brings P up to the current time (needed only with covariance_decimation > 1).
@@ -107,6 +119,8 @@ class Ekf {
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
+  // The nominal solution of the last History::kCapacity IMU epochs, newest first.
+  const History& history() const { return history_; }
   // What the covariance guard has repaired since initialise (covariance_health.hpp).
   const CovarianceHealth& covarianceHealth() const { return guard_.health(); }
 
@@ -115,7 +129,9 @@ class Ekf {
   void setCovarianceUnchecked(const Matrix& P) { P_ = P; }
 
   // Applies an estimated error dx (error_state.hpp conventions) to the nominal state and the
-  // sensor estimates. Public so that other aiding sources and tests share one feedback.
+  // sensor estimates, and carries it into the state history: a sample tau earlier gets the
+  // position correction minus the velocity correction's displacement over tau, the same velocity
+  // and attitude corrections. Public so that other aiding sources and tests share one feedback.
   void feedback(const Vector& dx);
 
   // P <- (I - K H) P (I - K H)^T + K R K^T for an M-row measurement, then symmetrised.
@@ -125,6 +141,12 @@ class Ekf {
 
  private:
   void propagatePending(Matrix& P) const;
+  // H of a fix valid lag seconds ago, referred to the current error state: dx(t_fix) =
+  // Phi(t_fix -> now)^-1 dx(now), with Phi^-1 = exp(-F lag) to second order, F at the current
+  // state with the mean inputs since t_fix. The process noise over the lag is neglected (its
+  // correlation with the current error; 0.2 s of MPU-6050 noise is millimetres).
+  void referToNow(double t_fix, double lag, Eigen::Matrix<double, 6, N>& H) const;
+  void pushHistory(const Eigen::Vector3d& f_ib_b);
   // The reset after a run of rejected fixes (PX4 ekf2-style): reset what the fix observes, inflate
   // what it does not, so that the next fixes pass the gate.
   //   - Position is set to the fix, its covariance to the fix's R.
@@ -171,6 +193,7 @@ class Ekf {
   // because currentCovariance() propagates a copy with the same interval.
   mutable GaussMarkovCache gm_cache_;
   CovarianceGuard<N> guard_;
+  History history_;
   // Filter time of the first fix of the current run of rejected fixes [s]; NaN after an accepted one.
   double rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   // The previous rejected fix of the current run (fixed size): its time (NaN: none), position

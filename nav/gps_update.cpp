@@ -167,14 +167,35 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
     rep.status = Status::kBadInput;
     return rep;
   }
+  // The solution at the fix's time of validity.
+  HistorySample at;
+  switch (history_.at(fix.t, kFixTimeTolerance, at)) {
+    case HistoryLookup::kOk: break;
+    case HistoryLookup::kTooOld: rep.status = Status::kFixTooOld; return rep;
+    case HistoryLookup::kInFuture: rep.status = Status::kFixInFuture; return rep;
+  }
   flushCovariance();
   // P as the update finds it (it may have been set from outside since the last step).
   guard_.check(P_, mech_.state().t);
-  GpsMeasurementModel m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
+  const double lag = mech_.state().t - at.state.t;
+  GpsMeasurementModel m;
   Eigen::Matrix<double, 6, N> H;
-  layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, gps_error_enu_, fix, m, H);
+  if (lag <= kFixTimeTolerance) {
+    m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
+    layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, gps_error_enu_, fix, m, H);
+  } else {
+    // A delayed fix: the innovation against the solution at fix.t, the GPS error estimate taken
+    // back along its Gauss-Markov mean, and H referred to now.
+    Eigen::Vector3d gps_error_at_fix = gps_error_enu_;
+    if constexpr (StateLayout<N>::kHasGpsError)
+      for (int i = 0; i < 3; ++i) gps_error_at_fix(i) *= std::exp(lag / cfg_.gps_pos_error.tau(i));
+    m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
+    layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, gps_error_at_fix, fix, m, H);
+    referToNow(at.state.t, lag, H);
+  }
   rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel)
                          : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos);
+  rep.lag = lag;
   const double t = mech_.state().t;
   if (rep.status != Status::kRejectedByGate) {
     if (rep.accepted) {
@@ -195,6 +216,19 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
     rememberRejected(m, t);
   }
   return rep;
+}
+
+template <int N>
+void Ekf<N>::referToNow(double t_fix, double lag, Eigen::Matrix<double, 6, N>& H) const {
+  Eigen::Vector3d f_l, omega_b, f_b;
+  history_.meanInputsSince(t_fix, f_l, omega_b, f_b);
+  Matrix F, Qc;
+  layoutModel<N>(cfg_.model, mech_.state(), f_l, omega_b, f_b, cfg_, F, Qc);
+  const Matrix A = -lag * F;
+  Matrix Phi_back = Matrix::Identity() + A;
+  Phi_back.noalias() += 0.5 * A.lazyProduct(A);
+  const Eigen::Matrix<double, 6, N> H_fix = H;
+  H.noalias() = H_fix.lazyProduct(Phi_back);
 }
 
 template <int N>
@@ -259,7 +293,8 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
 #define NAV_GPS_INSTANTIATE(N)                                                  \
   template GpsUpdateReport Ekf<N>::updateGps(const GpsFix&);                   \
   template void Ekf<N>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double); \
-  template void Ekf<N>::rememberRejected(const GpsMeasurementModel&, double);
+  template void Ekf<N>::rememberRejected(const GpsMeasurementModel&, double);            \
+  template void Ekf<N>::referToNow(double, double, Eigen::Matrix<double, 6, N>&) const;
 NAV_GPS_INSTANTIATE(9)
 NAV_GPS_INSTANTIATE(15)
 NAV_GPS_INSTANTIATE(18)

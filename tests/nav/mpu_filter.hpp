@@ -22,6 +22,13 @@ inline nav::FilterConfig mpuConfig() {
   return cfg;
 }
 
+// The fix as valid at the filter's current time (test fixes built from a fixed state carry t = 0).
+template <class Filter>
+nav::GpsFix validNow(nav::GpsFix f, const Filter& ekf) {
+  f.t = ekf.state().t;
+  return f;
+}
+
 inline nav::NavState restState() {
   nav::NavState s;
   s.lat = 30.093283 * kDeg;

@@ -64,7 +64,7 @@ nav::Ekf15 warmFilter(const nav::FilterConfig& cfg, long& k) {
   for (k = 1; k <= 1000; ++k) {
     ekf.predict(rest.at(k));
     if (k % 50 == 0) {
-      EXPECT_TRUE(ekf.updateGps(fixAt(s0, 0.5, -0.3)).accepted);
+      EXPECT_TRUE(ekf.updateGps(testnav::validNow(fixAt(s0, 0.5, -0.3), ekf)).accepted);
     }
   }
   return ekf;
@@ -89,7 +89,7 @@ TEST(CovarianceHealth, AHealthyFilterNeedsNoRepair) {
     for (long k = 1; k <= 30000; ++k) {
       aided.predict(rest.at(k));
       free.predict(rest.at(k));
-      if (k % 50 == 0) aided.updateGps(fixAt(s0, 2.0 * nd(gen), 2.0 * nd(gen)));
+      if (k % 50 == 0) aided.updateGps(testnav::validNow(fixAt(s0, 2.0 * nd(gen), 2.0 * nd(gen)), aided));
     }
     for (const nav::Ekf15* f : {&aided, &free}) {
       EXPECT_EQ(f->covarianceHealth().repairs(), 0u) << "decimation " << decimation;
@@ -156,7 +156,7 @@ TEST(CovarianceHealth, InjectedFaultsAreRepairedAndCounted) {
     EXPECT_NE(ekf.covariance(), P_before);
     // The next fix: accepted (a huge height variance only makes it more welcome), states finite.
     for (; k % 50 != 0; ++k) ASSERT_EQ(ekf.predict(rest.at(k)), nav::Status::kOk);
-    const nav::GpsUpdateReport rep = ekf.updateGps(fixAt(restState(), 0.5, -0.3));
+    const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fixAt(restState(), 0.5, -0.3), ekf));
     EXPECT_TRUE(rep.accepted) << nav::toString(rep.status);
     EXPECT_TRUE(std::isfinite(ekf.state().lat) && std::isfinite(ekf.state().h) && ekf.state().v_l.allFinite() &&
                 ekf.gyroDrift().allFinite() && ekf.accelBias().allFinite());
@@ -173,7 +173,7 @@ TEST(CovarianceHealth, ANaNBeforeAnUpdateNeverReachesTheState) {
   Mat15 P = ekf.covariance();
   P(13, 13) = std::numeric_limits<double>::quiet_NaN();
   ekf.setCovarianceUnchecked(P);
-  const nav::GpsUpdateReport rep = ekf.updateGps(fixAt(restState(), 1.0, 1.0));
+  const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fixAt(restState(), 1.0, 1.0), ekf));
   EXPECT_TRUE(rep.accepted);
   EXPECT_EQ(ekf.covarianceHealth().restored_non_finite, 1u);
   EXPECT_TRUE(ekf.accelBias().allFinite() && std::isfinite(ekf.state().lat));

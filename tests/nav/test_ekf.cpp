@@ -50,7 +50,7 @@ TEST(Ekf, UpdateEqualsClosedFormLinearGaussianPosterior) {
   ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
 
   const nav::GpsFix fix = fixAt(s0, 3.0, -2.0, 1.5, Eigen::Vector3d(0.2, -0.1, 0.05));
-  const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+  const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fix, ekf));
   ASSERT_TRUE(rep.accepted);
 
   // Closed form: dz = H dx + v, H = [I6 0], prior dx ~ N(0, P0), v ~ N(0, R).
@@ -99,14 +99,14 @@ TEST(Ekf, GateRejectsA100mJumpAndPassesOrdinaryFixes) {
     for (int k = 0; k < 50; ++k) ekf.predict(nav::incrementFromRates(sec - 1 + (k + 1) * dt, dt, w_b, f_b));
     nav::GpsFix fix = fixAt(s0, 2.5 * nd(gen), 2.0 * nd(gen), 4.0 * nd(gen),
                             Eigen::Vector3d(0.1 * nd(gen), 0.15 * nd(gen), 0.2 * nd(gen)));
-    const auto rep = ekf.updateGps(fix);
+    const auto rep = ekf.updateGps(testnav::validNow(fix, ekf));
     EXPECT_TRUE(rep.accepted) << "second " << sec << " NIS " << rep.nis;
     accepted += rep.accepted;
   }
   EXPECT_EQ(accepted, 60);
   const nav::NavState before = ekf.state();
   const auto P_before = ekf.covariance();
-  const auto rep = ekf.updateGps(fixAt(s0, 100.0, 0.0, 0.0, Eigen::Vector3d::Zero()));
+  const auto rep = ekf.updateGps(testnav::validNow(fixAt(s0, 100.0, 0.0, 0.0, Eigen::Vector3d::Zero()), ekf));
   EXPECT_FALSE(rep.accepted);
   EXPECT_EQ(rep.status, nav::Status::kRejectedByGate);
   EXPECT_GT(rep.nis, rep.gate);
@@ -138,7 +138,7 @@ TEST(Ekf, ARunOfRejectedFixesResetsPositionAndVelocityToTheFix) {
     for (int sec = 1; sec <= 20; ++sec) {
       for (int k = 0; k < 50; ++k) ekf.predict(nav::incrementFromRates(sec - 1 + (k + 1) * dt, dt, w_b, f_b));
       const nav::GpsFix fix = fixAt(truth, 0.0, 0.0, 0.0, Eigen::Vector3d::Zero());
-      const auto rep = ekf.updateGps(fix);
+      const auto rep = ekf.updateGps(testnav::validNow(fix, ekf));
       if (reset_after == 0.0 || sec <= 10) {
         EXPECT_EQ(rep.status, nav::Status::kRejectedByGate) << "second " << sec << " NIS " << rep.nis;
       } else if (sec == 11) {
@@ -174,7 +174,7 @@ TEST(Ekf, Ekf9KeepsTheCalibratedSensorErrors) {
   nav::Ekf9 ekf;
   const Eigen::Vector3d bg(1e-4, -2e-4, 3e-4), ba(0.01, 0.02, -0.03);
   ASSERT_EQ(ekf.initialise(mpuConfig(), s0, bg, ba), nav::Status::kOk);
-  const auto rep = ekf.updateGps(fixAt(s0, 1.0, 1.0, 1.0, Eigen::Vector3d::Zero()));
+  const auto rep = ekf.updateGps(testnav::validNow(fixAt(s0, 1.0, 1.0, 1.0, Eigen::Vector3d::Zero()), ekf));
   EXPECT_TRUE(rep.accepted);
   EXPECT_EQ(ekf.gyroDrift(), bg);
   EXPECT_EQ(ekf.accelBias(), ba);
@@ -256,5 +256,5 @@ TEST(Ekf, BadInputIsAStatusNotACrash) {
   EXPECT_EQ(ekf.predict(bad), nav::Status::kBadInput);
   nav::GpsFix f = fixAt(restState(), 0, 0, 0, Eigen::Vector3d::Zero());
   f.pos_std_enu.x() = 0.0;
-  EXPECT_EQ(ekf.updateGps(f).status, nav::Status::kBadInput);
+  EXPECT_EQ(ekf.updateGps(testnav::validNow(f, ekf)).status, nav::Status::kBadInput);
 }

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "nav/nav.hpp"
+#include "tests/nav/mpu_filter.hpp"
 
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -37,9 +38,9 @@ void runStepsWithHeapForbidden() {
     nav::ImuIncrement imu{k * 0.02, 0.02, Eigen::Vector3d(1e-4, 2e-4, 1e-3), Eigen::Vector3d(0.0, 0.01, 0.196)};
     ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
   }
-  const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+  const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fix, ekf));
   fix.has_velocity = false;
-  const nav::GpsUpdateReport rep3 = ekf.updateGps(fix);
+  const nav::GpsUpdateReport rep3 = ekf.updateGps(testnav::validNow(fix, ekf));
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_NE(rep.status, nav::Status::kNotInitialised);
   EXPECT_EQ(rep3.dim, 3);
@@ -75,7 +76,7 @@ void runRepairsWithHeapForbidden() {
     Eigen::internal::set_is_malloc_allowed(false);
     for (int k = 0; k < cfg.covariance_full_check_interval; ++k) ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
     ekf.setCovarianceUnchecked(P);
-    const nav::GpsUpdateReport rep = ekf.updateGps(fix);
+    const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fix, ekf));
     Eigen::internal::set_is_malloc_allowed(true);
     EXPECT_NE(rep.status, nav::Status::kNotInitialised);
   }
@@ -111,7 +112,7 @@ void runResetWithHeapForbidden() {
       const nav::ImuIncrement imu{sec - 1 + k * 0.02, 0.02, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 0.196)};
       ASSERT_EQ(ekf.predict(imu), nav::Status::kOk);
     }
-    resets += ekf.updateGps(fix).status == nav::Status::kResetToFix;
+    resets += ekf.updateGps(testnav::validNow(fix, ekf)).status == nav::Status::kResetToFix;
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(resets, 1);
