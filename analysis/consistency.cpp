@@ -38,7 +38,7 @@ static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
 static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 1) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
-static_assert(sizeof(EpochSums) == 1104, "the memory figure in consistency.hpp's file comment says 1,104 bytes");
+static_assert(sizeof(EpochSums) == 1632, "the memory figure in consistency.hpp's file comment says 1,632 bytes");
 static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
               "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
@@ -164,14 +164,25 @@ const std::vector<double>& sketchEdges() {
   return edges;
 }
 
-std::array<double, kChannels> channels(const std::array<double, 3>& p, const std::array<double, 3>& v,
-                                       const std::array<double, 3>& a, const std::array<double, 3>& g,
-                                       const std::array<double, 3>& f) {
+using A3 = std::array<double, 3>;
+std::array<double, kChannels> channels(const A3& p, const A3& v, const A3& a, const A3& g, const A3& f, const A3& e,
+                                       const A3& sg, const A3& sa) {
   return {p[0], p[1], p[2], std::hypot(p[0], p[1]),           //
           v[0], v[1], v[2], std::hypot(v[0], v[1], v[2]),     //
           a[0], a[1], a[2], std::hypot(a[0], a[1], a[2]),     //
-          g[0], g[1], g[2], f[0], f[1], f[2]};
+          g[0], g[1], g[2], f[0], f[1], f[2],                 //
+          e[0], e[1], e[2], sg[0], sg[1], sg[2], sa[0], sa[1], sa[2]};
 }
+
+// The layout of an error state of size n; sizes that name no layout are read as 15 states (the
+// core and the biases, as far as n goes).
+nav::LayoutBlocks blocksOfSize(int n) {
+  const nav::LayoutBlocks b = nav::layoutBlocks(n);
+  if (b.gyro_drift.dof > 0 || n == nav::state::kNav) return b;
+  return n >= nav::state::kFull ? nav::layoutBlocks(nav::state::kFull) : nav::layoutBlocks(nav::state::kNav);
+}
+
+constexpr double kPpm = 1e6;
 
 constexpr double kRadPerSecToDegPerHour = 180.0 / std::numbers::pi * 3600.0;
 constexpr double kMpsToMg = 1e3 / 9.80665;
@@ -247,6 +258,9 @@ const char* toString(NeesGroup g) {
     case NeesGroup::kAttitude: return "attitude";
     case NeesGroup::kGyro: return "gyro";
     case NeesGroup::kAccel: return "accel";
+    case NeesGroup::kGpsError: return "gps_error";
+    case NeesGroup::kGyroScale: return "gyro_scale";
+    case NeesGroup::kAccelScale: return "accel_scale";
   }
   return "unknown";
 }
@@ -256,7 +270,9 @@ const char* toString(Channel c) {
       "pos_e_m",   "pos_n_m",   "pos_u_m",   "pos_horizontal_m",  //
       "vel_e_mps", "vel_n_mps", "vel_u_mps", "vel_norm_mps",      //
       "att_e_deg", "att_n_deg", "att_u_deg", "att_norm_deg",      //
-      "gyro_x_dph", "gyro_y_dph", "gyro_z_dph", "accel_x_mg", "accel_y_mg", "accel_z_mg"};
+      "gyro_x_dph", "gyro_y_dph", "gyro_z_dph", "accel_x_mg", "accel_y_mg", "accel_z_mg",  //
+      "gps_err_e_m", "gps_err_n_m", "gps_err_u_m", "gyro_sf_x_ppm", "gyro_sf_y_ppm", "gyro_sf_z_ppm",
+      "accel_sf_x_ppm", "accel_sf_y_ppm", "accel_sf_z_ppm"};
   const std::size_t i = index(c);
   return i < kChannels ? kNames[i] : "unknown";
 }
@@ -264,11 +280,13 @@ const char* toString(Channel c) {
 double EpochRecord::horizontalError() const { return std::hypot(pos_err_enu_m[0], pos_err_enu_m[1]); }
 
 std::array<double, kChannels> EpochRecord::channelErrors() const {
-  return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg, gyro_err_b_dph, accel_err_b_mg);
+  return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg, gyro_err_b_dph, accel_err_b_mg, gps_err_enu_m,
+                  gyro_scale_err_ppm, accel_scale_err_ppm);
 }
 
 std::array<double, kChannels> EpochRecord::channelSigmas() const {
-  return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg, gyro_sigma_b_dph, accel_sigma_b_mg);
+  return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg, gyro_sigma_b_dph, accel_sigma_b_mg,
+                  gps_sigma_enu_m, gyro_scale_sigma_ppm, accel_scale_sigma_ppm);
 }
 
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h) {
@@ -280,14 +298,15 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
   r.pos_err_enu_m = {s(p + 1) * e(p + 1), s(p) * e(p), e(p + 2)};  // state order is lat, lon, h
   r.vel_err_enu_mps = {e(v), e(v + 1), e(v + 2)};
   r.att_err_enu_deg = {kRadToDeg * e(a), kRadToDeg * e(a + 1), kRadToDeg * e(a + 2)};
-  if (e.size() >= nav::state::kFull) {
-    // The filter's sensor states are residuals (true minus estimate): the record holds estimate
-    // minus truth like every other channel.
-    const int g = nav::state::kGyroDrift.index, b = nav::state::kAccelBias.index;
-    for (int i = 0; i < 3; ++i) {
-      r.gyro_err_b_dph[i] = -kRadPerSecToDegPerHour * e(g + i);
-      r.accel_err_b_mg[i] = -kMpsToMg * e(b + i);
-    }
+  const nav::LayoutBlocks L = blocksOfSize(static_cast<int>(e.size()));
+  // The filter's sensor states are residuals (true minus estimate): the record holds estimate
+  // minus truth like every other channel. The GPS error state is already estimate minus truth.
+  for (int i = 0; i < 3; ++i) {
+    if (L.gyro_drift.dof) r.gyro_err_b_dph[i] = -kRadPerSecToDegPerHour * e(L.gyro_drift.index + i);
+    if (L.accel_bias.dof) r.accel_err_b_mg[i] = -kMpsToMg * e(L.accel_bias.index + i);
+    if (L.gps_error.dof) r.gps_err_enu_m[i] = e(L.gps_error.index + i);
+    if (L.gyro_scale.dof) r.gyro_scale_err_ppm[i] = -kPpm * e(L.gyro_scale.index + i);
+    if (L.accel_scale.dof) r.accel_scale_err_ppm[i] = -kPpm * e(L.accel_scale.index + i);
   }
 }
 
@@ -303,23 +322,25 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
   r.pos_sigma_enu_m = {sigma(p + 1), sigma(p), sigma(p + 2)};
   r.vel_sigma_enu_mps = {sigma(v), sigma(v + 1), sigma(v + 2)};
   r.att_sigma_enu_deg = {kRadToDeg * sigma(a), kRadToDeg * sigma(a + 1), kRadToDeg * sigma(a + 2)};
-  if (e.size() >= nav::state::kFull) {
-    const int g = nav::state::kGyroDrift.index, b = nav::state::kAccelBias.index;
-    for (int i = 0; i < 3; ++i) {
-      r.gyro_sigma_b_dph[i] = kRadPerSecToDegPerHour * sigma(g + i);
-      r.accel_sigma_b_mg[i] = kMpsToMg * sigma(b + i);
-    }
+  const nav::LayoutBlocks L = blocksOfSize(static_cast<int>(e.size()));
+  for (int i = 0; i < 3; ++i) {
+    if (L.gyro_drift.dof) r.gyro_sigma_b_dph[i] = kRadPerSecToDegPerHour * sigma(L.gyro_drift.index + i);
+    if (L.accel_bias.dof) r.accel_sigma_b_mg[i] = kMpsToMg * sigma(L.accel_bias.index + i);
+    if (L.gps_error.dof) r.gps_sigma_enu_m[i] = sigma(L.gps_error.index + i);
+    if (L.gyro_scale.dof) r.gyro_scale_sigma_ppm[i] = kPpm * sigma(L.gyro_scale.index + i);
+    if (L.accel_scale.dof) r.accel_scale_sigma_ppm[i] = kPpm * sigma(L.accel_scale.index + i);
   }
 
   const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
   const int n = static_cast<int>(e.size());
   r.nees[index(NeesGroup::kState)] = value(nees(e, P), n);
   const std::pair<NeesGroup, nav::StateBlock> blocks[] = {
-      {NeesGroup::kPosition, nav::state::kPos},       {NeesGroup::kVelocity, nav::state::kVel},
-      {NeesGroup::kAttitude, nav::state::kAtt},       {NeesGroup::kGyro, nav::state::kGyroDrift},
-      {NeesGroup::kAccel, nav::state::kAccelBias}};
+      {NeesGroup::kPosition, nav::state::kPos},   {NeesGroup::kVelocity, nav::state::kVel},
+      {NeesGroup::kAttitude, nav::state::kAtt},   {NeesGroup::kGyro, L.gyro_drift},
+      {NeesGroup::kAccel, L.accel_bias},          {NeesGroup::kGpsError, L.gps_error},
+      {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale}};
   for (const auto& [g, b] : blocks)
-    if (b.index + b.dof <= n)
+    if (b.dof > 0 && b.index + b.dof <= n)
       r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
 }
 

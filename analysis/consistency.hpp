@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 1,104 bytes; 3600 epochs = 4.0 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 1,632 bytes; 3600 epochs = 5.9 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -101,9 +101,13 @@ Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
 
 // The NEES groups: the whole error state and its blocks (nav/error_state.hpp); the gyro-drift and
 // accelerometer-bias blocks exist only for the 15-state filters.
-enum class NeesGroup : int { kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel };
-inline constexpr std::size_t kNeesGroups = 6;
-const char* toString(NeesGroup g);  // "state", "position", "velocity", "attitude", "gyro", "accel"
+// The blocks after kAccel exist only in the layouts that carry them (nav/error_state.hpp).
+enum class NeesGroup : int {
+  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale
+};
+inline constexpr std::size_t kNeesGroups = 9;
+// "state", "position", "velocity", "attitude", "gyro", "accel", "gps_error", "gyro_scale", "accel_scale"
+const char* toString(NeesGroup g);
 
 // A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).
 struct ChiSquareValue {
@@ -119,8 +123,11 @@ enum class Channel : int {
   kAttE, kAttN, kAttU, kAttNorm,
   kGyroX, kGyroY, kGyroZ,     // gyro drift estimate minus truth, body axes [deg/h]
   kAccelX, kAccelY, kAccelZ,  // accelerometer bias estimate minus truth, body axes [mg]
+  kGpsErrE, kGpsErrN, kGpsErrU,           // GPS Gauss-Markov error estimate minus truth, E, N, U [m]
+  kGyroScaleX, kGyroScaleY, kGyroScaleZ,  // gyro scale factor estimate minus truth, body axes [ppm]
+  kAccelScaleX, kAccelScaleY, kAccelScaleZ,  // accelerometer scale factor [ppm]
 };
-inline constexpr std::size_t kChannels = 18;
+inline constexpr std::size_t kChannels = 27;
 const char* toString(Channel c);  // JSON-friendly, with the unit: "pos_e_m", ..., "att_norm_deg"
 constexpr std::size_t index(Channel c) { return static_cast<std::size_t>(c); }
 constexpr std::size_t index(NeesGroup g) { return static_cast<std::size_t>(g); }
@@ -145,6 +152,14 @@ struct EpochRecord {
   std::array<double, 3> accel_err_b_mg{kNaN, kNaN, kNaN};
   std::array<double, 3> gyro_sigma_b_dph{kNaN, kNaN, kNaN};
   std::array<double, 3> accel_sigma_b_mg{kNaN, kNaN, kNaN};
+  // The optional layout blocks (18, 21, 24 states), the same way: GPS error E, N, U [m], scale
+  // factors per body axis [ppm].
+  std::array<double, 3> gps_err_enu_m{kNaN, kNaN, kNaN};
+  std::array<double, 3> gps_sigma_enu_m{kNaN, kNaN, kNaN};
+  std::array<double, 3> gyro_scale_err_ppm{kNaN, kNaN, kNaN};
+  std::array<double, 3> gyro_scale_sigma_ppm{kNaN, kNaN, kNaN};
+  std::array<double, 3> accel_scale_err_ppm{kNaN, kNaN, kNaN};
+  std::array<double, 3> accel_scale_sigma_ppm{kNaN, kNaN, kNaN};
 
   // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude, gyro and
   // accel blocks (dof 3 each; the last two only with 15 states), indexed by NeesGroup. A failed
@@ -162,8 +177,9 @@ struct EpochRecord {
   std::array<double, kChannels> channelSigmas() const;
 };
 
-// Fills the error fields of r from the error state e (estimate minus truth, nav/error_state.hpp
-// order, size >= 9) at geodetic lat [rad], h [m]. Sigmas and NEES are left absent.
+// Fills the error fields of r from the error state e (nav/error_state.hpp conventions, in the
+// order of the layout its size names: 9, 15, 18, 21 or 24; another size >= 9 is read as the
+// 15-state order as far as it goes) at geodetic lat [rad], h [m]. Sigmas and NEES are left absent.
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h);
 // The same, plus sigmas from diag(P) and the NEES of the whole state and of each 3-block it has.
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,

@@ -142,6 +142,8 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     out.imu_epochs = run.imu_epochs;
     for (std::size_t i = 0; i < specs.size() && i < run.covariance_repairs.size(); ++i)
       out.row.estimators[i].covariance_repairs = static_cast<std::int64_t>(run.covariance_repairs[i]);
+    for (std::size_t i = 0; i < specs.size() && i < run.fix_time_rejections.size(); ++i)
+      out.row.estimators[i].fix_time_rejections = static_cast<std::int64_t>(run.fix_time_rejections[i]);
     out.row.started = run.started;
     out.row.start_t = run.start_t;
     out.row.not_started_reason = run.not_started_reason;
@@ -209,6 +211,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.putVector(e.windows);
       w.put<std::int64_t>(e.nonfinite_epochs);
       w.put<std::int64_t>(e.covariance_repairs);
+      w.put<std::int64_t>(e.fix_time_rejections);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -240,6 +243,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.windows = r.getVector<analysis::TrialWindowValues>();
       e.nonfinite_epochs = r.get<std::int64_t>();
       e.covariance_repairs = r.get<std::int64_t>();
+      e.fix_time_rejections = r.get<std::int64_t>();
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -325,6 +329,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].nonfinite_epochs += out.row.estimators[i].nonfinite_epochs;
         res.estimators[i].covariance_repairs += out.row.estimators[i].covariance_repairs;
         if (out.row.estimators[i].covariance_repairs > 0) ++res.estimators[i].trials_with_repairs;
+        res.estimators[i].fix_time_rejections += out.row.estimators[i].fix_time_rejections;
       }
       res.imu_epochs += out.imu_epochs;
       if (!out.row.started) {

@@ -58,6 +58,7 @@ struct TrialEstimatorRow {
   // which the statistics cannot use; counted so that no statistic skips them silently.
   std::int64_t nonfinite_epochs = 0;
   std::int64_t covariance_repairs = 0;  // nav::CovarianceHealth::repairs() of the trial's filter
+  std::int64_t fix_time_rejections = 0;  // fixes refused for their time of validity (TrialRun)
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
@@ -78,6 +79,7 @@ struct EstimatorResult {
   std::int64_t nonfinite_epochs = 0;  // summed over the trials (TrialEstimatorRow::nonfinite_epochs)
   std::int64_t covariance_repairs = 0;  // summed over the trials
   std::int64_t trials_with_repairs = 0;
+  std::int64_t fix_time_rejections = 0;  // summed over the trials
 };
 
 struct MonteCarloResult {

@@ -18,10 +18,12 @@ int EstimatorSpec::states() const {
   switch (kind) {
     case EstimatorKind::kInsOnly:
     case EstimatorKind::kEkf15Full:
-    case EstimatorKind::kEkf15Paper:
-    case EstimatorKind::kEkf18Gps: return 15;  // the core the harness scores
+    case EstimatorKind::kEkf15Paper: return nav::state::kFull;
+    case EstimatorKind::kEkf18Gps: return nav::state::kGps;
+    case EstimatorKind::kEkf21Scale: return nav::state::kScale;
+    case EstimatorKind::kEkf24: return nav::state::kAll;
     case EstimatorKind::kEkf9Paper:
-    case EstimatorKind::kEkf9Full: return 9;
+    case EstimatorKind::kEkf9Full: return nav::state::kNav;
     case EstimatorKind::kGpsOnly: return 6;
   }
   return 0;
@@ -38,6 +40,8 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf9_paper") k = EstimatorKind::kEkf9Paper;
     else if (n == "ekf9_full") k = EstimatorKind::kEkf9Full;
     else if (n == "ekf18_gps") k = EstimatorKind::kEkf18Gps;
+    else if (n == "ekf21_sf") k = EstimatorKind::kEkf21Scale;
+    else if (n == "ekf24") k = EstimatorKind::kEkf24;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + n + "'");
     out.push_back({n, k});
   }
@@ -58,16 +62,74 @@ bool inOutage(const sim::GpsConfig& g, double t) {
 
 namespace {
 
+// The truth of the states beyond the navigation core at one epoch (nav/error_state.hpp).
+struct SensorTruth {
+  Eigen::Vector3d gyro_b, accel_b;                    // bias states of a layout without scale factors
+  Eigen::Vector3d gyro_no_scale_b, accel_no_scale_b;  // bias states of a layout with them
+  Eigen::Vector3d gyro_scale_b, accel_scale_b;        // the scale factors per body axis [-]
+  Eigen::Vector3d gps_error_enu;                      // the receiver's Gauss-Markov error [m]
+};
+
+// One filter of one layout behind a common face, so the trial loop is written once.
+class Filter {
+ public:
+  virtual ~Filter() = default;
+  virtual void predict(const nav::ImuIncrement& inc) = 0;
+  virtual nav::GpsUpdateReport update(const nav::GpsFix& fix) = 0;
+  // Estimate, sensor estimates and truths, the error of every state beyond the navigation core
+  // and P (the caller fills the navigation errors).
+  virtual void fill(TrialEpoch& ep, const SensorTruth& truth) const = 0;
+  virtual std::uint64_t repairs() const = 0;
+};
+
+template <int N>
+class LayoutFilter final : public Filter {
+ public:
+  using L = nav::StateLayout<N>;
+  // P0: the alignment's 15-state covariance (its top-left for ekf9), the added blocks' diagonal
+  // from their configured sigmas.
+  LayoutFilter(const nav::FilterConfig& cfg, const nav::AlignedStart& st, const std::string& source) {
+    Eigen::Matrix<double, N, N> P0 = nav::initialCovariance<N>(cfg, st.state);
+    constexpr int kCore = N < nav::state::kFull ? N : nav::state::kFull;
+    P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
+    if (ekf_.initialise(cfg, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) != nav::Status::kOk)
+      throw std::runtime_error(source + ": the filter rejected its configuration");
+  }
+  void predict(const nav::ImuIncrement& inc) override { ekf_.predict(inc); }
+  nav::GpsUpdateReport update(const nav::GpsFix& fix) override { return ekf_.updateGps(fix); }
+  std::uint64_t repairs() const override { return ekf_.covarianceHealth().repairs(); }
+  void fill(TrialEpoch& ep, const SensorTruth& tr) const override {
+    ep.estimate = ekf_.state();
+    ep.gyro_drift_est = ekf_.gyroDrift();
+    ep.accel_bias_est = ekf_.accelBias();
+    ep.gyro_drift_true = L::kHasScale ? tr.gyro_no_scale_b : tr.gyro_b;
+    ep.accel_bias_true = L::kHasScale ? tr.accel_no_scale_b : tr.accel_b;
+    ep.states = N;
+    ep.P.template topLeftCorner<N, N>() = ekf_.currentCovariance();
+    if constexpr (L::kHasBias) {
+      ep.error.template segment<3>(L::kGyroDrift.index) = ep.gyro_drift_true - ep.gyro_drift_est;
+      ep.error.template segment<3>(L::kAccelBias.index) = ep.accel_bias_true - ep.accel_bias_est;
+    }
+    if constexpr (L::kHasGpsError) ep.error.template segment<3>(L::kGpsError.index) = ekf_.gpsError() - tr.gps_error_enu;
+    if constexpr (L::kHasScale) {
+      ep.error.template segment<3>(L::kGyroScale.index) = tr.gyro_scale_b - ekf_.gyroScale();
+      ep.error.template segment<3>(L::kAccelScale.index) = tr.accel_scale_b - ekf_.accelScale();
+    }
+  }
+
+ private:
+  nav::Ekf<N> ekf_;
+};
+
 // One running estimator.
 struct Runner {
   EstimatorSpec spec;
-  std::unique_ptr<nav::Ekf15> ekf15;
-  std::unique_ptr<nav::Ekf9> ekf9;
-  std::unique_ptr<nav::Ekf18> ekf18;
+  std::unique_ptr<Filter> filter;  // null for gps_only and before the start
   bool updates = true;  // false for ins_only
   nav::GpsFix last_fix;  // gps_only: the last fix
   bool has_nis = false;
   nav::GpsUpdateReport last_report;
+  std::uint64_t fix_time_rejections = 0;
 };
 
 }  // namespace
@@ -81,7 +143,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   const sim::DriveMotion motion = opt.motion ? *opt.motion : sim::driveMotion(truth);
   nav::FilterConfig cfg_full = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion);
   nav::FilterConfig cfg_paper = sim::filterConfigOf(sc, nav::ErrorModel::kPaper, motion);
-  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper}) {
+  nav::FilterConfig cfg_scale = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kScale);
+  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper, &cfg_scale}) {
     if (opt.covariance_decimation > 0) c->covariance_decimation = opt.covariance_decimation;
     c->q_scale_velocity *= opt.fault_q_scale;
     c->q_scale_attitude *= opt.fault_q_scale;
@@ -107,33 +170,13 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     for (Runner& rn : runners) {
       switch (rn.spec.kind) {
         case EstimatorKind::kInsOnly:
-        case EstimatorKind::kEkf15Full:
-        case EstimatorKind::kEkf15Paper: {
-          rn.ekf15 = std::make_unique<nav::Ekf15>();
-          const auto& c = rn.spec.kind == EstimatorKind::kEkf15Paper ? cfg_paper : cfg_full;
-          if (rn.ekf15->initialise(c, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0) != nav::Status::kOk)
-            throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
-          break;
-        }
-        case EstimatorKind::kEkf9Paper:
-        case EstimatorKind::kEkf9Full: {
-          rn.ekf9 = std::make_unique<nav::Ekf9>();
-          const auto& c = rn.spec.kind == EstimatorKind::kEkf9Paper ? cfg_paper : cfg_full;
-          if (rn.ekf9->initialise(c, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0.topLeftCorner<9, 9>()) !=
-              nav::Status::kOk)
-            throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
-          break;
-        }
-        case EstimatorKind::kEkf18Gps: {
-          rn.ekf18 = std::make_unique<nav::Ekf18>();
-          Eigen::Matrix<double, 18, 18> P0 = Eigen::Matrix<double, 18, 18>::Zero();
-          P0.topLeftCorner<15, 15>() = st.P0;
-          const Eigen::Vector3d& sg = cfg_full.gps_pos_error.sigma;
-          P0.bottomRightCorner<3, 3>() = sg.cwiseProduct(sg).asDiagonal();
-          if (rn.ekf18->initialise(cfg_full, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) != nav::Status::kOk)
-            throw std::runtime_error(sc.source_path + ": the filter rejected its configuration");
-          break;
-        }
+        case EstimatorKind::kEkf15Full: rn.filter = std::make_unique<LayoutFilter<15>>(cfg_full, st, sc.source_path); break;
+        case EstimatorKind::kEkf15Paper: rn.filter = std::make_unique<LayoutFilter<15>>(cfg_paper, st, sc.source_path); break;
+        case EstimatorKind::kEkf9Paper: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_paper, st, sc.source_path); break;
+        case EstimatorKind::kEkf9Full: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_full, st, sc.source_path); break;
+        case EstimatorKind::kEkf18Gps: rn.filter = std::make_unique<LayoutFilter<18>>(cfg_full, st, sc.source_path); break;
+        case EstimatorKind::kEkf21Scale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg_scale, st, sc.source_path); break;
+        case EstimatorKind::kEkf24: rn.filter = std::make_unique<LayoutFilter<24>>(cfg_scale, st, sc.source_path); break;
         case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
       }
     }
@@ -154,21 +197,21 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     if (opt.on_imu) opt.on_imu(t, inc);
 
     if (started) {
-      for (Runner& rn : runners) {
-        if (rn.ekf15) rn.ekf15->predict(inc);
-        if (rn.ekf9) rn.ekf9->predict(inc);
-        if (rn.ekf18) rn.ekf18->predict(inc);
-      }
+      for (Runner& rn : runners)
+        if (rn.filter) rn.filter->predict(inc);
     } else {
       aligner.addImu(inc);
       if (aligner.levellingFailed())
         throw std::runtime_error(sc.source_path + ": levelling failed (the vehicle is not at rest at the end of the alignment)");
     }
 
-    // GPS fixes delivered up to now (latency: a fix reaches the filter at t_arrival and is applied
-    // then, as a flight filter without a state buffer would).
+    // GPS fixes delivered up to now: a fix reaches the filter at the first IMU epoch at or after
+    // t_arrival and is applied there at its time of validity (the filter's state history covers the
+    // latency), or, with filter.gps_latency_s = L, at the time the filter assumes, t - L.
     while (have_gm && gm.t_arrival <= t + kOnGrid) {
       if (opt.on_fix) opt.on_fix(gm, t);
+      nav::GpsFix fix = gm.fix;
+      if (sc.filter.gps_latency) fix.t = t - *sc.filter.gps_latency;
       if (started) {
         for (Runner& rn : runners) {
           if (rn.spec.kind == EstimatorKind::kGpsOnly) {
@@ -176,9 +219,9 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
             continue;
           }
           if (!rn.updates) continue;
-          rn.last_report = rn.ekf15   ? rn.ekf15->updateGps(gm.fix)
-                           : rn.ekf18 ? rn.ekf18->updateGps(gm.fix)
-                                      : rn.ekf9->updateGps(gm.fix);
+          rn.last_report = rn.filter->update(fix);
+          if (rn.last_report.status == nav::Status::kFixTooOld || rn.last_report.status == nav::Status::kFixInFuture)
+            ++rn.fix_time_rejections;
           // A reset fix was gated out first: its NIS counts like any other rejected one.
           rn.has_nis = rn.last_report.status == nav::Status::kOk || rn.last_report.status == nav::Status::kRejectedByGate ||
                        rn.last_report.status == nav::Status::kResetToFix;
@@ -192,10 +235,10 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
                                           sc.filter.azimuth_sigma * az_noise.normal()
                                     : 0.0;
         nav::AlignedStart st;
-        if (aligner.tryStart(gm.fix, t, given_azimuth, st) == nav::AlignWait::kNone) {
+        if (aligner.tryStart(fix, t, given_azimuth, st) == nav::AlignWait::kNone) {
           start(st, gm.fix);
           result.start_t = t;
-          result.start_fix_t = gm.fix.t;
+          result.start_fix_t = fix.t;
           if (sc.filter.azimuth_given) result.given_azimuth = given_azimuth;
         }
       }
@@ -209,6 +252,9 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     const sim::ImuErrorState es = imu.errorState();
     const nav::NavState& T = truth[k].state;
     const bool outage = inOutage(sc.gps, t);
+    const SensorTruth sensor_truth{es.gyro_error_b,  es.accel_error_b, es.gyro_error_without_scale_b,
+                                   es.accel_error_without_scale_b, es.gyro_scale_b, es.accel_scale_b,
+                                   gps.gaussMarkovErrorAt(t)};
     for (std::size_t i = 0; i < runners.size(); ++i) {
       Runner& rn = runners[i];
       TrialEpoch ep;
@@ -233,25 +279,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         ep.P(1, 1) = std::pow(f.pos_std_enu.x() / mE, 2);
         ep.P(2, 2) = std::pow(f.pos_std_enu.z(), 2);
         ep.P.block<3, 3>(3, 3) = f.vel_std_enu.cwiseProduct(f.vel_std_enu).asDiagonal();
-      } else if (rn.ekf15) {
-        ep.estimate = rn.ekf15->state();
-        ep.gyro_drift_est = rn.ekf15->gyroDrift();
-        ep.accel_bias_est = rn.ekf15->accelBias();
-        ep.P = rn.ekf15->currentCovariance();
-        ep.states = 15;
-      } else if (rn.ekf18) {
-        // The 15-state core and its marginal covariance (the GPS-error states are not scored yet).
-        ep.estimate = rn.ekf18->state();
-        ep.gyro_drift_est = rn.ekf18->gyroDrift();
-        ep.accel_bias_est = rn.ekf18->accelBias();
-        ep.P = rn.ekf18->currentCovariance().topLeftCorner<15, 15>();
-        ep.states = 15;
       } else {
-        ep.estimate = rn.ekf9->state();
-        ep.gyro_drift_est = rn.ekf9->gyroDrift();
-        ep.accel_bias_est = rn.ekf9->accelBias();
-        ep.P.topLeftCorner<9, 9>() = rn.ekf9->currentCovariance();
-        ep.states = 9;
+        rn.filter->fill(ep, sensor_truth);
       }
       const nav::NavState& E = ep.estimate;
       ep.error(0) = E.lat - T.lat;
@@ -259,8 +288,6 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       ep.error(2) = E.h - T.h;
       ep.error.segment<3>(3) = E.v_l - T.v_l;
       ep.error.segment<3>(6) = nav::attitudeErrorL(E.q_lb, T.q_lb);
-      ep.error.segment<3>(9) = ep.gyro_drift_true - ep.gyro_drift_est;
-      ep.error.segment<3>(12) = ep.accel_bias_true - ep.accel_bias_est;
       ep.has_nis = rn.has_nis;
       ep.gps = rn.last_report;
       rn.has_nis = false;
@@ -269,11 +296,10 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   }
   result.imu_epochs = k - 1;
   result.started = started;
-  for (const Runner& rn : runners)
-    result.covariance_repairs.push_back(rn.ekf15   ? rn.ekf15->covarianceHealth().repairs()
-                                        : rn.ekf18 ? rn.ekf18->covarianceHealth().repairs()
-                                        : rn.ekf9  ? rn.ekf9->covarianceHealth().repairs()
-                                                   : 0);
+  for (const Runner& rn : runners) {
+    result.covariance_repairs.push_back(rn.filter ? rn.filter->repairs() : 0);
+    result.fix_time_rejections.push_back(rn.fix_time_rejections);
+  }
   if (!started) {
     char why[320];
     if (!aligner.levelled())

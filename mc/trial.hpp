@@ -11,7 +11,9 @@
 // Estimators: ins_only (free inertial from the aligned start; its covariance is propagated by an
 // ekf15_full that never updates, so its NEES tests the free-inertial error model), gps_only (the
 // fix itself, held between fixes, with the receiver's reported sigmas), ekf15_full, ekf15_paper,
-// ekf9_paper, ekf9_full (nav::Ekf<15> / nav::Ekf<9> with the `full` or `paper` error model).
+// ekf9_paper, ekf9_full (nav::Ekf<15> / nav::Ekf<9> with the `full` or `paper` error model),
+// ekf18_gps, ekf21_sf, ekf24 (the larger layouts, below). Every filter takes each fix at its
+// time of validity (nav::Ekf::updateGps), which filter.gps_latency_s may override.
 //
 // Frames and units: SI inside, l = ENU, body = right-forward-up (nav/nav.hpp). The IMU's samples are
 // rotated from its own axes into the body frame with the known mounting before the filter sees them.
@@ -34,14 +36,19 @@
 
 namespace mc {
 
-// kEkf18Gps: nav::Ekf<18> (the 15 states + the receiver's Gauss-Markov position error, whose sigma
-// and correlation time it takes from the scenario's gps: block); it reports its 15-state core.
-enum class EstimatorKind { kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps };
+// The layouts beyond 15 (nav/error_state.hpp), all with the `full` error model:
+//   kEkf18Gps  (ekf18_gps): + the receiver's Gauss-Markov position error, sigma and correlation
+//              time from the scenario's gps: block (the truth's own model);
+//   kEkf21Scale (ekf21_sf): + gyro and accelerometer scale factors, sigma from the IMU truth's
+//              scale-factor sigma through the mounting, random constants; the noise rule then
+//              leaves the scale factor out of the bias and white noise (sim::filterConfigOf);
+//   kEkf24     (ekf24): both.
+enum class EstimatorKind { kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24 };
 
 struct EstimatorSpec {
   std::string name;
   EstimatorKind kind;
-  int states() const;  // error states it carries a covariance for (0 for gps_only: it has none)
+  int states() const;  // error states it carries a covariance for: its layout's size (6 for gps_only)
 };
 
 // The estimators a scenario names, in its order. Throws std::runtime_error for an unknown name.
@@ -60,11 +67,13 @@ struct TrialEpoch {
   nav::NavState truth;
   Eigen::Vector3d gyro_drift_est = Eigen::Vector3d::Zero(), accel_bias_est = Eigen::Vector3d::Zero();    // body [rad/s, m/s^2]
   Eigen::Vector3d gyro_drift_true = Eigen::Vector3d::Zero(), accel_bias_true = Eigen::Vector3d::Zero();  // body
-  // Error state in nav/error_state.hpp conventions (computed minus true for navigation states,
-  // true minus estimate for the sensor states), first `states` entries valid.
-  Eigen::Matrix<double, 15, 1> error = Eigen::Matrix<double, 15, 1>::Zero();
-  Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Zero();
-  int states = 0;      // 15, 9, 6 (gps_only: position and velocity) or 0
+  // Error state in nav/error_state.hpp conventions and the estimator's own layout order (computed
+  // minus true for navigation states and the GPS error, true minus estimate for the sensor
+  // states), first `states` entries valid; P likewise.
+  static constexpr int kMaxStates = nav::state::kAll;
+  Eigen::Matrix<double, kMaxStates, 1> error = Eigen::Matrix<double, kMaxStates, 1>::Zero();
+  Eigen::Matrix<double, kMaxStates, kMaxStates> P = Eigen::Matrix<double, kMaxStates, kMaxStates>::Zero();
+  int states = 0;      // the layout size (9, 15, 18, 21, 24), 6 (gps_only: position and velocity) or 0
   bool has_nis = false;  // a GPS update was attempted since the previous epoch of this estimator
   nav::GpsUpdateReport gps;  // the last such update
 };
@@ -96,6 +105,9 @@ struct TrialRun {
   // Per estimator (list order): the covariance repairs of its filter (nav/covariance_health.hpp;
   // 0 for ins_only's never, gps_only has no filter).
   std::vector<std::uint64_t> covariance_repairs;
+  // Per estimator: fixes its filter refused for their time of validity (nav::Status::kFixTooOld,
+  // kFixInFuture: a latency beyond the state history, or filter.gps_latency_s above the truth's).
+  std::vector<std::uint64_t> fix_time_rejections;
   // What the filters were configured with, so a replay can be given the same values: the filter
   // configurations of the two error models (sim::filterConfigOf after the decimation override and
   // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is

@@ -69,6 +69,29 @@ struct StateLayout {
   static_assert(kSize == N);
 };
 
+// The blocks of layout n at run time (harness code that handles every layout through one path:
+// statistics, output); {0, 0} for a block the layout does not have, all zero for an unknown n.
+struct LayoutBlocks {
+  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale;
+};
+template <int N>
+constexpr LayoutBlocks layoutBlocksOf() {
+  using L = StateLayout<N>;
+  const auto present = [](StateBlock b) { return b.dof ? b : StateBlock{0, 0}; };
+  return {present(L::kGyroDrift), present(L::kAccelBias), present(L::kGpsError), present(L::kGyroScale),
+          present(L::kAccelScale)};
+}
+constexpr LayoutBlocks layoutBlocks(int n) {
+  switch (n) {
+    case state::kNav: return layoutBlocksOf<state::kNav>();
+    case state::kFull: return layoutBlocksOf<state::kFull>();
+    case state::kGps: return layoutBlocksOf<state::kGps>();
+    case state::kScale: return layoutBlocksOf<state::kScale>();
+    case state::kAll: return layoutBlocksOf<state::kAll>();
+    default: return {};
+  }
+}
+
 // Which continuous error dynamics the filter linearises.
 enum class ErrorModel {
   kPaper,  // F exactly as the paper's equations 1-9 write it

@@ -51,9 +51,10 @@ struct GnssLogFormat {
   double gap_factor = 3.0;     // an interval > gap_factor x nominal is reported as a gap
   // The log stamps each fix when it reached the filter (a logger that stamps the receiver's output
   // on arrival; `insmc export` of a scenario with gps.latency_s), latency_s after its time of
-  // validity [s]. The replay applies a fix at its stamp, as a real-time filter without a state
-  // buffer does (the Monte Carlo's rule, mc/trial.cpp), and the alignment carries the start fix
-  // over the latency with its velocity (nav::Aligner::tryStart). The reader itself ignores it.
+  // validity [s]. The replay hands a fix to the filter at its stamp with its time of validity
+  // latency_s earlier, which the filter's state history resolves (nav::Ekf::updateGps; the Monte
+  // Carlo's rule, mc/trial.cpp; filter.gps_latency_s overrides it), and the alignment carries the
+  // start fix over the latency with its velocity (nav::Aligner::tryStart). The reader ignores it.
   double latency_s = 0.0;
 };
 

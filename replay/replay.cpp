@@ -152,6 +152,9 @@ class Engine {
   using Ekf = nav::Ekf<N>;
 
   bool nextGnss();
+  // A fix's time of validity is its stamp minus this [s]: filter.gps_latency_s when set, else
+  // gnss_log.latency_s (stamps that are arrival times), else 0.
+  double latency() const { return c_.filter.gps_latency.value_or(c_.gnss_format.latency_s); }
   bool nextReference();
   void startFilter(const GnssRecord& g, double t_now);
   void predictPart(const nav::ImuIncrement& inc, double ts, double te);
@@ -238,7 +241,7 @@ void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
   ++fixes_offered_;
   nav::AlignedStart st;
   nav::GpsFix valid = g.fix;  // at its time of validity, which the alignment carries it from
-  valid.t -= c_.gnss_format.latency_s;
+  valid.t -= latency();
   last_wait_ = aligner_.tryStart(valid, t_now, c_.azimuth, st);
   if (last_wait_ != nav::AlignWait::kNone) return;
   if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0.template topLeftCorner<N, N>()) !=
@@ -593,7 +596,11 @@ ReplayResult Engine<N>::run() {
         ++res_.gnss_in_outage;
       } else if (tg >= ts - kMinSplit) {
         compareReferences(std::max(tc, tg));  // references at the fix time see the solution before it
-        const nav::GpsUpdateReport rep = ekf_.updateGps(g_.fix);
+        // At its stamp, with its time of validity the latency earlier (nav::Ekf's state history);
+        // without a latency the epoch it was placed at (kMinSplit).
+        nav::GpsFix fix = g_.fix;
+        fix.t = latency() > 0.0 ? tg - latency() : ekf_.state().t;
+        const nav::GpsUpdateReport rep = ekf_.updateGps(fix);
         if (rep.status == nav::Status::kOk) {
           ++res_.gnss_accepted;
           ++accepted_since_row_;

@@ -101,7 +101,8 @@ DriveMotion driveMotion(const Trajectory& truth) {
   return ms.result();
 }
 
-MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_bs, const DriveMotion& motion) {
+MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_bs, const DriveMotion& motion,
+                                   bool scale_factor_states) {
   const Eigen::Matrix3d R_sb = R_bs.transpose();
   // The mean and the variance of the rate and specific force along each sensor axis.
   const Eigen::Vector3d w_mean2 = (R_sb * motion.omega_ib_b_mean).cwiseAbs2();
@@ -115,7 +116,10 @@ MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_
   const double G2 = e.gyro_g_sensitivity * e.gyro_g_sensitivity;
   const double Mg2 = e.gyro_misalign_sigma * e.gyro_misalign_sigma, Ma2 = e.accel_misalign_sigma * e.accel_misalign_sigma;
   for (int i = 0; i < 3; ++i) {
-    const double Sg2 = e.gyro_scale_sigma(i) * e.gyro_scale_sigma(i), Sa2 = e.accel_scale_sigma(i) * e.accel_scale_sigma(i);
+    // With scale-factor states the filter carries S itself: it leaves the bias and the white noise.
+    const double sf = scale_factor_states ? 0.0 : 1.0;
+    const double Sg2 = sf * e.gyro_scale_sigma(i) * e.gyro_scale_sigma(i);
+    const double Sa2 = sf * e.accel_scale_sigma(i) * e.accel_scale_sigma(i);
     var_g(i) = e.gyro_turn_on(i) * e.gyro_turn_on(i) + e.gyro_gm_sigma(i) * e.gyro_gm_sigma(i) + G2 * f_mean2.sum() +
                Sg2 * w_mean2(i) + Mg2 * (w_mean2.sum() - w_mean2(i));
     var_a(i) = e.accel_turn_on(i) * e.accel_turn_on(i) + e.accel_gm_sigma(i) * e.accel_gm_sigma(i) + Sa2 * f_mean2(i) +

@@ -114,7 +114,9 @@ struct MatchedBiasModels {
 };
 
 // The filter noise rule above for the IMU errors `e` mounted with `mounting_R_bs` on a drive with
-// `motion`.
-MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& mounting_R_bs, const DriveMotion& motion);
+// `motion`. scale_factor_states: the filter has scale-factor states (layouts 21 and 24), so the
+// S terms leave both sums (misalignment and g-sensitivity stay: no layout carries them).
+MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& mounting_R_bs, const DriveMotion& motion,
+                                   bool scale_factor_states = false);
 
 }  // namespace sim

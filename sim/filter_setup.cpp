@@ -10,14 +10,20 @@
 namespace sim {
 
 nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
-                                 double static_gyro_average_s) {
+                                 double static_gyro_average_s, int layout) {
   const FilterSettings& f = sc.filter;
   const ImuErrors& e = sc.imu.errors;
   nav::FilterConfig c;
   c.model = model;
   // The bias states and the white noise carry every error the compensated measurement still has
   // (sim/effective_error.hpp).
-  const MatchedBiasModels rule = matchedBiasModel(e, mountingRotation(sc.imu.mounting_rpy), motion);
+  const bool scale_states = layout == nav::state::kScale || layout == nav::state::kAll;
+  const Eigen::Matrix3d R_bs_mount = mountingRotation(sc.imu.mounting_rpy);
+  const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states);
+  if (scale_states) {
+    c.imu.gyro_scale.sigma = (R_bs_mount.cwiseAbs2() * e.gyro_scale_sigma.cwiseAbs2()).cwiseSqrt();
+    c.imu.accel_scale.sigma = (R_bs_mount.cwiseAbs2() * e.accel_scale_sigma.cwiseAbs2()).cwiseSqrt();
+  }
   // White noise: the sensor's density, its quantisation (white with variance LSB^2 / 12 per sample,
   // i.e. PSD LSB^2 dt / 12) and the fluctuating motion-dependent errors (the rule's extra PSD).
   const double dt = 1.0 / sc.imu.rate_hz;

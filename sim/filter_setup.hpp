@@ -23,8 +23,12 @@ namespace sim {
 // (nav::AlignmentSettings::gyro_bias_from_static), so unless a key gives it the initial gyro sigma
 // is the rule's without the turn-on term, which that mean measured, plus the mean's own noise
 // ARW / sqrt(T).
+// layout: the filter's state count (nav/error_state.hpp). With scale-factor states (21, 24) the
+// rule leaves the scale factor out of the bias and white noise and gives the scale-factor states
+// the truth's sigma per body axis (the sensor axes' variances through the mounting, as the biases),
+// as random constants.
 nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
-                                 double static_gyro_average_s = 0.0);
+                                 double static_gyro_average_s = 0.0, int layout = nav::state::kFull);
 
 // The alignment of the scenario: static levelling over alignment_s, the azimuth given (its sigma)
 // or from the GPS course above alignment_speed_mps, the p0 keys in place of the derived sigmas.

@@ -1,5 +1,6 @@
 #include "sim/gps_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <source_location>
@@ -53,6 +54,8 @@ GpsSynthesizer::GpsSynthesizer(const GpsConfig& config, const Trajectory& trajec
   phi_ = config.gm_tau > 0.0 ? std::exp(-interval_ / config.gm_tau) : 0.0;
   gm_drive_ = gm_sigma_ * std::sqrt(-std::expm1(-2.0 * interval_ / (config.gm_tau > 0.0 ? config.gm_tau : 1.0)));
   gm_ = gm_sigma_ * gm_stream_.normal3().array();  // stationary at t = 0
+  gm_history_.reserve(static_cast<std::size_t>(last_epoch_) + 1);
+  gm_history_.push_back(gm_.matrix());
 
   const double sh = std::hypot(config.pos_sigma_h, config.gm_sigma_h);
   const double sv = std::hypot(config.pos_sigma_v, config.gm_sigma_v);
@@ -105,6 +108,12 @@ GpsSynthesizer::Antenna GpsSynthesizer::antennaTruth(double t) const {
   return {s.lat + d.x(), s.lon + d.y(), s.h + d.z(), s.v_l + R_lb * omega_lb_b.cross(l_b)};
 }
 
+Eigen::Vector3d GpsSynthesizer::gaussMarkovErrorAt(double t) const {
+  const double k = std::floor(t * config_.rate_hz + 1e-9);
+  const std::size_t j = k <= 0.0 ? 0 : std::min(static_cast<std::size_t>(k), gm_history_.size() - 1);
+  return gm_history_[j];
+}
+
 bool GpsSynthesizer::next(GpsMeasurement& out) {
   while (epoch_ < last_epoch_) {
     ++epoch_;
@@ -116,6 +125,7 @@ bool GpsSynthesizer::next(GpsMeasurement& out) {
     const double u_outlier = outlier_stream_.uniform();
     const double u_direction = outlier_stream_.uniform();
     gm_ = phi_ * gm_ + gm_drive_ * z_gm;
+    gm_history_.push_back(gm_.matrix());
     if (inOutage(t)) continue;
 
     Eigen::Vector3d e_pos = Eigen::Vector3d(config_.pos_sigma_h, config_.pos_sigma_h, config_.pos_sigma_v)

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -49,6 +50,12 @@ class GpsSynthesizer {
   };
   Antenna antennaTruth(double t) const;
 
+  // The receiver's Gauss-Markov position error E, N, U [m] (the truth of a filter's GPS-error
+  // states, nav::StateLayout<18>, <24>) at the last GPS epoch at or before t: the process is
+  // defined at the epochs, delivered or in an outage. Valid for t up to the epoch of the last
+  // fix next() returned (the synthesizer is always ahead of the filter that reads it).
+  Eigen::Vector3d gaussMarkovErrorAt(double t) const;
+
  private:
   bool inOutage(double t) const;
 
@@ -60,6 +67,7 @@ class GpsSynthesizer {
   double phi_;                // GM transition over one GPS interval
   Eigen::Array3d gm_sigma_, gm_drive_;
   Eigen::Array3d gm_ = Eigen::Array3d::Zero();
+  std::vector<Eigen::Vector3d> gm_history_;  // gm_ at epochs 0 .. epoch_
   Eigen::Vector3d pos_std_, vel_std_;
   RandomStream white_pos_, white_vel_, gm_stream_, outlier_stream_;
 };

@@ -222,6 +222,10 @@ ImuErrorState ImuSynthesizer::errorState() const {
   const EffectiveSensorError eff = effectiveSensorError(constants_, R_bs_, st.gyro_bias_s, st.accel_bias_s, omega_ib_b_, f_ib_b_);
   st.gyro_error_b = eff.gyro_b;
   st.accel_error_b = eff.accel_b;
+  st.gyro_scale_b = (R_bs_ * constants_.gyro_scale * R_bs_.transpose()).diagonal();
+  st.accel_scale_b = (R_bs_ * constants_.accel_scale * R_bs_.transpose()).diagonal();
+  st.gyro_error_without_scale_b = eff.gyro_b - st.gyro_scale_b.cwiseProduct(omega_ib_b_);
+  st.accel_error_without_scale_b = eff.accel_b - st.accel_scale_b.cwiseProduct(f_ib_b_);
   return st;
 }
 

@@ -59,6 +59,13 @@ struct ImuErrorState {
   // specific force, body axes. The truth of nav/error_state.hpp's gyro-drift and accel-bias states.
   Eigen::Vector3d gyro_error_b = Eigen::Vector3d::Zero();   // [rad/s]
   Eigen::Vector3d accel_error_b = Eigen::Vector3d::Zero();  // [m/s^2]
+  // For a filter with scale-factor states (nav::StateLayout<21>, <24>): the truth of those states,
+  // the diagonal of the scale-factor matrix in body axes, diag(R_bs S R_sb) [-], and of its bias
+  // states, the effective error above minus that diagonal times the true rate (specific force).
+  Eigen::Vector3d gyro_scale_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_scale_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_error_without_scale_b = Eigen::Vector3d::Zero();   // [rad/s]
+  Eigen::Vector3d accel_error_without_scale_b = Eigen::Vector3d::Zero();  // [m/s^2]
   // The bias alone (no motion-dependent part):
   Eigen::Vector3d gyro_bias_b = Eigen::Vector3d::Zero();   // R_bs (turn-on + GM + RRW) [rad/s]
   Eigen::Vector3d accel_bias_b = Eigen::Vector3d::Zero();  // [m/s^2]

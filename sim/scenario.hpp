@@ -109,6 +109,12 @@ struct FilterSettings {
   // Floors on the receiver's reported sigmas (nav::FilterConfig::gps_min_pos_sigma); unset: nav's
   // derived defaults (0.17 m, 0.028 m/s).
   std::optional<double> gps_min_pos_sigma, gps_min_vel_sigma;  // [m], [m/s]
+  // The latency the filter assumes between a fix's time of validity and its arrival [s]. Unset:
+  // the fix's own time tag is its time of validity (a receiver's message says when it measured;
+  // in a replay, the log's stamp minus gnss_log.latency_s). Set to L: the fix is taken as valid L
+  // before it reached the filter (a filter told a wrong latency, or a log of arrival stamps); 0
+  // applies each fix as if valid on arrival, as a filter without a state history does.
+  std::optional<double> gps_latency;
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]

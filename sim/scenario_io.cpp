@@ -21,7 +21,7 @@
 //   trials, seed
 //   filter: estimators, the IMU noise keys (as in imu:), q_scale_{attitude,velocity,gyro,accel},
 //        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, gps_min_pos_sigma_m,
-//        gps_min_vel_sigma_mps, alignment_speed_mps, azimuth (given | gps),
+//        gps_min_vel_sigma_mps, gps_latency_s, alignment_speed_mps, azimuth (given | gps),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
 //        covariance_decimation
 #include "sim/scenario_io.hpp"
@@ -642,6 +642,9 @@ FilterSettings readFilterSettings(MapReader& m) {
   setIf(f.gps_reset_after, m.number("gps_reset_after_s", Range::nonNegative()));
   f.gps_min_pos_sigma = m.number("gps_min_pos_sigma_m", Range::closed(0.0, 100.0));
   f.gps_min_vel_sigma = m.number("gps_min_vel_sigma_mps", Range::closed(0.0, 10.0));
+  // The filter's state history holds 1.28 s at 50 Hz (nav::Ekf::History); an older fix is rejected
+  // and counted (warning gps_fix_time_rejected), so the range stops at the truth's own 5 s.
+  f.gps_latency = m.number("gps_latency_s", Range::closed(0.0, 5.0));
   setIf(f.alignment_speed, m.number("alignment_speed_mps", Range::positive()));
   if (auto az = m.choice("azimuth", {"given", "gps"}, "azimuth source")) f.azimuth_given = (*az == "given");
   if (auto s = m.number("azimuth_sigma_deg", Range::closed(0.0, 180.0), kDeg)) {

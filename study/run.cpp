@@ -127,6 +127,14 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
                        " trials (not finite, negative, beyond its ceiling or not positive definite: "
                        "nav/covariance_health.hpp); those trials' consistency figures are not a filter's own",
                    name, e.covariance_repairs});
+    if (e.fix_time_rejections > 0)
+      w.push_back({"gps_fix_time_rejected",
+                   name + ": " + std::to_string(e.fix_time_rejections) +
+                       " GPS fixes were refused for their time of validity (older than the filter's state history of " +
+                       std::to_string(nav::Ekf15::History::kCapacity) +
+                       " IMU samples, or after the filter time: filter.gps_latency_s larger or smaller than the "
+                       "receiver's); the filter ran without them",
+                   name, e.fix_time_rejections});
     if (failed > 0)
       w.push_back({"nees_failed",
                    name + ": " + std::to_string(failed) +

@@ -44,7 +44,16 @@ const std::vector<std::string>& epochsCsvColumns() {
       "mean_gyro_x_dph", "mean_gyro_y_dph", "mean_gyro_z_dph", "rms_gyro_x_dph", "rms_gyro_y_dph", "rms_gyro_z_dph",
       "sigma_gyro_x_dph", "sigma_gyro_y_dph", "sigma_gyro_z_dph",
       "mean_accel_x_mg", "mean_accel_y_mg", "mean_accel_z_mg", "rms_accel_x_mg", "rms_accel_y_mg", "rms_accel_z_mg",
-      "sigma_accel_x_mg", "sigma_accel_y_mg", "sigma_accel_z_mg"};
+      "sigma_accel_x_mg", "sigma_accel_y_mg", "sigma_accel_z_mg",
+      "anees_gps_error", "anees_gps_error_lo", "anees_gps_error_hi",
+      "anees_gyro_scale", "anees_gyro_scale_lo", "anees_gyro_scale_hi",
+      "anees_accel_scale", "anees_accel_scale_lo", "anees_accel_scale_hi",
+      "mean_gps_err_e_m", "mean_gps_err_n_m", "mean_gps_err_u_m", "rms_gps_err_e_m", "rms_gps_err_n_m", "rms_gps_err_u_m",
+      "sigma_gps_err_e_m", "sigma_gps_err_n_m", "sigma_gps_err_u_m",
+      "mean_gyro_sf_x_ppm", "mean_gyro_sf_y_ppm", "mean_gyro_sf_z_ppm", "rms_gyro_sf_x_ppm", "rms_gyro_sf_y_ppm",
+      "rms_gyro_sf_z_ppm", "sigma_gyro_sf_x_ppm", "sigma_gyro_sf_y_ppm", "sigma_gyro_sf_z_ppm",
+      "mean_accel_sf_x_ppm", "mean_accel_sf_y_ppm", "mean_accel_sf_z_ppm", "rms_accel_sf_x_ppm", "rms_accel_sf_y_ppm",
+      "rms_accel_sf_z_ppm", "sigma_accel_sf_x_ppm", "sigma_accel_sf_y_ppm", "sigma_accel_sf_z_ppm"};
   return cols;
 }
 
@@ -69,7 +78,7 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
       const auto& gy = e.nees[index(NeesGroup::kGyro)];
       const auto& ac = e.nees[index(NeesGroup::kAccel)];
       const std::string outage = e.inOutage() ? "1" : (e.gpsAvailable() ? "0" : "mixed");
-      out << csvLine({fmt(e.t), names[i], std::to_string(e.records), outage,
+      std::vector<std::string> row = {fmt(e.t), names[i], std::to_string(e.records), outage,
                       fmt(ch[index(Channel::kPosHorizontal)].rms), fmt(ch[index(Channel::kPosU)].rms),
                       fmt(ch[index(Channel::kPosE)].mean), fmt(ch[index(Channel::kPosN)].mean),
                       fmt(ch[index(Channel::kPosU)].mean),
@@ -92,7 +101,19 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
                       fmt(ch[index(Channel::kAccelZ)].mean), fmt(ch[index(Channel::kAccelX)].rms),
                       fmt(ch[index(Channel::kAccelY)].rms), fmt(ch[index(Channel::kAccelZ)].rms),
                       fmt(ch[index(Channel::kAccelX)].sigma_rms), fmt(ch[index(Channel::kAccelY)].sigma_rms),
-                      fmt(ch[index(Channel::kAccelZ)].sigma_rms)});
+                      fmt(ch[index(Channel::kAccelZ)].sigma_rms)};
+      // The optional layout blocks: their ANEES, then mean, RMS and sigma per component.
+      for (const NeesGroup g : {NeesGroup::kGpsError, NeesGroup::kGyroScale, NeesGroup::kAccelScale}) {
+        const auto& c = e.nees[index(g)];
+        for (const double x : {c.average, c.lower, c.upper}) row.push_back(fmt(x));
+      }
+      for (const Channel first : {Channel::kGpsErrE, Channel::kGyroScaleX, Channel::kAccelScaleX}) {
+        const std::size_t f = index(first);
+        for (std::size_t a = 0; a < 3; ++a) row.push_back(fmt(ch[f + a].mean));
+        for (std::size_t a = 0; a < 3; ++a) row.push_back(fmt(ch[f + a].rms));
+        for (std::size_t a = 0; a < 3; ++a) row.push_back(fmt(ch[f + a].sigma_rms));
+      }
+      out << csvLine(row);
     }
   }
 }
@@ -152,7 +173,11 @@ const std::vector<std::string>& trajectoryCsvColumns() {
       "true_e_m", "true_n_m", "true_u_m", "est_e_m", "est_n_m", "est_u_m",
       "err_h_m", "sigma_pos_e_m", "sigma_pos_n_m",
       "gyro_err_x_dph", "gyro_err_y_dph", "gyro_err_z_dph", "gyro_sigma_x_dph", "gyro_sigma_y_dph", "gyro_sigma_z_dph",
-      "accel_err_x_mg", "accel_err_y_mg", "accel_err_z_mg", "accel_sigma_x_mg", "accel_sigma_y_mg", "accel_sigma_z_mg"};
+      "accel_err_x_mg", "accel_err_y_mg", "accel_err_z_mg", "accel_sigma_x_mg", "accel_sigma_y_mg", "accel_sigma_z_mg",
+      "gps_err_e_m", "gps_err_n_m", "gps_err_u_m", "gps_sigma_e_m", "gps_sigma_n_m", "gps_sigma_u_m",
+      "gyro_sf_err_x_ppm", "gyro_sf_err_y_ppm", "gyro_sf_err_z_ppm", "gyro_sf_sigma_x_ppm", "gyro_sf_sigma_y_ppm",
+      "gyro_sf_sigma_z_ppm", "accel_sf_err_x_ppm", "accel_sf_err_y_ppm", "accel_sf_err_z_ppm", "accel_sf_sigma_x_ppm",
+      "accel_sf_sigma_y_ppm", "accel_sf_sigma_z_ppm"};
   return cols;
 }
 
@@ -181,7 +206,9 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
     std::vector<std::string> v = {fmt(ep.t), specs[static_cast<std::size_t>(ep.estimator)].name, ep.in_outage ? "1" : "0",
                                   fmt(t.x()), fmt(t.y()), fmt(t.z()), fmt(e.x()), fmt(e.y()), fmt(e.z()),
                                   fmt(r.horizontalError()), fmt(r.pos_sigma_enu_m[0]), fmt(r.pos_sigma_enu_m[1])};
-    for (const auto* a : {&r.gyro_err_b_dph, &r.gyro_sigma_b_dph, &r.accel_err_b_mg, &r.accel_sigma_b_mg})
+    for (const auto* a : {&r.gyro_err_b_dph, &r.gyro_sigma_b_dph, &r.accel_err_b_mg, &r.accel_sigma_b_mg,
+                          &r.gps_err_enu_m, &r.gps_sigma_enu_m, &r.gyro_scale_err_ppm, &r.gyro_scale_sigma_ppm,
+                          &r.accel_scale_err_ppm, &r.accel_scale_sigma_ppm})
       for (const double x : *a) v.push_back(fmt(x));
     traj.stream() << csvLine(v);
     ++rows;

@@ -103,14 +103,16 @@ TEST(Nees, GivenCorrelatedCovariance_ThenMatchesTheHandInverse) {
 // A 15-state covariance in the filter's native units (rad, m, m/s, rad, rad/s, m/s^2) with
 // strong correlations, as P = L L' with L = S Lc (S: the sigmas, Lc: a Cholesky factor of a
 // random correlation matrix).
-Eigen::MatrixXd filterLikeCholesky(std::mt19937_64& rng) {
-  Eigen::VectorXd s(15);
-  s << 1e-6, 1.2e-6, 3.0, 0.1, 0.1, 0.2, 5e-3, 5e-3, 2e-2, 1e-4, 1e-4, 1e-4, 1e-2, 1e-2, 2e-2;
+// n = 15, or 24 with the GPS-error (metres) and scale-factor blocks after the fifteen.
+Eigen::MatrixXd filterLikeCholesky(std::mt19937_64& rng, int n = 15) {
+  Eigen::VectorXd s(n);
+  s.head(15) << 1e-6, 1.2e-6, 3.0, 0.1, 0.1, 0.2, 5e-3, 5e-3, 2e-2, 1e-4, 1e-4, 1e-4, 1e-2, 1e-2, 2e-2;
+  if (n == 24) s.tail(9) << 1.5, 1.5, 3.0, 1e-3, 1e-3, 1e-3, 2e-3, 2e-3, 2e-3;
   std::normal_distribution<double> gauss;
-  Eigen::MatrixXd A(15, 15);
-  for (int i = 0; i < 15; ++i)
-    for (int j = 0; j < 15; ++j) A(i, j) = gauss(rng);
-  Eigen::MatrixXd C = A * A.transpose() + 0.5 * Eigen::MatrixXd::Identity(15, 15);
+  Eigen::MatrixXd A(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) A(i, j) = gauss(rng);
+  Eigen::MatrixXd C = A * A.transpose() + 0.5 * Eigen::MatrixXd::Identity(n, n);
   const Eigen::VectorXd d = C.diagonal().cwiseSqrt().cwiseInverse();
   C = d.asDiagonal() * C * d.asDiagonal();
   const Eigen::MatrixXd Lc = C.llt().matrixL();
@@ -302,13 +304,14 @@ struct GaussianModel {
   int trials = 200, epochs = 600;
   int outage_first = 200, outage_end = 260;  // in-outage epochs [first, end)
   double inflation = 1.0;                    // true errors = inflation x what P says
+  int states = 15;                           // 15, or 24 (every optional layout block)
 };
 
 // One record per trial and epoch: e ~ N(0, inflation^2 P_k) with P_k = c_k P0, and at GPS epochs an
 // innovation ~ N(0, inflation^2 S) of 6 rows, or of 3 (position only) for one trial-epoch in five.
 analysis::EpochStatisticsSummary runGaussian(const GaussianModel& m) {
   std::mt19937_64 rng(20240611);
-  const Eigen::MatrixXd L0 = filterLikeCholesky(rng);
+  const Eigen::MatrixXd L0 = filterLikeCholesky(rng, m.states);
   Eigen::MatrixXd S(6, 6);
   {
     Eigen::VectorXd s(6);
@@ -324,12 +327,12 @@ analysis::EpochStatisticsSummary runGaussian(const GaussianModel& m) {
 
   analysis::EpochStatistics stats({0.0, 1.0}, 0.95, static_cast<std::size_t>(m.epochs));
   std::normal_distribution<double> gauss;
-  Eigen::VectorXd z(15), z6(6);
+  Eigen::VectorXd z(m.states), z6(6);
   for (int i = 0; i < m.trials; ++i) {
     for (int k = 0; k < m.epochs; ++k) {
       const double c = 1.0 + k / 600.0;
       const Eigen::MatrixXd P = c * (L0 * L0.transpose());
-      for (int j = 0; j < 15; ++j) z(j) = gauss(rng);
+      for (int j = 0; j < m.states; ++j) z(j) = gauss(rng);
       const Eigen::VectorXd e = m.inflation * std::sqrt(c) * (L0 * z);
       EpochRecord r;
       r.trial = i;
@@ -358,11 +361,37 @@ std::pair<double, double> binomialRange(std::int64_t epochs, double p = 0.95) {
   return {boost::math::quantile(d, 0.0005), boost::math::quantile(boost::math::complement(d, 0.0005))};
 }
 
+// The groups a layout of n states has: the 15-state ones, and the optional blocks with 24.
+std::size_t groupsOf(int n) { return n == 24 ? analysis::kNeesGroups : index(NeesGroup::kAccel) + 1; }
+
+// Given records of a 24-state layout drawn from their own covariance, then every group, the
+// GPS-error and scale-factor blocks too, has its ANEES inside on about 95 % of epochs; given a
+// 15-state layout, the optional groups have no epoch at all.
+TEST(EpochStatistics, GivenA24StateLayout_ThenItsOptionalBlocksAreScoredLikeTheCore) {
+  GaussianModel m;
+  m.states = 24;
+  m.trials = 100;
+  const auto s = runGaussian(m);
+  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+    SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
+    const auto& f = s.anees[g];
+    ASSERT_EQ(f.all.epochs, 600);
+    const auto [lo, hi] = binomialRange(f.all.epochs);
+    EXPECT_GE(static_cast<double>(f.all.inside), lo);
+    EXPECT_LE(static_cast<double>(f.all.inside), hi);
+  }
+  EXPECT_EQ(s.epochs[0].nees[index(NeesGroup::kState)].dof, 24 * 100);
+  EXPECT_GT(s.epochs[0].channels[index(Channel::kGyroScaleX)].sigma_rms, 0.0);
+  m.states = 15;
+  const auto s15 = runGaussian(m);
+  for (std::size_t g = groupsOf(15); g < analysis::kNeesGroups; ++g) EXPECT_EQ(s15.anees[g].all.epochs, 0);
+}
+
 TEST(EpochStatistics, GivenAConsistentGaussianModel_ThenAneesIsInsideOnAboutNinetyFivePercentOfEpochs) {
   const GaussianModel m;
   const auto s = runGaussian(m);
   ASSERT_EQ(s.epochs.size(), 600u);
-  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+  for (std::size_t g = 0; g < groupsOf(m.states); ++g) {
     SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
     const auto& f = s.anees[g];
     ASSERT_EQ(f.all.epochs, 600);
@@ -403,7 +432,7 @@ TEST(EpochStatistics, GivenErrorsOneAndAHalfTimesLargerThanTheFilterSays_ThenAne
   GaussianModel m;
   m.inflation = 1.5;
   const auto s = runGaussian(m);
-  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+  for (std::size_t g = 0; g < groupsOf(m.states); ++g) {
     SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
     EXPECT_LT(s.anees[g].all.fraction, 0.10);
     EXPECT_LT(s.anees[g].in_outage.fraction, 0.10);
