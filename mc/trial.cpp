@@ -159,14 +159,25 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   TrialRun result;
   result.config_full = cfg_full;
   result.config_paper = cfg_paper;
+  result.config_scale = cfg_scale;
   result.alignment = sim::alignmentSettingsOf(sc);
   nav::Aligner aligner;
+  // The scale-factor layouts' own noise gives them their own initial covariance (the alignment's
+  // tilt and bias sigmas follow the filter's bias sigmas), as their replay has it: a second
+  // alignment on the same samples, which starts when the first does (its waits do not depend on
+  // the noise).
+  const bool any_scale = std::any_of(runners.begin(), runners.end(), [](const Runner& r) {
+    return r.spec.kind == EstimatorKind::kEkf21Scale || r.spec.kind == EstimatorKind::kEkf24;
+  });
+  nav::Aligner aligner_scale;
+  if (any_scale && aligner_scale.configure(result.alignment, cfg_scale) != nav::Status::kOk)
+    throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
   if (aligner.configure(result.alignment, cfg_full) != nav::Status::kOk)
     throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
   bool started = false;
   sim::RandomStream az_noise(sc.seed, trial, sim::NoiseSource::FilterInitialAttitude);
 
-  auto start = [&](const nav::AlignedStart& st, const nav::GpsFix& fix) {
+  auto start = [&](const nav::AlignedStart& st, const nav::AlignedStart& st_scale, const nav::GpsFix& fix) {
     for (Runner& rn : runners) {
       switch (rn.spec.kind) {
         case EstimatorKind::kInsOnly:
@@ -175,8 +186,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         case EstimatorKind::kEkf9Paper: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_paper, st, sc.source_path); break;
         case EstimatorKind::kEkf9Full: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_full, st, sc.source_path); break;
         case EstimatorKind::kEkf18Gps: rn.filter = std::make_unique<LayoutFilter<18>>(cfg_full, st, sc.source_path); break;
-        case EstimatorKind::kEkf21Scale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg_scale, st, sc.source_path); break;
-        case EstimatorKind::kEkf24: rn.filter = std::make_unique<LayoutFilter<24>>(cfg_scale, st, sc.source_path); break;
+        case EstimatorKind::kEkf21Scale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg_scale, st_scale, sc.source_path); break;
+        case EstimatorKind::kEkf24: rn.filter = std::make_unique<LayoutFilter<24>>(cfg_scale, st_scale, sc.source_path); break;
         case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
       }
     }
@@ -201,6 +212,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         if (rn.filter) rn.filter->predict(inc);
     } else {
       aligner.addImu(inc);
+      if (any_scale) aligner_scale.addImu(inc);
       if (aligner.levellingFailed())
         throw std::runtime_error(sc.source_path + ": levelling failed (the vehicle is not at rest at the end of the alignment)");
     }
@@ -235,8 +247,12 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
                                           sc.filter.azimuth_sigma * az_noise.normal()
                                     : 0.0;
         nav::AlignedStart st;
-        if (aligner.tryStart(fix, t, given_azimuth, st) == nav::AlignWait::kNone) {
-          start(st, gm.fix);
+        nav::AlignedStart st_scale;
+        const nav::AlignWait wait = aligner.tryStart(fix, t, given_azimuth, st);
+        if (any_scale && aligner_scale.tryStart(fix, t, given_azimuth, st_scale) != wait)
+          throw std::logic_error(sc.source_path + ": the scale-factor layouts' alignment disagrees on the start");
+        if (wait == nav::AlignWait::kNone) {
+          start(st, any_scale ? st_scale : st, gm.fix);
           result.start_t = t;
           result.start_fix_t = fix.t;
           if (sc.filter.azimuth_given) result.given_azimuth = given_azimuth;

@@ -112,7 +112,7 @@ struct TrialRun {
   // configurations of the two error models (sim::filterConfigOf after the decimation override and
   // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is
   // `given` (the truth's plus its drawn error [rad]; NaN otherwise or when not started).
-  nav::FilterConfig config_full, config_paper;
+  nav::FilterConfig config_full, config_paper, config_scale;  // config_scale: ekf21_sf and ekf24
   nav::AlignmentSettings alignment;
   double given_azimuth = std::numeric_limits<double>::quiet_NaN();
   double start_fix_t = std::numeric_limits<double>::quiet_NaN();  // time of validity of the fix it started on [s]

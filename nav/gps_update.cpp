@@ -221,7 +221,7 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
 template <int N>
 void Ekf<N>::referToNow(double t_fix, double lag, Eigen::Matrix<double, 6, N>& H) const {
   Eigen::Vector3d f_l, omega_b, f_b;
-  history_.meanInputsSince(t_fix, f_l, omega_b, f_b);
+  history_.meanInputsSince(t_fix, kFixTimeTolerance, f_l, omega_b, f_b);
   Matrix F, Qc;
   layoutModel<N>(cfg_.model, mech_.state(), f_l, omega_b, f_b, cfg_, F, Qc);
   const Matrix A = -lag * F;

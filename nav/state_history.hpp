@@ -95,14 +95,15 @@ class StateHistory {
     return HistoryLookup::kTooOld;
   }
 
-  // Mean compensated specific force (l and b) and rate over the samples after time t, for the
-  // transition matrix from t to the newest sample. Falls back to the newest sample's values.
-  void meanInputsSince(double t, Eigen::Vector3d& f_l, Eigen::Vector3d& omega_b, Eigen::Vector3d& f_b) const {
+  // Mean compensated specific force (l and b) and rate over the samples after time t (by more
+  // than tol, so that a t one rounding before a sample does not take that sample's interval in),
+  // for the transition matrix from t to the newest sample. Falls back to the newest sample's values.
+  void meanInputsSince(double t, double tol, Eigen::Vector3d& f_l, Eigen::Vector3d& omega_b, Eigen::Vector3d& f_b) const {
     f_l.setZero();
     omega_b.setZero();
     f_b.setZero();
     int n = 0;
-    for (int i = 0; i < size_ && fromNewest(i).state.t > t; ++i, ++n) {
+    for (int i = 0; i < size_ && fromNewest(i).state.t > t + tol; ++i, ++n) {
       f_l += fromNewest(i).f_ib_l;
       omega_b += fromNewest(i).omega_ib_b;
       f_b += fromNewest(i).f_ib_b;

@@ -244,7 +244,11 @@ void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
   valid.t -= latency();
   last_wait_ = aligner_.tryStart(valid, t_now, c_.azimuth, st);
   if (last_wait_ != nav::AlignWait::kNone) return;
-  if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), st.P0.template topLeftCorner<N, N>()) !=
+  // The alignment's covariance of the core, the configured sigmas of the optional blocks.
+  constexpr int kCore = N < nav::state::kFull ? N : nav::state::kFull;
+  Eigen::Matrix<double, N, N> P0 = nav::initialCovariance<N>(cfg_, st.state);
+  P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
+  if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) !=
       nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the filter rejected its configuration");
   res_.started = true;
@@ -400,7 +404,7 @@ void Engine<N>::compareReferences(double t_upto) {
 template <int N>
 void Engine<N>::writeHeader() {
   if (!o_.write_solution) return;
-  const auto& cols = solutionCsvColumns();
+  const auto cols = solutionCsvColumns(N);
   for (std::size_t i = 0; i < cols.size(); ++i) {
     csv_.text(cols[i]);
     csv_.text(i + 1 < cols.size() ? "," : "");
@@ -434,6 +438,13 @@ void Engine<N>::writeRow(double t) {
   for (int i = 6; i < 9; ++i) csv_.fixed(std::sqrt(P(i, i)) * kRadToDeg, 4);
   for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.gyroDrift()(i) * kDph, 3);
   for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.accelBias()(i) * kMg, 3);
+  using L = nav::StateLayout<N>;
+  if constexpr (L::kHasGpsError)
+    for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.gpsError()(i), 4);
+  if constexpr (L::kHasScale) {
+    for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.gyroScale()(i) * 1e6, 1);
+    for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.accelScale()(i) * 1e6, 1);
+  }
   csv_.integer(accepted_since_row_);
   csv_.integer(inWindow(res_.outages, t - t0_) ? 1 : 0);
   csv_.endRow();
@@ -480,7 +491,7 @@ ReplayResult Engine<N>::run() {
     motion_ = ms.result();
   }
   cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull, motion_,
-                             c_.gyro_bias_from_static && c_.level_s > 0.0 ? c_.level_s : 0.0);
+                             c_.gyro_bias_from_static && c_.level_s > 0.0 ? c_.level_s : 0.0, N);
   res_.filter = cfg_;
   if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");
@@ -655,15 +666,21 @@ ReplayResult Engine<N>::run() {
 
 }  // namespace
 
-const std::vector<std::string>& solutionCsvColumns() {
-  static const std::vector<std::string> cols = {
+std::vector<std::string> solutionCsvColumns(int states) {
+  std::vector<std::string> cols = {
       "t_s",          "lat_deg",        "lon_deg",        "h_m",
       "vE_mps",       "vN_mps",         "vU_mps",         "pitch_deg",
       "roll_deg",     "azimuth_deg",    "sd_e_m",         "sd_n_m",
       "sd_u_m",       "sd_vE_mps",      "sd_vN_mps",      "sd_vU_mps",
       "sd_att_e_deg", "sd_att_n_deg",   "sd_att_u_deg",   "gyro_drift_x_dph",
       "gyro_drift_y_dph", "gyro_drift_z_dph", "accel_bias_x_mg", "accel_bias_y_mg",
-      "accel_bias_z_mg", "gnss_updates", "in_outage"};
+      "accel_bias_z_mg"};
+  const nav::LayoutBlocks b = nav::layoutBlocks(states);
+  if (b.gps_error.dof) cols.insert(cols.end(), {"gps_err_e_m", "gps_err_n_m", "gps_err_u_m"});
+  if (b.gyro_scale.dof)
+    cols.insert(cols.end(), {"gyro_sf_x_ppm", "gyro_sf_y_ppm", "gyro_sf_z_ppm", "accel_sf_x_ppm", "accel_sf_y_ppm",
+                             "accel_sf_z_ppm"});
+  cols.insert(cols.end(), {"gnss_updates", "in_outage"});
   return cols;
 }
 
@@ -671,6 +688,9 @@ ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
                        const std::function<void(std::string_view)>& sink) {
   const std::string& est = config.filter.estimators.front();
   if (est == "ekf9_full" || est == "ekf9_paper") return Engine<nav::state::kNav>(config, options, sink).run();
+  if (est == "ekf18_gps") return Engine<nav::state::kGps>(config, options, sink).run();
+  if (est == "ekf21_sf") return Engine<nav::state::kScale>(config, options, sink).run();
+  if (est == "ekf24") return Engine<nav::state::kAll>(config, options, sink).run();
   return Engine<nav::state::kFull>(config, options, sink).run();
 }
 

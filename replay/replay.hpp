@@ -108,7 +108,9 @@ struct ReplayResult {
   double epochsPerCpuSecond() const { return cpu_s > 0.0 ? static_cast<double>(imu_epochs) / cpu_s : 0.0; }
 };
 
-const std::vector<std::string>& solutionCsvColumns();
+// The solution file's columns for a filter of `states` error states: the 15-state columns, then
+// the optional layout blocks it has (GPS error E, N, U [m]; scale factors per body axis [ppm]).
+std::vector<std::string> solutionCsvColumns(int states = nav::state::kFull);
 
 // Runs the replay; `sink` receives the CSV text (header first) in large chunks. Throws
 // std::runtime_error for what stops a replay (unreadable file, levelling failed, the filter

@@ -151,7 +151,15 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
   if (!has_estimators) c.filter.estimators = {"ekf15_full"};
   if (c.filter.estimators.size() != 1 || c.filter.estimators[0] == "ins_only" || c.filter.estimators[0] == "gps_only")
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
-                      "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper");
+                      "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
+                      "ekf18_gps, ekf21_sf, ekf24");
+  const std::string& est = c.filter.estimators[0];
+  if ((est == "ekf18_gps" || est == "ekf24") &&
+      !(c.filter.gps_error_sigma_h && c.filter.gps_error_sigma_v && c.filter.gps_error_tau))
+    sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
+                      est + " carries the receiver's coloured position error as states: give its model as "
+                            "filter.gps_error_sigma_h_m, gps_error_sigma_v_m and gps_error_tau_s (a log has no truth "
+                            "to take it from)");
 
   if (auto o = m.map("output")) {
     if (auto v = o->number("interval_s", Range::nonNegative())) c.output_interval = *v;

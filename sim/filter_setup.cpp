@@ -21,8 +21,10 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   const Eigen::Matrix3d R_bs_mount = mountingRotation(sc.imu.mounting_rpy);
   const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states);
   if (scale_states) {
-    c.imu.gyro_scale.sigma = (R_bs_mount.cwiseAbs2() * e.gyro_scale_sigma.cwiseAbs2()).cwiseSqrt();
-    c.imu.accel_scale.sigma = (R_bs_mount.cwiseAbs2() * e.accel_scale_sigma.cwiseAbs2()).cwiseSqrt();
+    c.imu.gyro_scale.sigma =
+        f.gyro_scale_sigma.value_or((R_bs_mount.cwiseAbs2() * e.gyro_scale_sigma.cwiseAbs2()).cwiseSqrt());
+    c.imu.accel_scale.sigma =
+        f.accel_scale_sigma.value_or((R_bs_mount.cwiseAbs2() * e.accel_scale_sigma.cwiseAbs2()).cwiseSqrt());
   }
   // White noise: the sensor's density, its quantisation (white with variance LSB^2 / 12 per sample,
   // i.e. PSD LSB^2 dt / 12) and the fluctuating motion-dependent errors (the rule's extra PSD).
@@ -51,8 +53,11 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.lever_arm_b = sc.gps.lever_arm_b;
   // The receiver's coloured error, for the layouts that carry it (nav::StateLayout<18>, <24>):
   // the truth's own Gauss-Markov model (sim/gps_model.hpp), horizontal per axis and vertical.
-  c.gps_pos_error.sigma = Eigen::Vector3d(sc.gps.gm_sigma_h, sc.gps.gm_sigma_h, sc.gps.gm_sigma_v);
-  if (sc.gps.gm_tau > 0.0) c.gps_pos_error.tau.setConstant(sc.gps.gm_tau);
+  // The filter keys gps_error_* replace it (a replay's only source).
+  const double gm_h = f.gps_error_sigma_h.value_or(sc.gps.gm_sigma_h);
+  c.gps_pos_error.sigma = Eigen::Vector3d(gm_h, gm_h, f.gps_error_sigma_v.value_or(sc.gps.gm_sigma_v));
+  if (f.gps_error_tau) c.gps_pos_error.tau.setConstant(*f.gps_error_tau);
+  else if (sc.gps.gm_tau > 0.0) c.gps_pos_error.tau.setConstant(sc.gps.gm_tau);
   c.covariance_decimation = f.covariance_decimation;
   c.p0.gyro_drift = f.p0_gyro_bias.value_or(c.imu.gyro_drift.sigma);
   if (!f.p0_gyro_bias && !f.gyro_gm_sigma && static_gyro_average_s > 0.0) {

@@ -115,6 +115,14 @@ struct FilterSettings {
   // before it reached the filter (a filter told a wrong latency, or a log of arrival stamps); 0
   // applies each fix as if valid on arrival, as a filter without a state history does.
   std::optional<double> gps_latency;
+  // The receiver's coloured position error the ekf18_gps / ekf24 layouts carry as states: sigma
+  // per horizontal axis and vertical [m], correlation time [s]. Unset: the scenario's own gps:
+  // Gauss-Markov model (gm_sigma_h_m, gm_sigma_v_m, gm_tau_s), which a replay does not have, so a
+  // replay with those layouts must set them.
+  std::optional<double> gps_error_sigma_h, gps_error_sigma_v, gps_error_tau;
+  // The scale-factor sigmas of ekf21_sf / ekf24, body axes [-]. Unset: the IMU's scale-factor
+  // sigma through the mounting (sim::filterConfigOf).
+  std::optional<Eigen::Vector3d> gyro_scale_sigma, accel_scale_sigma;
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]

@@ -21,7 +21,9 @@
 //   trials, seed
 //   filter: estimators, the IMU noise keys (as in imu:), q_scale_{attitude,velocity,gyro,accel},
 //        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, gps_min_pos_sigma_m,
-//        gps_min_vel_sigma_mps, gps_latency_s, alignment_speed_mps, azimuth (given | gps),
+//        gps_min_vel_sigma_mps, gps_latency_s, gps_error_{sigma_h_m,sigma_v_m,tau_s},
+//        {gyro,accel}_scale_sigma_ppm,
+//        alignment_speed_mps, azimuth (given | gps),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
 //        covariance_decimation
 #include "sim/scenario_io.hpp"
@@ -453,7 +455,8 @@ void setIf(T& dst, const std::optional<T>& v) {
 }  // namespace
 
 const std::vector<std::string>& estimatorNames() {
-  static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps"};
+  static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
+                                                "ekf21_sf", "ekf24"};
   return names;
 }
 
@@ -645,6 +648,11 @@ FilterSettings readFilterSettings(MapReader& m) {
   // The filter's state history holds 1.28 s at 50 Hz (nav::Ekf::History); an older fix is rejected
   // and counted (warning gps_fix_time_rejected), so the range stops at the truth's own 5 s.
   f.gps_latency = m.number("gps_latency_s", Range::closed(0.0, 5.0));
+  f.gps_error_sigma_h = m.number("gps_error_sigma_h_m", Range::closed(0.0, 100.0));
+  f.gps_error_sigma_v = m.number("gps_error_sigma_v_m", Range::closed(0.0, 100.0));
+  f.gps_error_tau = m.number("gps_error_tau_s", Range::closed(1.0, 1e6));
+  f.gyro_scale_sigma = m.vector3("gyro_scale_sigma_ppm", Range::closed(0.0, 1e5), 1e-6);
+  f.accel_scale_sigma = m.vector3("accel_scale_sigma_ppm", Range::closed(0.0, 1e5), 1e-6);
   setIf(f.alignment_speed, m.number("alignment_speed_mps", Range::positive()));
   if (auto az = m.choice("azimuth", {"given", "gps"}, "azimuth source")) f.azimuth_given = (*az == "given");
   if (auto s = m.number("azimuth_sigma_deg", Range::closed(0.0, 180.0), kDeg)) {

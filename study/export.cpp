@@ -136,7 +136,8 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
   // configuration is built at rest (DriveMotion{}) where the trial used the drive's.
   const nav::ErrorModel model =
       loaded.filter.estimators.front().ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull;
-  const nav::FilterConfig c = sim::filterConfigOf(replay::scenarioView(loaded), model, sim::DriveMotion{});
+  const int layout = mc::estimatorsOf(replay::scenarioView(loaded)).front().states();
+  const nav::FilterConfig c = sim::filterConfigOf(replay::scenarioView(loaded), model, sim::DriveMotion{}, 0.0, layout);
   const nav::FilterConfig& t = trial_cfg;
   const auto same = [&](const char* name, const auto& a, const auto& b) {
     if (!(a == b)) d.push_back(name);
@@ -157,6 +158,17 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
   same("imu.gyro_drift.tau", c.imu.gyro_drift.tau, t.imu.gyro_drift.tau);
   same("imu.accel_bias.sigma", c.imu.accel_bias.sigma, t.imu.accel_bias.sigma);
   same("imu.accel_bias.tau", c.imu.accel_bias.tau, t.imu.accel_bias.tau);
+  const nav::LayoutBlocks blocks = nav::layoutBlocks(layout);
+  if (blocks.gyro_scale.dof) {
+    same("imu.gyro_scale.sigma", c.imu.gyro_scale.sigma, t.imu.gyro_scale.sigma);
+    same("imu.gyro_scale.tau", c.imu.gyro_scale.tau, t.imu.gyro_scale.tau);
+    same("imu.accel_scale.sigma", c.imu.accel_scale.sigma, t.imu.accel_scale.sigma);
+    same("imu.accel_scale.tau", c.imu.accel_scale.tau, t.imu.accel_scale.tau);
+  }
+  if (blocks.gps_error.dof) {
+    same("gps_pos_error.sigma", c.gps_pos_error.sigma, t.gps_pos_error.sigma);
+    same("gps_pos_error.tau", c.gps_pos_error.tau, t.gps_pos_error.tau);
+  }
   same("q_scale_velocity", c.q_scale_velocity, t.q_scale_velocity);
   same("q_scale_attitude", c.q_scale_attitude, t.q_scale_attitude);
   same("q_scale_gyro", c.q_scale_gyro, t.q_scale_gyro);
@@ -287,7 +299,22 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
     << "  gate_probability: " << num(f.gate_probability) << "\n"
     << "  gps_reset_after_s: " << num(c.gps_reset_after) << "\n"
     << "  gps_min_pos_sigma_m: " << num(c.gps_min_pos_sigma) << "\n"
-    << "  gps_min_vel_sigma_mps: " << num(c.gps_min_vel_sigma) << "\n"
+    << "  gps_min_vel_sigma_mps: " << num(c.gps_min_vel_sigma) << "\n";
+  if (f.gps_latency) y << "  gps_latency_s: " << num(*f.gps_latency) << "\n";
+  int layout = nav::state::kFull;
+  for (const mc::EstimatorSpec& e : mc::estimatorsOf(sc))
+    if (e.name == in.estimator) layout = e.states();
+  const nav::LayoutBlocks blocks = nav::layoutBlocks(layout);
+  if (blocks.gps_error.dof)
+    y << "  # The receiver's coloured error the filter carries as states (the scenario's gps: model).\n"
+      << "  gps_error_sigma_h_m: " << num(c.gps_pos_error.sigma.x()) << "\n"
+      << "  gps_error_sigma_v_m: " << num(c.gps_pos_error.sigma.z()) << "\n"
+      << "  gps_error_tau_s: " << num(c.gps_pos_error.tau.x()) << "\n";
+  if (blocks.gyro_scale.dof)
+    y << "  # The scale-factor states' sigmas, body axes.\n"
+      << "  gyro_scale_sigma_ppm: " << vec(c.imu.gyro_scale.sigma, 1e-6) << "\n"
+      << "  accel_scale_sigma_ppm: " << vec(c.imu.accel_scale.sigma, 1e-6) << "\n";
+  y
     << "  alignment_speed_mps: " << num(a.alignment_speed) << "\n"
     << "  azimuth: " << (a.azimuth_given ? "given" : "gps") << "\n";
   if (a.azimuth_given) y << "  azimuth_sigma_deg: " << num(a.azimuth_sigma, kDeg) << "\n";
@@ -367,7 +394,8 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 }  // namespace
 
 bool replayCanRun(const std::string& e) {
-  return e == "ekf15_full" || e == "ekf15_paper" || e == "ekf9_full" || e == "ekf9_paper";
+  return e == "ekf15_full" || e == "ekf15_paper" || e == "ekf9_full" || e == "ekf9_paper" || e == "ekf18_gps" ||
+         e == "ekf21_sf" || e == "ekf24";
 }
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
@@ -385,7 +413,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (!replayCanRun(estimator))
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
-                               "ekf9_full or ekf9_paper)");
+                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf or ekf24)");
   } else {
     for (const auto& s : all)
       if (replayCanRun(s.name)) {
@@ -394,7 +422,8 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       }
     if (estimator.empty())
       throw std::runtime_error(sc.source_path + ": none of the scenario's estimators can be replayed (insmc replay runs "
-                               "one GNSS-aided filter: ekf15_full, ekf15_paper, ekf9_full or ekf9_paper)");
+                               "one GNSS-aided filter: ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf or "
+                               "ekf24)");
   }
   const mc::EstimatorSpec spec = *std::find_if(all.begin(), all.end(), [&](const auto& s) { return s.name == estimator; });
 
@@ -435,9 +464,10 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     throw std::runtime_error(sc.source_path + ": trial " + std::to_string(cfg.trial) +
                              ": the filters never started: " + run.not_started_reason + "; nothing exported");
   imu_file.commit();
-  const nav::FilterConfig& filter_cfg = spec.kind == mc::EstimatorKind::kEkf15Paper || spec.kind == mc::EstimatorKind::kEkf9Paper
-                                            ? run.config_paper
-                                            : run.config_full;
+  const nav::FilterConfig& filter_cfg =
+      spec.kind == mc::EstimatorKind::kEkf15Paper || spec.kind == mc::EstimatorKind::kEkf9Paper ? run.config_paper
+      : spec.kind == mc::EstimatorKind::kEkf21Scale || spec.kind == mc::EstimatorKind::kEkf24   ? run.config_scale
+                                                                                                  : run.config_full;
 
   // The start fix's age when the trial took it, which its alignment carries it over (gps.latency_s,
   // up to the IMU grid). Rounding-level values are the exact ones they round.

@@ -263,8 +263,9 @@ TEST_P(ExportClosure, GivenAnExportedTrial_WhenItsRtklibFileIsReplayed_ThenTheRe
 INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                          ::testing::Values(Case{"modelled_outage", 2, "ekf15_full", 0},
                                            Case{"given_azimuth_no_outage", 1, "ekf9_paper", 3},
-                                           Case{"full_errors_latency", 2, "ekf15_paper", 0}),
-                         [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario; });
+                                           Case{"full_errors_latency", 2, "ekf15_paper", 0},
+                                           Case{"full_errors_latency", 2, "ekf24", 0}),
+                         [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 
 TEST(Export, GivenSensorErrorsTheI2navFormatCannotCarry_WhenExported_ThenTheIncrementsAndFixesReadBackAsTheTrialsOwn) {
   // Given the full-error fixture (scale factor, misalignment, g-sensitivity, quantisation, turn-on
