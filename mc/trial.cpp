@@ -86,13 +86,10 @@ template <int N>
 class LayoutFilter final : public Filter {
  public:
   using L = nav::StateLayout<N>;
-  // P0: the alignment's 15-state covariance (its top-left for ekf9), the added blocks' diagonal
-  // from their configured sigmas.
+  // P0: nav::startCovariance (the alignment's, the added blocks', the start fix's correlation).
   LayoutFilter(const nav::FilterConfig& cfg, const nav::AlignedStart& st, const std::string& source) {
-    Eigen::Matrix<double, N, N> P0 = nav::initialCovariance<N>(cfg, st.state);
-    constexpr int kCore = N < nav::state::kFull ? N : nav::state::kFull;
-    P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
-    if (ekf_.initialise(cfg, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) != nav::Status::kOk)
+    if (ekf_.initialise(cfg, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), nav::startCovariance<N>(cfg, st)) !=
+        nav::Status::kOk)
       throw std::runtime_error(source + ": the filter rejected its configuration");
   }
   void predict(const nav::ImuIncrement& inc) override { ekf_.predict(inc); }

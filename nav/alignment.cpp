@@ -1,5 +1,6 @@
 #include "nav/alignment.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nav/earth.hpp"
@@ -284,5 +285,32 @@ Eigen::Matrix<double, 15, 15> alignmentCovariance(const FilterConfig& cfg, const
   P(8, 8) += std::pow(azimuth_sigma * azimuth_sigma, 2);
   return P;
 }
+
+template <int N>
+Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const AlignedStart& st) {
+  Eigen::Matrix<double, N, N> P0 = initialCovariance<N>(cfg, st.state);
+  constexpr int kCore = N < state::kFull ? N : state::kFull;
+  P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
+  using L = StateLayout<N>;
+  if constexpr (L::kHasGpsError) {
+    const earth::Radii r = earth::radii(st.state.lat);
+    // Position rows lat, lon, h [rad, rad, m] against the GPS-error axes N, E, U [m].
+    const double to_unit[3] = {1.0 / (r.M + st.state.h), 1.0 / ((r.N + st.state.h) * std::cos(st.state.lat)), 1.0};
+    constexpr int kAxisOfRow[3] = {1, 0, 2};
+    for (int i = 0; i < 3; ++i) {
+      const int g = L::kGpsError.index + kAxisOfRow[i];
+      const double var_pos_m2 = P0(i, i) / (to_unit[i] * to_unit[i]);
+      const double c_m2 = -std::min(P0(g, g), var_pos_m2);
+      P0(i, g) = P0(g, i) = c_m2 * to_unit[i];
+    }
+  }
+  return P0;
+}
+
+template Eigen::Matrix<double, 9, 9> startCovariance<9>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 15, 15> startCovariance<15>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 18, 18> startCovariance<18>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 21, 21> startCovariance<21>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 24, 24> startCovariance<24>(const FilterConfig&, const AlignedStart&);
 
 }  // namespace nav

@@ -101,6 +101,18 @@ struct AlignedStart {
   double wait_s = 0.0;                       // from the end of levelling to the start [s]
 };
 
+// The initial covariance of an N-state filter (error_state.hpp layouts) from an aligned start: the
+// alignment's covariance of the core (its top-left 9 x 9 for ekf9), the optional blocks from
+// their configured sigmas (initialCovariance), and, for the layouts with the GPS-error block, the
+// correlation the start fix gives them. The start position is the fix's, so its error holds the
+// receiver's coloured error e at that time, while the GPS-error state (estimate 0 minus e) is -e:
+// cov(position, GPS error) = -sigma_gps^2 per axis. Without it the filter takes the start offset
+// for an error of its own and spends minutes (several times tau) unlearning it (position NEES 5
+// against 3 for the first 200 s of paper_drive). Clamped to the position variance when a p0_pos
+// smaller than sigma_gps was given, so P stays positive semidefinite.
+template <int N>
+Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const AlignedStart& st);
+
 // The alignment as one small state machine the Monte Carlo and the replay share: IMU samples in
 // (body frame, after the mounting), fixes offered, the start state and its covariance out.
 class Aligner {

@@ -244,11 +244,7 @@ void Engine<N>::startFilter(const GnssRecord& g, double t_now) {
   valid.t -= latency();
   last_wait_ = aligner_.tryStart(valid, t_now, c_.azimuth, st);
   if (last_wait_ != nav::AlignWait::kNone) return;
-  // The alignment's covariance of the core, the configured sigmas of the optional blocks.
-  constexpr int kCore = N < nav::state::kFull ? N : nav::state::kFull;
-  Eigen::Matrix<double, N, N> P0 = nav::initialCovariance<N>(cfg_, st.state);
-  P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
-  if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), P0) !=
+  if (ekf_.initialise(cfg_, st.state, st.gyro_drift0_b, Eigen::Vector3d::Zero(), nav::startCovariance<N>(cfg_, st)) !=
       nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the filter rejected its configuration");
   res_.started = true;

@@ -16,7 +16,7 @@
 # follow is the part that moves with the motion (scale factor in turns, g-sensitivity and
 # misalignment as the attitude changes against gravity) and the NEO-6's correlated position error,
 # which the receiver's reported sigma treats as white: this file measures what that costs.
-# Work: 33 000 IMU epochs x 6 estimators x 200 trials = 40 M estimator-epochs.
+# Work: 33 000 IMU epochs x 8 estimators x 200 trials = 53 M estimator-epochs.
 name: urban_outages_full_errors
 description: >-
   The urban_outages drive with every MPU-6050 error (modelled or not) and correlated GPS error.
@@ -81,6 +81,7 @@ gps:
 trials: 200
 seed: 4
 filter:
-  # ekf18_gps carries the receiver's Gauss-Markov error as states (nav/error_state.hpp).
-  estimators: [ekf15_full, ekf18_gps, ekf15_paper, ekf9_paper, ins_only, gps_only]
+  # The larger layouts (nav/error_state.hpp): ekf18_gps carries the receiver's Gauss-Markov error as
+  # states, ekf21_sf the scale factors, ekf24 both.
+  estimators: [ekf15_full, ekf18_gps, ekf21_sf, ekf24, ekf15_paper, ekf9_paper, ins_only, gps_only]
   azimuth: gps
