@@ -38,7 +38,7 @@ static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
 static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 1) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
-static_assert(sizeof(EpochSums) == 1632, "the memory figure in consistency.hpp's file comment says 1,632 bytes");
+static_assert(sizeof(EpochSums) == 2096, "the memory figure in consistency.hpp's file comment says 2,096 bytes");
 static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
               "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
@@ -166,12 +166,13 @@ const std::vector<double>& sketchEdges() {
 
 using A3 = std::array<double, 3>;
 std::array<double, kChannels> channels(const A3& p, const A3& v, const A3& a, const A3& g, const A3& f, const A3& e,
-                                       const A3& sg, const A3& sa) {
+                                       const A3& sg, const A3& sa, const std::array<double, 9>& gs) {
   return {p[0], p[1], p[2], std::hypot(p[0], p[1]),           //
           v[0], v[1], v[2], std::hypot(v[0], v[1], v[2]),     //
           a[0], a[1], a[2], std::hypot(a[0], a[1], a[2]),     //
           g[0], g[1], g[2], f[0], f[1], f[2],                 //
-          e[0], e[1], e[2], sg[0], sg[1], sg[2], sa[0], sa[1], sa[2]};
+          e[0], e[1], e[2], sg[0], sg[1], sg[2], sa[0], sa[1], sa[2],  //
+          gs[0], gs[1], gs[2], gs[3], gs[4], gs[5], gs[6], gs[7], gs[8]};
 }
 
 // The layout of an error state of size n; sizes that name no layout are read as 15 states (the
@@ -183,6 +184,7 @@ nav::LayoutBlocks blocksOfSize(int n) {
 }
 
 constexpr double kPpm = 1e6;
+constexpr double kRadPerSecPerMps2ToDphPerG = 180.0 / std::numbers::pi * 3600.0 * 9.80665;
 
 constexpr double kRadPerSecToDegPerHour = 180.0 / std::numbers::pi * 3600.0;
 constexpr double kMpsToMg = 1e3 / 9.80665;
@@ -261,6 +263,7 @@ const char* toString(NeesGroup g) {
     case NeesGroup::kGpsError: return "gps_error";
     case NeesGroup::kGyroScale: return "gyro_scale";
     case NeesGroup::kAccelScale: return "accel_scale";
+    case NeesGroup::kGyroGSens: return "gyro_gsens";
   }
   return "unknown";
 }
@@ -272,7 +275,9 @@ const char* toString(Channel c) {
       "att_e_deg", "att_n_deg", "att_u_deg", "att_norm_deg",      //
       "gyro_x_dph", "gyro_y_dph", "gyro_z_dph", "accel_x_mg", "accel_y_mg", "accel_z_mg",  //
       "gps_err_e_m", "gps_err_n_m", "gps_err_u_m", "gyro_sf_x_ppm", "gyro_sf_y_ppm", "gyro_sf_z_ppm",
-      "accel_sf_x_ppm", "accel_sf_y_ppm", "accel_sf_z_ppm"};
+      "accel_sf_x_ppm", "accel_sf_y_ppm", "accel_sf_z_ppm",  //
+      "gyro_gs_xx_dphpg", "gyro_gs_xy_dphpg", "gyro_gs_xz_dphpg", "gyro_gs_yx_dphpg", "gyro_gs_yy_dphpg",
+      "gyro_gs_yz_dphpg", "gyro_gs_zx_dphpg", "gyro_gs_zy_dphpg", "gyro_gs_zz_dphpg"};
   const std::size_t i = index(c);
   return i < kChannels ? kNames[i] : "unknown";
 }
@@ -281,12 +286,12 @@ double EpochRecord::horizontalError() const { return std::hypot(pos_err_enu_m[0]
 
 std::array<double, kChannels> EpochRecord::channelErrors() const {
   return channels(pos_err_enu_m, vel_err_enu_mps, att_err_enu_deg, gyro_err_b_dph, accel_err_b_mg, gps_err_enu_m,
-                  gyro_scale_err_ppm, accel_scale_err_ppm);
+                  gyro_scale_err_ppm, accel_scale_err_ppm, gyro_gsens_err_dphpg);
 }
 
 std::array<double, kChannels> EpochRecord::channelSigmas() const {
   return channels(pos_sigma_enu_m, vel_sigma_enu_mps, att_sigma_enu_deg, gyro_sigma_b_dph, accel_sigma_b_mg,
-                  gps_sigma_enu_m, gyro_scale_sigma_ppm, accel_scale_sigma_ppm);
+                  gps_sigma_enu_m, gyro_scale_sigma_ppm, accel_scale_sigma_ppm, gyro_gsens_sigma_dphpg);
 }
 
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e, double lat, double h) {
@@ -308,6 +313,8 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
     if (L.gyro_scale.dof) r.gyro_scale_err_ppm[i] = -kPpm * e(L.gyro_scale.index + i);
     if (L.accel_scale.dof) r.accel_scale_err_ppm[i] = -kPpm * e(L.accel_scale.index + i);
   }
+  for (int k = 0; k < L.gyro_g_sensitivity.dof; ++k)
+    r.gyro_gsens_err_dphpg[k] = -kRadPerSecPerMps2ToDphPerG * e(L.gyro_g_sensitivity.index + k);
 }
 
 void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>& e,
@@ -330,6 +337,8 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
     if (L.gyro_scale.dof) r.gyro_scale_sigma_ppm[i] = kPpm * sigma(L.gyro_scale.index + i);
     if (L.accel_scale.dof) r.accel_scale_sigma_ppm[i] = kPpm * sigma(L.accel_scale.index + i);
   }
+  for (int k = 0; k < L.gyro_g_sensitivity.dof; ++k)
+    r.gyro_gsens_sigma_dphpg[k] = kRadPerSecPerMps2ToDphPerG * sigma(L.gyro_g_sensitivity.index + k);
 
   const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
   const int n = static_cast<int>(e.size());
@@ -338,7 +347,8 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
       {NeesGroup::kPosition, nav::state::kPos},   {NeesGroup::kVelocity, nav::state::kVel},
       {NeesGroup::kAttitude, nav::state::kAtt},   {NeesGroup::kGyro, L.gyro_drift},
       {NeesGroup::kAccel, L.accel_bias},          {NeesGroup::kGpsError, L.gps_error},
-      {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale}};
+      {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale},
+      {NeesGroup::kGyroGSens, L.gyro_g_sensitivity}};
   for (const auto& [g, b] : blocks)
     if (b.dof > 0 && b.index + b.dof <= n)
       r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);

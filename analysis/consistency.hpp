@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 1,632 bytes; 3600 epochs = 5.9 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,096 bytes; 3600 epochs = 7.5 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -103,10 +103,11 @@ Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
 // accelerometer-bias blocks exist only for the 15-state filters.
 // The blocks after kAccel exist only in the layouts that carry them (nav/error_state.hpp).
 enum class NeesGroup : int {
-  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale
+  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale, kGyroGSens
 };
-inline constexpr std::size_t kNeesGroups = 9;
-// "state", "position", "velocity", "attitude", "gyro", "accel", "gps_error", "gyro_scale", "accel_scale"
+inline constexpr std::size_t kNeesGroups = 10;
+// "state", "position", "velocity", "attitude", "gyro", "accel", "gps_error", "gyro_scale", "accel_scale",
+// "gyro_gsens" (9 dof)
 const char* toString(NeesGroup g);
 
 // A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).
@@ -126,8 +127,9 @@ enum class Channel : int {
   kGpsErrE, kGpsErrN, kGpsErrU,           // GPS Gauss-Markov error estimate minus truth, E, N, U [m]
   kGyroScaleX, kGyroScaleY, kGyroScaleZ,  // gyro scale factor estimate minus truth, body axes [ppm]
   kAccelScaleX, kAccelScaleY, kAccelScaleZ,  // accelerometer scale factor [ppm]
+  kGyroGSensFirst,  // 9 channels: gyro g-sensitivity G_ij estimate minus truth, row by row [deg/h per g]
 };
-inline constexpr std::size_t kChannels = 27;
+inline constexpr std::size_t kChannels = 36;
 const char* toString(Channel c);  // JSON-friendly, with the unit: "pos_e_m", ..., "att_norm_deg"
 constexpr std::size_t index(Channel c) { return static_cast<std::size_t>(c); }
 constexpr std::size_t index(NeesGroup g) { return static_cast<std::size_t>(g); }
@@ -160,6 +162,9 @@ struct EpochRecord {
   std::array<double, 3> gyro_scale_sigma_ppm{kNaN, kNaN, kNaN};
   std::array<double, 3> accel_scale_err_ppm{kNaN, kNaN, kNaN};
   std::array<double, 3> accel_scale_sigma_ppm{kNaN, kNaN, kNaN};
+  // Gyro g-sensitivity G_ij (27, 33 states), row by row [deg/h per g].
+  std::array<double, 9> gyro_gsens_err_dphpg{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
+  std::array<double, 9> gyro_gsens_sigma_dphpg{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
 
   // NEES of the whole error state (dof 9 or 15) and of the position, velocity, attitude, gyro and
   // accel blocks (dof 3 each; the last two only with 15 states), indexed by NeesGroup. A failed

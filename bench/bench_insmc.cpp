@@ -195,6 +195,53 @@ void BM_Ekf15UpdateGps(benchmark::State& state) {
 }
 BENCHMARK(BM_Ekf15UpdateGps);
 
+// The filter's cost per IMU epoch for each state layout (nav/error_state.hpp) as the Monte Carlo
+// runs it: predict at every epoch (covariance decimation 10) and a GPS update every 50 epochs
+// (1 Hz at 50 Hz), with every optional block's sigma set, so that all of its arithmetic runs. The
+// truth's own increments and fixes at the truth (no sensor synthesis). Items = IMU epochs.
+template <int N>
+void BM_LayoutEpoch(benchmark::State& state) {
+  const Urban& u = urban();
+  nav::FilterConfig cfg = matchedConfig(u.sc, 10);
+  cfg.gps_pos_error.sigma = {1.96, 1.96, 3.9};
+  cfg.imu.gyro_scale.sigma.setConstant(2e-3);
+  cfg.imu.accel_scale.sigma.setConstant(1e-3);
+  cfg.imu.gyro_g_sensitivity_sigma.setConstant(1.8e-4);
+  nav::Ekf<N> ekf;
+  ekf.initialise(cfg, u.truth[0].state, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  std::size_t k = 0;
+  std::int64_t epochs = 0;
+  for (auto _ : state) {
+    if (k + 1 >= u.ideal.size()) {
+      ekf.initialise(cfg, u.truth[0].state, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+      k = 0;
+    }
+    ekf.predict(u.ideal[k]);
+    ++k;
+    if (k % 50 == 0) {
+      const nav::NavState& s = u.truth[k].state;
+      nav::GpsFix fix;
+      fix.t = s.t;
+      fix.lat = s.lat;
+      fix.lon = s.lon;
+      fix.h = s.h;
+      fix.v_l = s.v_l;
+      fix.pos_std_enu = {2.12, 2.12, 4.24};
+      fix.vel_std_enu = Eigen::Vector3d::Constant(0.1);
+      benchmark::DoNotOptimize(ekf.updateGps(fix));
+    }
+    ++epochs;
+  }
+  state.SetItemsProcessed(epochs);
+}
+BENCHMARK(BM_LayoutEpoch<9>);
+BENCHMARK(BM_LayoutEpoch<15>);
+BENCHMARK(BM_LayoutEpoch<18>);
+BENCHMARK(BM_LayoutEpoch<21>);
+BENCHMARK(BM_LayoutEpoch<24>);
+BENCHMARK(BM_LayoutEpoch<27>);
+BENCHMARK(BM_LayoutEpoch<33>);
+
 // A whole trial of urban_outages with one ekf15_full, written out by hand: IMU synthesis, the
 // mounting rotation, predict at every IMU epoch and the 1 Hz GPS fixes from GpsSynthesizer. The
 // filter starts from the true state (no alignment). Items = IMU epochs; argument = decimation.

@@ -22,6 +22,8 @@ int EstimatorSpec::states() const {
     case EstimatorKind::kEkf18Gps: return nav::state::kGps;
     case EstimatorKind::kEkf21Scale: return nav::state::kScale;
     case EstimatorKind::kEkf24: return nav::state::kAll;
+    case EstimatorKind::kEkf27GSens: return nav::state::kGpsGSens;
+    case EstimatorKind::kEkf33: return nav::state::kEvery;
     case EstimatorKind::kEkf9Paper:
     case EstimatorKind::kEkf9Full: return nav::state::kNav;
     case EstimatorKind::kGpsOnly: return 6;
@@ -42,6 +44,8 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf18_gps") k = EstimatorKind::kEkf18Gps;
     else if (n == "ekf21_sf") k = EstimatorKind::kEkf21Scale;
     else if (n == "ekf24") k = EstimatorKind::kEkf24;
+    else if (n == "ekf27_gs") k = EstimatorKind::kEkf27GSens;
+    else if (n == "ekf33") k = EstimatorKind::kEkf33;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + n + "'");
     out.push_back({n, k});
   }
@@ -68,6 +72,8 @@ struct SensorTruth {
   Eigen::Vector3d gyro_no_scale_b, accel_no_scale_b;  // bias states of a layout with them
   Eigen::Vector3d gyro_scale_b, accel_scale_b;        // the scale factors per body axis [-]
   Eigen::Vector3d gps_error_enu;                      // the receiver's Gauss-Markov error [m]
+  Eigen::Vector3d gyro_no_g_b, gyro_no_scale_g_b;     // gyro bias states with g-sensitivity states
+  Eigen::Matrix3d gyro_g_sensitivity_b;               // [rad/s per m/s^2]
 };
 
 // One filter of one layout behind a common face, so the trial loop is written once.
@@ -99,7 +105,9 @@ class LayoutFilter final : public Filter {
     ep.estimate = ekf_.state();
     ep.gyro_drift_est = ekf_.gyroDrift();
     ep.accel_bias_est = ekf_.accelBias();
-    ep.gyro_drift_true = L::kHasScale ? tr.gyro_no_scale_b : tr.gyro_b;
+    ep.gyro_drift_true = L::kHasGSens ? (L::kHasScale ? tr.gyro_no_scale_g_b : tr.gyro_no_g_b)
+                         : L::kHasScale ? tr.gyro_no_scale_b
+                                        : tr.gyro_b;
     ep.accel_bias_true = L::kHasScale ? tr.accel_no_scale_b : tr.accel_b;
     ep.states = N;
     ep.P.template topLeftCorner<N, N>() = ekf_.currentCovariance();
@@ -112,6 +120,10 @@ class LayoutFilter final : public Filter {
       ep.error.template segment<3>(L::kGyroScale.index) = tr.gyro_scale_b - ekf_.gyroScale();
       ep.error.template segment<3>(L::kAccelScale.index) = tr.accel_scale_b - ekf_.accelScale();
     }
+    if constexpr (L::kHasGSens)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          ep.error(L::kGyroGSens.index + 3 * i + j) = tr.gyro_g_sensitivity_b(i, j) - ekf_.gyroGSensitivity()(i, j);
   }
 
  private:
@@ -141,7 +153,9 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   nav::FilterConfig cfg_full = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion);
   nav::FilterConfig cfg_paper = sim::filterConfigOf(sc, nav::ErrorModel::kPaper, motion);
   nav::FilterConfig cfg_scale = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kScale);
-  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper, &cfg_scale}) {
+  nav::FilterConfig cfg_gsens = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kGpsGSens);
+  nav::FilterConfig cfg_every = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kEvery);
+  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper, &cfg_scale, &cfg_gsens, &cfg_every}) {
     if (opt.covariance_decimation > 0) c->covariance_decimation = opt.covariance_decimation;
     c->q_scale_velocity *= opt.fault_q_scale;
     c->q_scale_attitude *= opt.fault_q_scale;
@@ -157,24 +171,42 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   result.config_full = cfg_full;
   result.config_paper = cfg_paper;
   result.config_scale = cfg_scale;
+  result.config_gsens = cfg_gsens;
+  result.config_every = cfg_every;
   result.alignment = sim::alignmentSettingsOf(sc);
-  nav::Aligner aligner;
-  // The scale-factor layouts' own noise gives them their own initial covariance (the alignment's
-  // tilt and bias sigmas follow the filter's bias sigmas), as their replay has it: a second
-  // alignment on the same samples, which starts when the first does (its waits do not depend on
-  // the noise).
-  const bool any_scale = std::any_of(runners.begin(), runners.end(), [](const Runner& r) {
-    return r.spec.kind == EstimatorKind::kEkf21Scale || r.spec.kind == EstimatorKind::kEkf24;
-  });
-  nav::Aligner aligner_scale;
-  if (any_scale && aligner_scale.configure(result.alignment, cfg_scale) != nav::Status::kOk)
-    throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
-  if (aligner.configure(result.alignment, cfg_full) != nav::Status::kOk)
-    throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
+  // The layouts with scale-factor or g-sensitivity states have their own noise (the rule leaves
+  // those terms out of the biases), so their own initial covariance too (the alignment's tilt and
+  // bias sigmas follow the filter's bias sigmas), as their replay has it: one alignment per noise
+  // variant on the same samples, which all start together (their waits do not depend on the noise).
+  struct Variant {
+    const nav::FilterConfig* cfg;
+    bool used = false;
+    nav::Aligner aligner;
+    nav::AlignedStart st;
+  };
+  enum { kVarFull, kVarScale, kVarGSens, kVarEvery, kVariants };
+  Variant variants[kVariants] = {{&cfg_full}, {&cfg_scale}, {&cfg_gsens}, {&cfg_every}};
+  const auto variantOf = [](EstimatorKind kind) {
+    switch (kind) {
+      case EstimatorKind::kEkf21Scale:
+      case EstimatorKind::kEkf24: return kVarScale;
+      case EstimatorKind::kEkf27GSens: return kVarGSens;
+      case EstimatorKind::kEkf33: return kVarEvery;
+      default: return kVarFull;
+    }
+  };
+  variants[kVarFull].used = true;
+  for (const Runner& r : runners) variants[variantOf(r.spec.kind)].used = true;
+  for (Variant& v : variants)
+    if (v.used && v.aligner.configure(result.alignment, *v.cfg) != nav::Status::kOk)
+      throw std::runtime_error(sc.source_path + ": the alignment rejected its settings");
+  nav::Aligner& aligner = variants[kVarFull].aligner;
   bool started = false;
   sim::RandomStream az_noise(sc.seed, trial, sim::NoiseSource::FilterInitialAttitude);
 
-  auto start = [&](const nav::AlignedStart& st, const nav::AlignedStart& st_scale, const nav::GpsFix& fix) {
+  auto start = [&](const nav::GpsFix& fix) {
+    const nav::AlignedStart& st = variants[kVarFull].st;
+    const nav::AlignedStart& st_scale = variants[kVarScale].st;
     for (Runner& rn : runners) {
       switch (rn.spec.kind) {
         case EstimatorKind::kInsOnly:
@@ -185,6 +217,12 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         case EstimatorKind::kEkf18Gps: rn.filter = std::make_unique<LayoutFilter<18>>(cfg_full, st, sc.source_path); break;
         case EstimatorKind::kEkf21Scale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg_scale, st_scale, sc.source_path); break;
         case EstimatorKind::kEkf24: rn.filter = std::make_unique<LayoutFilter<24>>(cfg_scale, st_scale, sc.source_path); break;
+        case EstimatorKind::kEkf27GSens:
+          rn.filter = std::make_unique<LayoutFilter<27>>(cfg_gsens, variants[kVarGSens].st, sc.source_path);
+          break;
+        case EstimatorKind::kEkf33:
+          rn.filter = std::make_unique<LayoutFilter<33>>(cfg_every, variants[kVarEvery].st, sc.source_path);
+          break;
         case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
       }
     }
@@ -208,8 +246,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       for (Runner& rn : runners)
         if (rn.filter) rn.filter->predict(inc);
     } else {
-      aligner.addImu(inc);
-      if (any_scale) aligner_scale.addImu(inc);
+      for (Variant& v : variants)
+        if (v.used) v.aligner.addImu(inc);
       if (aligner.levellingFailed())
         throw std::runtime_error(sc.source_path + ": levelling failed (the vehicle is not at rest at the end of the alignment)");
     }
@@ -243,13 +281,12 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
             sc.filter.azimuth_given ? nav::eulerFromRotationLb(truth[k].state.q_lb.toRotationMatrix()).azimuth +
                                           sc.filter.azimuth_sigma * az_noise.normal()
                                     : 0.0;
-        nav::AlignedStart st;
-        nav::AlignedStart st_scale;
-        const nav::AlignWait wait = aligner.tryStart(fix, t, given_azimuth, st);
-        if (any_scale && aligner_scale.tryStart(fix, t, given_azimuth, st_scale) != wait)
-          throw std::logic_error(sc.source_path + ": the scale-factor layouts' alignment disagrees on the start");
+        const nav::AlignWait wait = aligner.tryStart(fix, t, given_azimuth, variants[kVarFull].st);
+        for (int v = kVarFull + 1; v < kVariants; ++v)
+          if (variants[v].used && variants[v].aligner.tryStart(fix, t, given_azimuth, variants[v].st) != wait)
+            throw std::logic_error(sc.source_path + ": the layouts' alignments disagree on the start");
         if (wait == nav::AlignWait::kNone) {
-          start(st, any_scale ? st_scale : st, gm.fix);
+          start(gm.fix);
           result.start_t = t;
           result.start_fix_t = fix.t;
           if (sc.filter.azimuth_given) result.given_azimuth = given_azimuth;
@@ -267,7 +304,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     const bool outage = inOutage(sc.gps, t);
     const SensorTruth sensor_truth{es.gyro_error_b,  es.accel_error_b, es.gyro_error_without_scale_b,
                                    es.accel_error_without_scale_b, es.gyro_scale_b, es.accel_scale_b,
-                                   gps.gaussMarkovErrorAt(t)};
+                                   gps.gaussMarkovErrorAt(t), es.gyro_error_without_g_b,
+                                   es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b};
     for (std::size_t i = 0; i < runners.size(); ++i) {
       Runner& rn = runners[i];
       TrialEpoch ep;

@@ -42,8 +42,13 @@ namespace mc {
 //   kEkf21Scale (ekf21_sf): + gyro and accelerometer scale factors, sigma from the IMU truth's
 //              scale-factor sigma through the mounting, random constants; the noise rule then
 //              leaves the scale factor out of the bias and white noise (sim::filterConfigOf);
-//   kEkf24     (ekf24): both.
-enum class EstimatorKind { kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24 };
+//   kEkf24     (ekf24): both;
+//   kEkf27GSens (ekf27_gs): + the GPS error and the gyro g-sensitivity (9 states, each element the
+//              IMU truth's sigma, random constants; the noise rule leaves G out of bias and noise);
+//   kEkf33     (ekf33): every optional block.
+enum class EstimatorKind {
+  kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33
+};
 
 struct EstimatorSpec {
   std::string name;
@@ -70,7 +75,7 @@ struct TrialEpoch {
   // Error state in nav/error_state.hpp conventions and the estimator's own layout order (computed
   // minus true for navigation states and the GPS error, true minus estimate for the sensor
   // states), first `states` entries valid; P likewise.
-  static constexpr int kMaxStates = nav::state::kAll;
+  static constexpr int kMaxStates = nav::state::kEvery;
   Eigen::Matrix<double, kMaxStates, 1> error = Eigen::Matrix<double, kMaxStates, 1>::Zero();
   Eigen::Matrix<double, kMaxStates, kMaxStates> P = Eigen::Matrix<double, kMaxStates, kMaxStates>::Zero();
   int states = 0;      // the layout size (9, 15, 18, 21, 24), 6 (gps_only: position and velocity) or 0
@@ -112,7 +117,8 @@ struct TrialRun {
   // configurations of the two error models (sim::filterConfigOf after the decimation override and
   // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is
   // `given` (the truth's plus its drawn error [rad]; NaN otherwise or when not started).
-  nav::FilterConfig config_full, config_paper, config_scale;  // config_scale: ekf21_sf and ekf24
+  // config_scale: ekf21_sf and ekf24; config_gsens: ekf27_gs; config_every: ekf33.
+  nav::FilterConfig config_full, config_paper, config_scale, config_gsens, config_every;
   nav::AlignmentSettings alignment;
   double given_azimuth = std::numeric_limits<double>::quiet_NaN();
   double start_fix_t = std::numeric_limits<double>::quiet_NaN();  // time of validity of the fix it started on [s]

@@ -312,5 +312,7 @@ template Eigen::Matrix<double, 15, 15> startCovariance<15>(const FilterConfig&, 
 template Eigen::Matrix<double, 18, 18> startCovariance<18>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 21, 21> startCovariance<21>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 24, 24> startCovariance<24>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 27, 27> startCovariance<27>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 33, 33> startCovariance<33>(const FilterConfig&, const AlignedStart&);
 
 }  // namespace nav

@@ -115,5 +115,7 @@ extern template class CovarianceGuard<state::kNav>;
 extern template class CovarianceGuard<state::kGps>;
 extern template class CovarianceGuard<state::kScale>;
 extern template class CovarianceGuard<state::kAll>;
+extern template class CovarianceGuard<state::kGpsGSens>;
+extern template class CovarianceGuard<state::kEvery>;
 
 }  // namespace nav

@@ -1,5 +1,6 @@
 #include "nav/ekf.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nav/attitude.hpp"
@@ -54,6 +55,11 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
     sd.template segment<3>(L::kGyroScale.index) = orIfZero(cfg.p0.gyro_scale, cfg.imu.gyro_scale.sigma);
     sd.template segment<3>(L::kAccelScale.index) = orIfZero(cfg.p0.accel_scale, cfg.imu.accel_scale.sigma);
   }
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        sd(L::kGyroGSens.index + 3 * i + j) = cfg.p0.gyro_g_sensitivity(i, j) > 0.0 ? cfg.p0.gyro_g_sensitivity(i, j)
+                                                                                    : cfg.imu.gyro_g_sensitivity_sigma(i, j);
   return sd.cwiseProduct(sd).asDiagonal();
 }
 
@@ -88,6 +94,10 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     if (!positive(m.gyro_scale.tau) || !positive(m.accel_scale.tau) || !nonNegative(m.gyro_scale.sigma) ||
         !nonNegative(m.accel_scale.sigma))
       return Status::kBadInput;
+  if constexpr (L::kHasGSens)
+    if (!(m.gyro_g_sensitivity_tau > 0.0) || !std::isfinite(m.gyro_g_sensitivity_tau) ||
+        !m.gyro_g_sensitivity_sigma.allFinite() || (m.gyro_g_sensitivity_sigma.array() < 0.0).any())
+      return Status::kBadInput;
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
@@ -97,6 +107,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   gps_error_enu_.setZero();
   gyro_scale_b_.setZero();
   accel_scale_b_.setZero();
+  gyro_g_sens_b_.setZero();
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_dtheta_b_.setZero();
@@ -121,6 +132,12 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     atLeast(L::kGyroScale, cfg.imu.gyro_scale.sigma, cfg.p0.gyro_scale);
     atLeast(L::kAccelScale, cfg.imu.accel_scale.sigma, cfg.p0.accel_scale);
   }
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        double& s = sensor_sigma(L::kGyroGSens.index + 3 * i + j);
+        s = std::max({s, cfg.imu.gyro_g_sensitivity_sigma(i, j), cfg.p0.gyro_g_sensitivity(i, j)});
+      }
   guard_.reset(P_, ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma),
                cfg.covariance_full_check_interval);
   // P0 through the full check: a well-formed one is left as it is; anything else is repaired
@@ -143,6 +160,8 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
     c.dtheta_b = c.dtheta_b.cwiseQuotient(Eigen::Vector3d::Ones() + gyro_scale_b_);
     c.dvel_b = c.dvel_b.cwiseQuotient(Eigen::Vector3d::Ones() + accel_scale_b_);
   }
+  // The g-sensitivity acts on the specific force the gyro feels: w = w_meas - G f, f compensated.
+  if constexpr (L::kHasGSens) c.dtheta_b -= gyro_g_sens_b_ * c.dvel_b;
   if constexpr (L::kHasGpsError) {
     // The estimate follows its Gauss-Markov mean, e' = -e / tau.
     for (int i = 0; i < 3; ++i) gps_error_enu_(i) *= std::exp(-imu.dt / cfg_.gps_pos_error.tau(i));
@@ -152,7 +171,7 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   pushHistory(c.dvel_b / imu.dt);
   pending_dt_ += imu.dt;
   pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;
-  if constexpr (L::kHasScale) {
+  if constexpr (L::kHasScale || L::kHasGSens) {
     pending_dtheta_b_ += c.dtheta_b;
     pending_dvel_b_ += c.dvel_b;
   }
@@ -236,6 +255,9 @@ void Ekf<N>::feedback(const Vector& dx) {
     gyro_scale_b_ += dx.template segment<3>(L::kGyroScale.index);
     accel_scale_b_ += dx.template segment<3>(L::kAccelScale.index);
   }
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
 }
 
 template <int N>
@@ -269,6 +291,8 @@ NAV_EKF_INSTANTIATE(15)
 NAV_EKF_INSTANTIATE(18)
 NAV_EKF_INSTANTIATE(21)
 NAV_EKF_INSTANTIATE(24)
+NAV_EKF_INSTANTIATE(27)
+NAV_EKF_INSTANTIATE(33)
 #undef NAV_EKF_INSTANTIATE
 
 }  // namespace nav

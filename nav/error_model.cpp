@@ -124,6 +124,18 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
     F.template block<3, 3>(A, L::kGyroScale.index) = R_lb * omega_ib_b.asDiagonal();
     F.template block<3, 3>(V, L::kAccelScale.index) = R_lb * f_ib_b.asDiagonal();
   }
+  if constexpr (L::kHasGSens) {
+    // dG_ij f_j adds to gyro axis i what a drift residual there does: eps' += R_lb e_i f_j.
+    const double tau = cfg.imu.gyro_g_sensitivity_tau;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const int k = L::kGyroGSens.index + 3 * i + j;
+        const double sigma = cfg.imu.gyro_g_sensitivity_sigma(i, j);
+        F(k, k) = -1.0 / tau;
+        Qc(k, k) = 2.0 * sigma * sigma / tau * cfg.q_scale_gyro;
+        F.template block<3, 1>(A, k) = R_lb.col(i) * f_ib_b(j);
+      }
+  }
 }
 
 template void layoutModel<9>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
@@ -140,6 +152,12 @@ template void layoutModel<21>(ErrorModel, const NavState&, const Eigen::Vector3d
 template void layoutModel<24>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 24, 24>&,
                               Eigen::Matrix<double, 24, 24>&);
+template void layoutModel<27>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 27, 27>&,
+                              Eigen::Matrix<double, 27, 27>&);
+template void layoutModel<33>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 33, 33>&,
+                              Eigen::Matrix<double, 33, 33>&);
 
 // The Gauss-Markov coefficients (error_model.hpp). Below |z| = kSeriesBelow each is its Taylor
 // series, summed until the next term no longer changes it; above, its closed form from expm1,
@@ -216,7 +234,7 @@ constexpr int drivenBlock(int j) {
   using L = StateLayout<N>;
   const int i = 9 + j;
   const auto in = [i](StateBlock b) { return i >= b.index && i < b.end(); };
-  if (in(L::kGyroDrift) || in(L::kGyroScale)) return A;
+  if (in(L::kGyroDrift) || in(L::kGyroScale) || in(L::kGyroGSens)) return A;
   if (in(L::kAccelBias) || in(L::kAccelScale)) return V;
   return -1;
 }
@@ -416,6 +434,8 @@ NAV_ERROR_MODEL_INSTANTIATE(15)
 NAV_ERROR_MODEL_INSTANTIATE(18)
 NAV_ERROR_MODEL_INSTANTIATE(21)
 NAV_ERROR_MODEL_INSTANTIATE(24)
+NAV_ERROR_MODEL_INSTANTIATE(27)
+NAV_ERROR_MODEL_INSTANTIATE(33)
 #undef NAV_ERROR_MODEL_INSTANTIATE
 
 }  // namespace nav

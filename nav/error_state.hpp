@@ -21,10 +21,14 @@
 //                                minus the estimated error, and R carries only the white part;
 //   ds_g, ds_a [-] (IMU axes):   residual gyro and accelerometer scale factor, true minus estimate,
 //                                like the biases: the compensated rate is (w_meas - b) / (1 + s),
-//                                so a residual ds leaves ds * w in it (ds * f for the accelerometer).
+//                                so a residual ds leaves ds * w in it (ds * f for the accelerometer);
+//   dG [rad/s per m/s^2] (body): residual gyro g-sensitivity, true minus estimate, the 3 x 3 matrix
+//                                row by row (state 3 i + j is G_ij: gyro axis i, force axis j); the
+//                                compensated rate is then w - G f, so a residual dG leaves dG f in it.
 // A filter is an instantiation of one layout, named by its size: 9 (nav core), 15 (+ biases),
-// 18 (+ GPS error), 21 (+ scale factors), 24 (all). Every block has a constexpr {index, dof}; an
-// absent block has dof 0, so per-block code is written once with `if constexpr (L::kX.dof)`.
+// 18 (+ GPS error), 21 (+ scale factors), 24 (+ GPS error and scale factors), 27 (+ GPS error and
+// g-sensitivity), 33 (all). Every block has a constexpr {index, dof}; an absent block has dof 0, so
+// per-block code is written once with `if constexpr (L::kX.dof)`.
 #pragma once
 
 namespace nav {
@@ -46,16 +50,20 @@ inline constexpr int kNav = 9;    // ekf9
 inline constexpr int kGps = 18;   // ekf18_gps: + GPS position error
 inline constexpr int kScale = 21;  // ekf21_sf: + gyro and accelerometer scale factors
 inline constexpr int kAll = 24;   // ekf24: + both
+inline constexpr int kGpsGSens = 27;  // ekf27_gs: + GPS error and gyro g-sensitivity
+inline constexpr int kEvery = 33;     // ekf33: + GPS error, scale factors and g-sensitivity
 }  // namespace state
 
 // The state layout of an N-state filter (N one of the sizes above).
 template <int N>
 struct StateLayout {
-  static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll,
-                "a filter's size names its layout: 9, 15, 18, 21 or 24 states");
+  static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll ||
+                    N == state::kGpsGSens || N == state::kEvery,
+                "a filter's size names its layout: 9, 15, 18, 21, 24, 27 or 33 states");
   static constexpr bool kHasBias = N >= state::kFull;
-  static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll;
-  static constexpr bool kHasScale = N == state::kScale || N == state::kAll;
+  static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll || N == state::kGpsGSens || N == state::kEvery;
+  static constexpr bool kHasScale = N == state::kScale || N == state::kAll || N == state::kEvery;
+  static constexpr bool kHasGSens = N == state::kGpsGSens || N == state::kEvery;
   static constexpr StateBlock kPos = state::kPos;
   static constexpr StateBlock kVel = state::kVel;
   static constexpr StateBlock kAtt = state::kAtt;
@@ -64,7 +72,8 @@ struct StateLayout {
   static constexpr StateBlock kGpsError{kAccelBias.end(), kHasGpsError ? 3 : 0};
   static constexpr StateBlock kGyroScale{kGpsError.end(), kHasScale ? 3 : 0};
   static constexpr StateBlock kAccelScale{kGyroScale.end(), kHasScale ? 3 : 0};
-  static constexpr int kSize = kAccelScale.end();
+  static constexpr StateBlock kGyroGSens{kAccelScale.end(), kHasGSens ? 9 : 0};
+  static constexpr int kSize = kGyroGSens.end();
   static constexpr int kSensor = kSize - 9;  // the states after the navigation core
   static_assert(kSize == N);
 };
@@ -72,14 +81,14 @@ struct StateLayout {
 // The blocks of layout n at run time (harness code that handles every layout through one path:
 // statistics, output); {0, 0} for a block the layout does not have, all zero for an unknown n.
 struct LayoutBlocks {
-  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale;
+  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale, gyro_g_sensitivity;
 };
 template <int N>
 constexpr LayoutBlocks layoutBlocksOf() {
   using L = StateLayout<N>;
   const auto present = [](StateBlock b) { return b.dof ? b : StateBlock{0, 0}; };
   return {present(L::kGyroDrift), present(L::kAccelBias), present(L::kGpsError), present(L::kGyroScale),
-          present(L::kAccelScale)};
+          present(L::kAccelScale), present(L::kGyroGSens)};
 }
 constexpr LayoutBlocks layoutBlocks(int n) {
   switch (n) {
@@ -88,6 +97,8 @@ constexpr LayoutBlocks layoutBlocks(int n) {
     case state::kGps: return layoutBlocksOf<state::kGps>();
     case state::kScale: return layoutBlocksOf<state::kScale>();
     case state::kAll: return layoutBlocksOf<state::kAll>();
+    case state::kGpsGSens: return layoutBlocksOf<state::kGpsGSens>();
+    case state::kEvery: return layoutBlocksOf<state::kEvery>();
     default: return {};
   }
 }

@@ -25,6 +25,10 @@ struct ImuNoiseModel {
   // them random constants). Unused by the other layouts.
   GaussMarkov3 gyro_scale{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1e12)};
   GaussMarkov3 accel_scale{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(1e12)};
+  // Gyro g-sensitivity states of the 27- and 33-state layouts: 1-sigma of each element G_ij (body
+  // gyro axis i, body force axis j) [rad/s per m/s^2] and one correlation time [s]. Unused elsewhere.
+  Eigen::Matrix3d gyro_g_sensitivity_sigma = Eigen::Matrix3d::Zero();
+  double gyro_g_sensitivity_tau = 1e12;
 };
 
 struct InitialUncertainty {
@@ -37,6 +41,7 @@ struct InitialUncertainty {
   Eigen::Vector3d gps_error = Eigen::Vector3d::Zero();   // 1-sigma E, N, U [m]
   Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero();  // 1-sigma [-]
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero(); // 1-sigma [-]
+  Eigen::Matrix3d gyro_g_sensitivity = Eigen::Matrix3d::Zero();  // 1-sigma per element [rad/s per m/s^2]
 };
 
 struct FilterConfig {

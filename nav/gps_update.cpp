@@ -65,8 +65,8 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
 
 template <int N>
 void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::Vector3d& omega_ib_b,
-                       const Eigen::Vector3d& gps_error_enu, const GpsFix& fix, GpsMeasurementModel& m,
-                       Eigen::Matrix<double, 6, N>& H) {
+                       const Eigen::Vector3d& f_ib_b, const Eigen::Vector3d& gps_error_enu, const GpsFix& fix,
+                       GpsMeasurementModel& m, Eigen::Matrix<double, 6, N>& H) {
   using L = StateLayout<N>;
   constexpr int kCore = N < 15 ? N : 15;
   H.setZero();
@@ -88,17 +88,24 @@ void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::
     const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
     H.template block<3, 3>(3, L::kGyroScale.index) = -R_lb * skew(cfg.lever_arm_b) * omega_ib_b.asDiagonal();
   }
+  if constexpr (L::kHasGSens) {
+    const Eigen::Matrix3d J = -s.q_lb.toRotationMatrix() * skew(cfg.lever_arm_b);  // d(v_ant) / d(rate error)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) H.template block<3, 1>(3, L::kGyroGSens.index + 3 * i + j) = J.col(i) * f_ib_b(j);
+  }
 }
 
 #define NAV_LAYOUT_MEASUREMENT(N)                                                                                \
   template void layoutMeasurement<N>(const FilterConfig&, const NavState&, const Eigen::Vector3d&,              \
-                                     const Eigen::Vector3d&, const GpsFix&, GpsMeasurementModel&,              \
-                                     Eigen::Matrix<double, 6, N>&);
+                                     const Eigen::Vector3d&, const Eigen::Vector3d&, const GpsFix&,            \
+                                     GpsMeasurementModel&, Eigen::Matrix<double, 6, N>&);
 NAV_LAYOUT_MEASUREMENT(9)
 NAV_LAYOUT_MEASUREMENT(15)
 NAV_LAYOUT_MEASUREMENT(18)
 NAV_LAYOUT_MEASUREMENT(21)
 NAV_LAYOUT_MEASUREMENT(24)
+NAV_LAYOUT_MEASUREMENT(27)
+NAV_LAYOUT_MEASUREMENT(33)
 #undef NAV_LAYOUT_MEASUREMENT
 
 namespace {
@@ -182,7 +189,7 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   Eigen::Matrix<double, 6, N> H;
   if (lag <= kFixTimeTolerance) {
     m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
-    layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, gps_error_enu_, fix, m, H);
+    layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, history_.newest().f_ib_b, gps_error_enu_, fix, m, H);
   } else {
     // A delayed fix: the innovation against the solution at fix.t, the GPS error estimate taken
     // back along its Gauss-Markov mean, and H referred to now.
@@ -190,7 +197,7 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
     if constexpr (StateLayout<N>::kHasGpsError)
       for (int i = 0; i < 3; ++i) gps_error_at_fix(i) *= std::exp(lag / cfg_.gps_pos_error.tau(i));
     m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
-    layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, gps_error_at_fix, fix, m, H);
+    layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m, H);
     referToNow(at.state.t, lag, H);
   }
   rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel)
@@ -300,6 +307,8 @@ NAV_GPS_INSTANTIATE(15)
 NAV_GPS_INSTANTIATE(18)
 NAV_GPS_INSTANTIATE(21)
 NAV_GPS_INSTANTIATE(24)
+NAV_GPS_INSTANTIATE(27)
+NAV_GPS_INSTANTIATE(33)
 #undef NAV_GPS_INSTANTIATE
 
 }  // namespace nav

@@ -31,12 +31,14 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
 //   GPS error (18, 24): the predicted fix is the antenna plus the estimated receiver error
 //     gps_error_enu [m], so the innovation gains D^-1 e and H its D^-1 columns; R keeps the white
 //     part only, per axis max(reported^2 - sigma_gps^2, gps_min_pos_sigma^2) (filter_config.hpp).
-//   Scale factors (21, 24): a residual ds_g leaves ds_g * omega_ib_b in the compensated rate, so
-//     d(v_ant) = R_lb ((ds_g * omega) x l_b): H_v,sg = -R_lb [l_b x] diag(omega_ib_b).
-// m.innovation and m.R are updated in place.
+//   Scale factors (21, 24, 33): a residual ds_g leaves ds_g * omega_ib_b in the compensated rate,
+//     so d(v_ant) = R_lb ((ds_g * omega) x l_b): H_v,sg = -R_lb [l_b x] diag(omega_ib_b).
+//   G-sensitivity (27, 33): a residual dG leaves dG f_ib_b in it: column G_ij of H_v is
+//     -R_lb [l_b x] e_i f_j.
+// m.innovation and m.R are updated in place; f_ib_b is the compensated specific force at the fix.
 template <int N>
 void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::Vector3d& omega_ib_b,
-                       const Eigen::Vector3d& gps_error_enu, const GpsFix& fix, GpsMeasurementModel& m,
-                       Eigen::Matrix<double, 6, N>& H);
+                       const Eigen::Vector3d& f_ib_b, const Eigen::Vector3d& gps_error_enu, const GpsFix& fix,
+                       GpsMeasurementModel& m, Eigen::Matrix<double, 6, N>& H);
 
 }  // namespace nav

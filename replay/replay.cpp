@@ -441,6 +441,9 @@ void Engine<N>::writeRow(double t) {
     for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.gyroScale()(i) * 1e6, 1);
     for (int i = 0; i < 3; ++i) csv_.fixed(ekf_.accelScale()(i) * 1e6, 1);
   }
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) csv_.fixed(ekf_.gyroGSensitivity()(i, j) * kDph * 9.80665, 2);
   csv_.integer(accepted_since_row_);
   csv_.integer(inWindow(res_.outages, t - t0_) ? 1 : 0);
   csv_.endRow();
@@ -676,6 +679,9 @@ std::vector<std::string> solutionCsvColumns(int states) {
   if (b.gyro_scale.dof)
     cols.insert(cols.end(), {"gyro_sf_x_ppm", "gyro_sf_y_ppm", "gyro_sf_z_ppm", "accel_sf_x_ppm", "accel_sf_y_ppm",
                              "accel_sf_z_ppm"});
+  if (b.gyro_g_sensitivity.dof)
+    for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
+      cols.push_back(std::string("gyro_gs_") + ij + "_dphpg");
   cols.insert(cols.end(), {"gnss_updates", "in_outage"});
   return cols;
 }
@@ -687,6 +693,8 @@ ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
   if (est == "ekf18_gps") return Engine<nav::state::kGps>(config, options, sink).run();
   if (est == "ekf21_sf") return Engine<nav::state::kScale>(config, options, sink).run();
   if (est == "ekf24") return Engine<nav::state::kAll>(config, options, sink).run();
+  if (est == "ekf27_gs") return Engine<nav::state::kGpsGSens>(config, options, sink).run();
+  if (est == "ekf33") return Engine<nav::state::kEvery>(config, options, sink).run();
   return Engine<nav::state::kFull>(config, options, sink).run();
 }
 

@@ -20,9 +20,11 @@
 //                  Earth's rate starts the drift estimate), start_velocity_mps [E, N, U] and
 //                  start_velocity_sigma_mps (a moving start from a GNSS log without velocity)
 //   filter:        the scenario filter keys; estimators: exactly one of ekf15_full, ekf15_paper,
-//                  ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24 (the GPS-error layouts need
-//                  gps_error_sigma_h_m, gps_error_sigma_v_m, gps_error_tau_s; the scale-factor
-//                  ones take their sigma from the imu: profile's scale factor); alignment_speed_mps, azimuth (gps | given),
+//                  ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33 (the
+//                  GPS-error layouts need gps_error_sigma_h_m, gps_error_sigma_v_m,
+//                  gps_error_tau_s; the scale-factor and g-sensitivity ones take their sigmas from
+//                  the imu: profile unless {gyro,accel}_scale_sigma_ppm or
+//                  gyro_g_sensitivity_sigma_dph_per_g say otherwise); alignment_speed_mps, azimuth (gps | given),
 //                  azimuth_sigma_deg, p0_*, covariance_decimation, ...
 //   output:        interval_s (0: every IMU epoch, the default), start_s / end_s (replay only that
 //                  part of the IMU log, seconds from its first record),

@@ -57,7 +57,7 @@ gps:
 trials: 300
 seed: 20180611
 filter:
-  estimators: [ins_only, gps_only, ekf9_paper, ekf15_paper, ekf15_full, ekf9_full, ekf18_gps, ekf21_sf, ekf24]
+  estimators: [ins_only, gps_only, ekf9_paper, ekf15_paper, ekf15_full, ekf9_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33]
   # The paper does not say how its initial azimuth was found; a MEMS gyro cannot gyrocompass, so
   # it is taken as given (the road's known direction) to 2 deg.
   azimuth: given

@@ -83,5 +83,5 @@ seed: 4
 filter:
   # The larger layouts (nav/error_state.hpp): ekf18_gps carries the receiver's Gauss-Markov error as
   # states, ekf21_sf the scale factors, ekf24 both.
-  estimators: [ekf15_full, ekf18_gps, ekf21_sf, ekf24, ekf15_paper, ekf9_paper, ins_only, gps_only]
+  estimators: [ekf15_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf15_paper, ekf9_paper, ins_only, gps_only]
   azimuth: gps

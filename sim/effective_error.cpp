@@ -102,7 +102,7 @@ DriveMotion driveMotion(const Trajectory& truth) {
 }
 
 MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_bs, const DriveMotion& motion,
-                                   bool scale_factor_states) {
+                                   bool scale_factor_states, bool g_sensitivity_states) {
   const Eigen::Matrix3d R_sb = R_bs.transpose();
   // The mean and the variance of the rate and specific force along each sensor axis.
   const Eigen::Vector3d w_mean2 = (R_sb * motion.omega_ib_b_mean).cwiseAbs2();
@@ -113,7 +113,7 @@ MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_
 
   // Variance, driving PSD and equivalent white noise per sensor axis, then rotated into body axes.
   Eigen::Vector3d var_g, var_a, q_g, q_a, white_g, white_a;
-  const double G2 = e.gyro_g_sensitivity * e.gyro_g_sensitivity;
+  const double G2 = g_sensitivity_states ? 0.0 : e.gyro_g_sensitivity * e.gyro_g_sensitivity;
   const double Mg2 = e.gyro_misalign_sigma * e.gyro_misalign_sigma, Ma2 = e.accel_misalign_sigma * e.accel_misalign_sigma;
   for (int i = 0; i < 3; ++i) {
     // With scale-factor states the filter carries S itself: it leaves the bias and the white noise.

@@ -114,9 +114,10 @@ struct MatchedBiasModels {
 };
 
 // The filter noise rule above for the IMU errors `e` mounted with `mounting_R_bs` on a drive with
-// `motion`. scale_factor_states: the filter has scale-factor states (layouts 21 and 24), so the
-// S terms leave both sums (misalignment and g-sensitivity stay: no layout carries them).
+// `motion`. scale_factor_states: the filter has scale-factor states (layouts 21, 24, 33), so the
+// S terms leave both sums; g_sensitivity_states (27, 33): likewise the G terms. Misalignment
+// stays: no layout carries it.
 MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& mounting_R_bs, const DriveMotion& motion,
-                                   bool scale_factor_states = false);
+                                   bool scale_factor_states = false, bool g_sensitivity_states = false);
 
 }  // namespace sim

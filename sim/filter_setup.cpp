@@ -17,9 +17,16 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.model = model;
   // The bias states and the white noise carry every error the compensated measurement still has
   // (sim/effective_error.hpp).
-  const bool scale_states = layout == nav::state::kScale || layout == nav::state::kAll;
+  const nav::LayoutBlocks blocks = nav::layoutBlocks(layout);
+  const bool scale_states = blocks.gyro_scale.dof > 0;
+  const bool g_states = blocks.gyro_g_sensitivity.dof > 0;
   const Eigen::Matrix3d R_bs_mount = mountingRotation(sc.imu.mounting_rpy);
-  const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states);
+  const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states, g_states);
+  if (g_states) {
+    // The truth draws every element of G independently with one sigma, a distribution the
+    // mounting rotation leaves unchanged (R_bs G R_sb has the same i.i.d. elements).
+    c.imu.gyro_g_sensitivity_sigma.setConstant(f.gyro_g_sensitivity_sigma.value_or(e.gyro_g_sensitivity));
+  }
   if (scale_states) {
     c.imu.gyro_scale.sigma =
         f.gyro_scale_sigma.value_or((R_bs_mount.cwiseAbs2() * e.gyro_scale_sigma.cwiseAbs2()).cwiseSqrt());

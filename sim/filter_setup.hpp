@@ -23,10 +23,11 @@ namespace sim {
 // (nav::AlignmentSettings::gyro_bias_from_static), so unless a key gives it the initial gyro sigma
 // is the rule's without the turn-on term, which that mean measured, plus the mean's own noise
 // ARW / sqrt(T).
-// layout: the filter's state count (nav/error_state.hpp). With scale-factor states (21, 24) the
-// rule leaves the scale factor out of the bias and white noise and gives the scale-factor states
-// the truth's sigma per body axis (the sensor axes' variances through the mounting, as the biases),
-// as random constants.
+// layout: the filter's state count (nav/error_state.hpp). With scale-factor states (21, 24, 33)
+// the rule leaves the scale factor out of the bias and white noise and gives the scale-factor
+// states the truth's sigma per body axis (the sensor axes' variances through the mounting, as the
+// biases), as random constants; with g-sensitivity states (27, 33) the same for G, each element
+// the truth's sigma.
 nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
                                  double static_gyro_average_s = 0.0, int layout = nav::state::kFull);
 

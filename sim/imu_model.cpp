@@ -226,6 +226,9 @@ ImuErrorState ImuSynthesizer::errorState() const {
   st.accel_scale_b = (R_bs_ * constants_.accel_scale * R_bs_.transpose()).diagonal();
   st.gyro_error_without_scale_b = eff.gyro_b - st.gyro_scale_b.cwiseProduct(omega_ib_b_);
   st.accel_error_without_scale_b = eff.accel_b - st.accel_scale_b.cwiseProduct(f_ib_b_);
+  st.gyro_g_sensitivity_b = R_bs_ * constants_.gyro_g_sensitivity * R_bs_.transpose();
+  st.gyro_error_without_g_b = eff.gyro_b - st.gyro_g_sensitivity_b * f_ib_b_;
+  st.gyro_error_without_scale_g_b = st.gyro_error_without_scale_b - st.gyro_g_sensitivity_b * f_ib_b_;
   return st;
 }
 

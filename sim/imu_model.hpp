@@ -66,6 +66,11 @@ struct ImuErrorState {
   Eigen::Vector3d accel_scale_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_error_without_scale_b = Eigen::Vector3d::Zero();   // [rad/s]
   Eigen::Vector3d accel_error_without_scale_b = Eigen::Vector3d::Zero();  // [m/s^2]
+  // For g-sensitivity states (StateLayout<27>, <33>): their truth G_b = R_bs G R_sb [rad/s per
+  // m/s^2], and the gyro bias states' truth without G_b f_b (27), without it and the scale part (33).
+  Eigen::Matrix3d gyro_g_sensitivity_b = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gyro_error_without_g_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_error_without_scale_g_b = Eigen::Vector3d::Zero();
   // The bias alone (no motion-dependent part):
   Eigen::Vector3d gyro_bias_b = Eigen::Vector3d::Zero();   // R_bs (turn-on + GM + RRW) [rad/s]
   Eigen::Vector3d accel_bias_b = Eigen::Vector3d::Zero();  // [m/s^2]

@@ -123,6 +123,8 @@ struct FilterSettings {
   // The scale-factor sigmas of ekf21_sf / ekf24, body axes [-]. Unset: the IMU's scale-factor
   // sigma through the mounting (sim::filterConfigOf).
   std::optional<Eigen::Vector3d> gyro_scale_sigma, accel_scale_sigma;
+  // The g-sensitivity sigma of ekf27_gs / ekf33, each element [rad/s per m/s^2]. Unset: the IMU's.
+  std::optional<double> gyro_g_sensitivity_sigma;
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]

@@ -22,7 +22,7 @@
 //   filter: estimators, the IMU noise keys (as in imu:), q_scale_{attitude,velocity,gyro,accel},
 //        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, gps_min_pos_sigma_m,
 //        gps_min_vel_sigma_mps, gps_latency_s, gps_error_{sigma_h_m,sigma_v_m,tau_s},
-//        {gyro,accel}_scale_sigma_ppm,
+//        {gyro,accel}_scale_sigma_ppm, gyro_g_sensitivity_sigma_dph_per_g,
 //        alignment_speed_mps, azimuth (given | gps),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
 //        covariance_decimation
@@ -456,7 +456,7 @@ void setIf(T& dst, const std::optional<T>& v) {
 
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
-                                                "ekf21_sf", "ekf24"};
+                                                "ekf21_sf", "ekf24", "ekf27_gs", "ekf33"};
   return names;
 }
 
@@ -653,6 +653,8 @@ FilterSettings readFilterSettings(MapReader& m) {
   f.gps_error_tau = m.number("gps_error_tau_s", Range::closed(1.0, 1e6));
   f.gyro_scale_sigma = m.vector3("gyro_scale_sigma_ppm", Range::closed(0.0, 1e5), 1e-6);
   f.accel_scale_sigma = m.vector3("accel_scale_sigma_ppm", Range::closed(0.0, 1e5), 1e-6);
+  f.gyro_g_sensitivity_sigma = m.number("gyro_g_sensitivity_sigma_dph_per_g", Range::closed(0.0, 1e5),
+                                        kDegPerHour / kStandardGravity);
   setIf(f.alignment_speed, m.number("alignment_speed_mps", Range::positive()));
   if (auto az = m.choice("azimuth", {"given", "gps"}, "azimuth source")) f.azimuth_given = (*az == "given");
   if (auto s = m.number("azimuth_sigma_deg", Range::closed(0.0, 180.0), kDeg)) {

@@ -32,6 +32,7 @@ namespace fs = std::filesystem;
 // The factors the readers multiply the files' and configs' values by (replay/*.cpp,
 // sim/scenario_io.cpp), so values can be written to read back to the same bits.
 constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDegPerHourPerG = kDeg / 3600.0 / 9.80665;  // deg/h per g -> rad/s per m/s^2
 constexpr long long kWeekS = 604800;
 constexpr long long kGpsEpochUnixS = 315964800;  // 1980-01-06 in seconds since 1970 (replay/gnss_log.cpp)
 constexpr int kRtklibQ = 5;                      // RTKLIB's "single": a stand-alone receiver's fix
@@ -164,6 +165,10 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     same("imu.gyro_scale.tau", c.imu.gyro_scale.tau, t.imu.gyro_scale.tau);
     same("imu.accel_scale.sigma", c.imu.accel_scale.sigma, t.imu.accel_scale.sigma);
     same("imu.accel_scale.tau", c.imu.accel_scale.tau, t.imu.accel_scale.tau);
+  }
+  if (blocks.gyro_g_sensitivity.dof) {
+    same("imu.gyro_g_sensitivity_sigma", c.imu.gyro_g_sensitivity_sigma, t.imu.gyro_g_sensitivity_sigma);
+    same("imu.gyro_g_sensitivity_tau", c.imu.gyro_g_sensitivity_tau, t.imu.gyro_g_sensitivity_tau);
   }
   if (blocks.gps_error.dof) {
     same("gps_pos_error.sigma", c.gps_pos_error.sigma, t.gps_pos_error.sigma);
@@ -314,6 +319,9 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
     y << "  # The scale-factor states' sigmas, body axes.\n"
       << "  gyro_scale_sigma_ppm: " << vec(c.imu.gyro_scale.sigma, 1e-6) << "\n"
       << "  accel_scale_sigma_ppm: " << vec(c.imu.accel_scale.sigma, 1e-6) << "\n";
+  if (blocks.gyro_g_sensitivity.dof)
+    y << "  # The g-sensitivity states' sigma, each element.\n"
+      << "  gyro_g_sensitivity_sigma_dph_per_g: " << num(c.imu.gyro_g_sensitivity_sigma(0, 0), kDegPerHourPerG) << "\n";
   y
     << "  alignment_speed_mps: " << num(a.alignment_speed) << "\n"
     << "  azimuth: " << (a.azimuth_given ? "given" : "gps") << "\n";
@@ -395,7 +403,7 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 
 bool replayCanRun(const std::string& e) {
   return e == "ekf15_full" || e == "ekf15_paper" || e == "ekf9_full" || e == "ekf9_paper" || e == "ekf18_gps" ||
-         e == "ekf21_sf" || e == "ekf24";
+         e == "ekf21_sf" || e == "ekf24" || e == "ekf27_gs" || e == "ekf33";
 }
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
@@ -413,7 +421,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (!replayCanRun(estimator))
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
-                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf or ekf24)");
+                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs or ekf33)");
   } else {
     for (const auto& s : all)
       if (replayCanRun(s.name)) {
@@ -422,8 +430,8 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       }
     if (estimator.empty())
       throw std::runtime_error(sc.source_path + ": none of the scenario's estimators can be replayed (insmc replay runs "
-                               "one GNSS-aided filter: ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf or "
-                               "ekf24)");
+                               "one GNSS-aided filter: ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, "
+                               "ekf24, ekf27_gs or ekf33)");
   }
   const mc::EstimatorSpec spec = *std::find_if(all.begin(), all.end(), [&](const auto& s) { return s.name == estimator; });
 
@@ -467,6 +475,8 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
   const nav::FilterConfig& filter_cfg =
       spec.kind == mc::EstimatorKind::kEkf15Paper || spec.kind == mc::EstimatorKind::kEkf9Paper ? run.config_paper
       : spec.kind == mc::EstimatorKind::kEkf21Scale || spec.kind == mc::EstimatorKind::kEkf24   ? run.config_scale
+      : spec.kind == mc::EstimatorKind::kEkf27GSens                                             ? run.config_gsens
+      : spec.kind == mc::EstimatorKind::kEkf33                                                  ? run.config_every
                                                                                                   : run.config_full;
 
   // The start fix's age when the trial took it, which its alignment carries it over (gps.latency_s,

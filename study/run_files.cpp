@@ -53,8 +53,16 @@ const std::vector<std::string>& epochsCsvColumns() {
       "mean_gyro_sf_x_ppm", "mean_gyro_sf_y_ppm", "mean_gyro_sf_z_ppm", "rms_gyro_sf_x_ppm", "rms_gyro_sf_y_ppm",
       "rms_gyro_sf_z_ppm", "sigma_gyro_sf_x_ppm", "sigma_gyro_sf_y_ppm", "sigma_gyro_sf_z_ppm",
       "mean_accel_sf_x_ppm", "mean_accel_sf_y_ppm", "mean_accel_sf_z_ppm", "rms_accel_sf_x_ppm", "rms_accel_sf_y_ppm",
-      "rms_accel_sf_z_ppm", "sigma_accel_sf_x_ppm", "sigma_accel_sf_y_ppm", "sigma_accel_sf_z_ppm"};
-  return cols;
+      "rms_accel_sf_z_ppm", "sigma_accel_sf_x_ppm", "sigma_accel_sf_y_ppm", "sigma_accel_sf_z_ppm",
+      "anees_gyro_gsens", "anees_gyro_gsens_lo", "anees_gyro_gsens_hi"};
+  static const std::vector<std::string> all = [] {
+    std::vector<std::string> c = cols;
+    for (const char* what : {"mean", "rms", "sigma"})
+      for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
+        c.push_back(std::string(what) + "_gyro_gs_" + ij + "_dphpg");
+    return c;
+  }();
+  return all;
 }
 
 void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
@@ -113,6 +121,12 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
         for (std::size_t a = 0; a < 3; ++a) row.push_back(fmt(ch[f + a].rms));
         for (std::size_t a = 0; a < 3; ++a) row.push_back(fmt(ch[f + a].sigma_rms));
       }
+      const auto& gs = e.nees[index(NeesGroup::kGyroGSens)];
+      for (const double x : {gs.average, gs.lower, gs.upper}) row.push_back(fmt(x));
+      const std::size_t g0 = index(Channel::kGyroGSensFirst);
+      for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].mean));
+      for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].rms));
+      for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].sigma_rms));
       out << csvLine(row);
     }
   }
@@ -178,7 +192,14 @@ const std::vector<std::string>& trajectoryCsvColumns() {
       "gyro_sf_err_x_ppm", "gyro_sf_err_y_ppm", "gyro_sf_err_z_ppm", "gyro_sf_sigma_x_ppm", "gyro_sf_sigma_y_ppm",
       "gyro_sf_sigma_z_ppm", "accel_sf_err_x_ppm", "accel_sf_err_y_ppm", "accel_sf_err_z_ppm", "accel_sf_sigma_x_ppm",
       "accel_sf_sigma_y_ppm", "accel_sf_sigma_z_ppm"};
-  return cols;
+  static const std::vector<std::string> all = [] {
+    std::vector<std::string> c = cols;
+    for (const char* what : {"err", "sigma"})
+      for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
+        c.push_back(std::string("gyro_gs_") + what + "_" + ij + "_dphpg");
+    return c;
+  }();
+  return all;
 }
 
 const std::vector<std::string>& gpsFixesCsvColumns() {
@@ -209,6 +230,8 @@ std::size_t writeTrialTrajectory(const sim::Scenario& sc, const sim::Trajectory&
     for (const auto* a : {&r.gyro_err_b_dph, &r.gyro_sigma_b_dph, &r.accel_err_b_mg, &r.accel_sigma_b_mg,
                           &r.gps_err_enu_m, &r.gps_sigma_enu_m, &r.gyro_scale_err_ppm, &r.gyro_scale_sigma_ppm,
                           &r.accel_scale_err_ppm, &r.accel_scale_sigma_ppm})
+      for (const double x : *a) v.push_back(fmt(x));
+    for (const auto* a : {&r.gyro_gsens_err_dphpg, &r.gyro_gsens_sigma_dphpg})
       for (const double x : *a) v.push_back(fmt(x));
     traj.stream() << csvLine(v);
     ++rows;

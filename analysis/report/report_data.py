@@ -136,10 +136,26 @@ class Results:
         return self.summary["scenario"]["name"]
 
     def integrated(self):
-        """The integrated filters, best first (the full 15-state filter is the headline one)."""
-        order = ["ekf18_gps", "ekf15_full", "ekf15_paper", "ekf9_full", "ekf9_paper"]
+        """The integrated filters, best first (the largest layout that ran is the headline one)."""
+        order = ["ekf33", "ekf27_gs", "ekf24", "ekf18_gps", "ekf21_sf", "ekf15_full", "ekf15_paper", "ekf9_full", "ekf9_paper"]
         return [n for n in order if n in self.estimators]
 
     def sensor_estimators(self):
         """Filters that estimate the six sensor-error states (ins_only carries them in P only)."""
-        return [n for n in self.estimators if n.startswith("ekf15") or n.startswith("ekf18")]
+        return [n for n in self.estimators if n.startswith("ekf") and not n.startswith("ekf9")]
+
+    def layout_blocks(self, name):
+        """The optional state blocks (nav/error_state.hpp) the estimator carries, by its trajectory
+        columns that hold a value: a subset of "gps", "scale", "gsens"."""
+        e = self.trajectory.where("estimator", name)
+        if len(e["t_s"]) == 0:
+            return []
+        have = lambda col: col in e and np.isfinite(e[col]).any()
+        out = []
+        if have("gps_sigma_e_m"):
+            out.append("gps")
+        if have("gyro_sf_sigma_x_ppm"):
+            out.append("scale")
+        if have("gyro_gs_sigma_xx_dphpg"):
+            out.append("gsens")
+        return out

@@ -25,7 +25,8 @@ plt.rcParams.update({
 # One colour per estimator, the same in every figure.
 COLOURS = {
     "ekf15_full": "tab:red", "ekf15_paper": "tab:orange", "ekf9_paper": "tab:purple", "ekf9_full": "tab:brown",
-    "ekf18_gps": "tab:pink", "ins_only": "tab:blue", "gps_only": "tab:green",
+    "ekf18_gps": "tab:pink", "ekf21_sf": "tab:olive", "ekf24": "tab:cyan", "ekf27_gs": "tab:brown",
+    "ekf33": "darkviolet", "ins_only": "tab:blue", "gps_only": "tab:green",
 }
 OUTAGE_COLOUR = "#f2c14e"
 
@@ -331,6 +332,60 @@ def sensor_figures(res):
     return out
 
 
+# ---- Figure 6: the optional layout blocks (GPS error, scale factors, g-sensitivity) ----
+
+LAYOUT_ROWS = {
+    "gps": [("gps_err_{a}_m", "gps_sigma_{a}_m", "rms_gps_err_{a}_m", "enu", "GPS error [m]")],
+    "scale": [("gyro_sf_err_{a}_ppm", "gyro_sf_sigma_{a}_ppm", "rms_gyro_sf_{a}_ppm", "xyz", "gyro scale factor [ppm]"),
+              ("accel_sf_err_{a}_ppm", "accel_sf_sigma_{a}_ppm", "rms_accel_sf_{a}_ppm", "xyz", "accel scale factor [ppm]")],
+    # The g-sensitivity's largest terms in a car: the gyro axes against the forward and lateral force.
+    "gsens": [("gyro_gs_err_{a}_dphpg", "gyro_gs_sigma_{a}_dphpg", "rms_gyro_gs_{a}_dphpg", ("xx", "xy", "zx"),
+               "g-sensitivity [deg/h/g]"),
+              ("gyro_gs_err_{a}_dphpg", "gyro_gs_sigma_{a}_dphpg", "rms_gyro_gs_{a}_dphpg", ("zy", "yx", "yy"),
+               "g-sensitivity [deg/h/g]")],
+}
+
+
+def layout_figures(res):
+    """Each added state's estimate minus truth with 3 sigma (one trial) and its RMS across trials."""
+    out = []
+    tr, ep = res.trajectory, res.epochs
+    trial = res.summary.get("trajectory_trial", 0)
+    for name in res.sensor_estimators():
+        blocks = res.layout_blocks(name)
+        if not blocks:
+            continue
+        rows = [r for b in blocks for r in LAYOUT_ROWS[b]]
+        e = tr.where("estimator", name)
+        s = ep.where("estimator", name)
+        t = e["t_s"]
+        fig, axes = plt.subplots(len(rows), 3, figsize=(12, 2.6 * len(rows) + 1.0), sharex=True, squeeze=False)
+        for r, (err_c, sig_c, rms_c, axes_names, label) in enumerate(rows):
+            for c, a in enumerate(axes_names):
+                ax = axes[r, c]
+                shade_outages(ax, res, label=(r == 0 and c == 0))
+                err, sig = e[err_c.format(a=a)], e[sig_c.format(a=a)]
+                ax.fill_between(t, -3 * sig, 3 * sig, color="tab:gray", alpha=0.25, lw=0, label=f"+-3 sigma, trial {trial}")
+                ax.plot(t, err, color=colour(name), lw=1.1, label=f"estimate - truth, trial {trial}")
+                ax.plot(s["t_s"], s[rms_c.format(a=a)], color="black", lw=0.9, ls=":",
+                        label=f"RMS across {res.summary['trials']} trials")
+                ax.set_title(f"{label.split(' [')[0]} {a}")
+                if c == 0:
+                    ax.set_ylabel(label)
+                if r == len(rows) - 1:
+                    ax.set_xlabel("time [s]")
+        axes[0, 0].legend(loc="upper right", fontsize=8)
+        title = f"Added states of {name}: estimate minus truth with 3-sigma"
+        fig.suptitle(title)
+        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.92, hspace=0.35, wspace=0.22)
+        out.append((_save(fig, res, f"fig6_layout_states_{name}.png"), title,
+                    "The states a larger layout adds (nav/error_state.hpp): the receiver's Gauss-Markov error, "
+                    "the scale factors, the gyro g-sensitivity. Where the motion makes one observable its "
+                    "sigma falls; the error should stay inside the grey 3-sigma band, and the RMS across "
+                    "trials should follow the sigma."))
+    return out
+
+
 def all_figures(res):
     """(section, [(file, title, caption), ...]) in report order."""
     return [
@@ -339,4 +394,5 @@ def all_figures(res):
         ("Consistency", consistency_figures(res)),
         ("Outage drift", drift_figure(res)),
         ("Sensor-error states", sensor_figures(res)),
+        ("Added states of the larger layouts", layout_figures(res)),
     ]

@@ -362,7 +362,7 @@ std::pair<double, double> binomialRange(std::int64_t epochs, double p = 0.95) {
 }
 
 // The groups a layout of n states has: the 15-state ones, and the optional blocks with 24.
-std::size_t groupsOf(int n) { return n == 24 ? analysis::kNeesGroups : index(NeesGroup::kAccel) + 1; }
+std::size_t groupsOf(int n) { return n == 24 ? index(NeesGroup::kAccelScale) + 1 : index(NeesGroup::kAccel) + 1; }
 
 // Given records of a 24-state layout drawn from their own covariance, then every group, the
 // GPS-error and scale-factor blocks too, has its ANEES inside on about 95 % of epochs; given a
@@ -372,7 +372,7 @@ TEST(EpochStatistics, GivenA24StateLayout_ThenItsOptionalBlocksAreScoredLikeTheC
   m.states = 24;
   m.trials = 100;
   const auto s = runGaussian(m);
-  for (std::size_t g = 0; g < analysis::kNeesGroups; ++g) {
+  for (std::size_t g = 0; g < groupsOf(24); ++g) {
     SCOPED_TRACE(analysis::toString(static_cast<NeesGroup>(g)));
     const auto& f = s.anees[g];
     ASSERT_EQ(f.all.epochs, 600);
@@ -380,6 +380,7 @@ TEST(EpochStatistics, GivenA24StateLayout_ThenItsOptionalBlocksAreScoredLikeTheC
     EXPECT_GE(static_cast<double>(f.all.inside), lo);
     EXPECT_LE(static_cast<double>(f.all.inside), hi);
   }
+  EXPECT_EQ(s.anees[index(NeesGroup::kGyroGSens)].all.epochs, 0);  // 24 states have no g-sensitivity block
   EXPECT_EQ(s.epochs[0].nees[index(NeesGroup::kState)].dof, 24 * 100);
   EXPECT_GT(s.epochs[0].channels[index(Channel::kGyroScaleX)].sigma_rms, 0.0);
   m.states = 15;

@@ -71,22 +71,25 @@ TEST(Layouts, GivenZeroSigmaOptionalBlocks_WhenRun_ThenEveryLayoutIsTheFifteenSt
   cfg.imu.accel_scale.sigma.setZero();
   const testdrive::Drive d = testdrive::constantVelocityDrive(120.0, {10.0, 5.0, 0.0}, cfg, 3);
   const std::vector<Eigen::Vector3d> none(200, Eigen::Vector3d::Zero());
-  std::mt19937 g15(5), g18(5), g21(5), g24(5);
+  std::mt19937 g15(5), g18(5), g21(5), g24(5), g27(5), g33(5);
   const auto e15 = runFilter<15>(d, cfg, none, 1.5, g15, false);
   const auto e18 = runFilter<18>(d, cfg, none, 1.5, g18, false);
   const auto e21 = runFilter<21>(d, cfg, none, 1.5, g21, false);
   const auto e24 = runFilter<24>(d, cfg, none, 1.5, g24, false);
+  const auto e27 = runFilter<27>(d, cfg, none, 1.5, g27, false);
+  const auto e33 = runFilter<33>(d, cfg, none, 1.5, g33, false);
   const nav::NavState& s = e15.state();
-  for (const nav::NavState* o : {&e18.state(), &e21.state(), &e24.state()}) {
+  for (const nav::NavState* o : {&e18.state(), &e21.state(), &e24.state(), &e27.state(), &e33.state()}) {
     const Eigen::Vector3d de = nav::earth::enuOffset(s.lat, s.lon, s.h, o->lat, o->lon, o->h);
     EXPECT_LT(de.norm(), 1e-6);
     EXPECT_LT((o->v_l - s.v_l).norm(), 1e-8);
   }
   EXPECT_LT((e24.covariance().topLeftCorner<15, 15>() - e15.covariance()).norm(), 1e-9 * e15.covariance().norm());
+  EXPECT_LT((e33.covariance().topLeftCorner<15, 15>() - e15.covariance()).norm(), 1e-9 * e15.covariance().norm());
 }
 
-// Given a moving filter state, when the GPS-error and scale-factor columns of H are compared with
-// central differences of the innovation, then they agree.
+// Given a moving filter state, when the GPS-error, scale-factor and g-sensitivity columns of H are
+// compared with central differences of the innovation, then they agree.
 TEST(Layouts, GivenTheOptionalBlocks_WhenHIsDifferentiatedNumerically_ThenTheColumnsAgree) {
   nav::FilterConfig cfg = testdrive::mpuConfig();
   cfg.lever_arm_b = {0.3, 1.2, 1.4};
@@ -94,16 +97,16 @@ TEST(Layouts, GivenTheOptionalBlocks_WhenHIsDifferentiatedNumerically_ThenTheCol
   const testdrive::Drive d = testdrive::constantVelocityDrive(2.0, {10.0, 5.0, 0.0}, cfg, 3);
   nav::NavState s = d.truth.back();
   s.q_lb = nav::quatLbFromEuler({2.0 * kDeg, -3.0 * kDeg, 40.0 * kDeg});
-  const Eigen::Vector3d omega(0.1, -0.2, 0.3), e_gps(1.0, -2.0, 0.5);
+  const Eigen::Vector3d omega(0.1, -0.2, 0.3), e_gps(1.0, -2.0, 0.5), f_b(1.5, -0.8, 9.9);
   const nav::GpsFix fix = testdrive::fixOf(d.truth.back(), {1.0, 2.0, 3.0}, Eigen::Vector3d::Constant(3.0), true);
-  const auto model = [&](const Eigen::Vector3d& w, const Eigen::Vector3d& e, Eigen::Matrix<double, 6, 24>& H) {
+  const auto model = [&](const Eigen::Vector3d& w, const Eigen::Vector3d& e, Eigen::Matrix<double, 6, 33>& H) {
     nav::GpsMeasurementModel m = nav::gpsMeasurementModel(cfg, s, w, fix);
-    nav::layoutMeasurement<24>(cfg, s, w, e, fix, m, H);
+    nav::layoutMeasurement<33>(cfg, s, w, f_b, e, fix, m, H);
     return m.innovation;
   };
-  Eigen::Matrix<double, 6, 24> H, Hx;
+  Eigen::Matrix<double, 6, 33> H, Hx;
   model(omega, e_gps, H);
-  using L = nav::StateLayout<24>;
+  using L = nav::StateLayout<33>;
   for (int i = 0; i < 3; ++i) {
     // GPS error: the state is estimate minus truth, so +h in the estimate is +h in the state.
     const double h = 1e-3;
@@ -119,6 +122,15 @@ TEST(Layouts, GivenTheOptionalBlocks_WhenHIsDifferentiatedNumerically_ThenTheCol
     wm(i) -= hs * omega(i);
     const Eigen::Matrix<double, 6, 1> dnu_s = (model(wp, e_gps, Hx) - model(wm, e_gps, Hx)) / (2.0 * hs);
     for (int r = 3; r < 6; ++r) EXPECT_NEAR(dnu_s(r), H(r, L::kGyroScale.index + i), 1e-8);
+    // G-sensitivity residual dG_ij: the compensated rate on axis i carries dG_ij * f_j more.
+    for (int j = 0; j < 3; ++j) {
+      const double hg = 1e-5;
+      Eigen::Vector3d gp = omega, gm = omega;
+      gp(i) += hg * f_b(j);
+      gm(i) -= hg * f_b(j);
+      const Eigen::Matrix<double, 6, 1> dnu_g = (model(gp, e_gps, Hx) - model(gm, e_gps, Hx)) / (2.0 * hg);
+      for (int r = 0; r < 6; ++r) EXPECT_NEAR(dnu_g(r), H(r, L::kGyroGSens.index + 3 * i + j), 1e-7) << i << j << r;
+    }
   }
 }
 

@@ -264,7 +264,8 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                          ::testing::Values(Case{"modelled_outage", 2, "ekf15_full", 0},
                                            Case{"given_azimuth_no_outage", 1, "ekf9_paper", 3},
                                            Case{"full_errors_latency", 2, "ekf15_paper", 0},
-                                           Case{"full_errors_latency", 2, "ekf24", 0}),
+                                           Case{"full_errors_latency", 2, "ekf24", 0},
+                                           Case{"full_errors_latency", 2, "ekf33", 0}),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 
 TEST(Export, GivenSensorErrorsTheI2navFormatCannotCarry_WhenExported_ThenTheIncrementsAndFixesReadBackAsTheTrialsOwn) {

@@ -5,7 +5,8 @@
 # and a 0.2 s GPS latency: fixes reach the filter 0.2 s after their time of validity, and 0.2 s
 # is a fraction whose GPST calendar time reads back a fraction of a microsecond late (the case
 # replay/replay.cpp's fix-to-epoch rule is for). One 20 s outage; the paper's 15-state model.
-# ekf24 (GPS error and scale-factor states) is replayed too: its extra filter keys must round-trip.
+# ekf24 (GPS error and scale-factor states) and ekf33 (and g-sensitivity) are replayed too: their
+# extra filter keys must round-trip.
 name: export_full_errors_latency
 start: {lat_deg: 30.093283, lon_deg: 31.376692, h_m: 101.4, azimuth_deg: 0}
 alignment_s: 30
@@ -33,5 +34,5 @@ gps:
 trials: 10
 seed: 13
 filter:
-  estimators: [ekf15_paper, ekf15_full, ekf24, gps_only]
+  estimators: [ekf15_paper, ekf15_full, ekf24, ekf33, gps_only]
   azimuth: gps
