@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <iterator>
 #include <map>
 #include <numbers>
@@ -342,16 +343,48 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
 
   const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
   const int n = static_cast<int>(e.size());
-  r.nees[index(NeesGroup::kState)] = value(nees(e, P), n);
+  // An optional block given zero sigma (a scenario without that error) is a set of known
+  // constants: zero variance, and for a filter that is right, zero error. Such states carry no
+  // degree of freedom and leave the whole-state NEES (its dof too); a zero-variance state with a
+  // non-zero error makes it +inf (the filter claims to know a value it has wrong). The core's
+  // states are not treated so: a zero variance there is a failed solve, as before.
+  Eigen::Index kept = 0;
+  bool deterministic_wrong = false;
+  Eigen::VectorXi idx(n);
+  for (int i = 0; i < n; ++i) {
+    if (i >= nav::state::kFull && P(i, i) == 0.0) {
+      deterministic_wrong = deterministic_wrong || e(i) != 0.0;
+      continue;
+    }
+    idx(kept++) = i;
+  }
+  if (kept == n) {
+    r.nees[index(NeesGroup::kState)] = value(nees(e, P), n);
+  } else if (deterministic_wrong) {
+    r.nees[index(NeesGroup::kState)] = {std::numeric_limits<double>::infinity(), static_cast<int>(kept)};
+  } else {
+    Eigen::VectorXd e_k(kept);
+    Eigen::MatrixXd P_k(kept, kept);
+    for (Eigen::Index a = 0; a < kept; ++a) {
+      e_k(a) = e(idx(a));
+      for (Eigen::Index b = 0; b < kept; ++b) P_k(a, b) = P(idx(a), idx(b));
+    }
+    r.nees[index(NeesGroup::kState)] = value(nees(e_k, P_k), static_cast<int>(kept));
+  }
   const std::pair<NeesGroup, nav::StateBlock> blocks[] = {
       {NeesGroup::kPosition, nav::state::kPos},   {NeesGroup::kVelocity, nav::state::kVel},
       {NeesGroup::kAttitude, nav::state::kAtt},   {NeesGroup::kGyro, L.gyro_drift},
       {NeesGroup::kAccel, L.accel_bias},          {NeesGroup::kGpsError, L.gps_error},
       {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale},
       {NeesGroup::kGyroGSens, L.gyro_g_sensitivity}};
-  for (const auto& [g, b] : blocks)
-    if (b.dof > 0 && b.index + b.dof <= n)
-      r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
+  for (const auto& [g, b] : blocks) {
+    if (b.dof == 0 || b.index + b.dof > n) continue;
+    // An optional block at zero sigma throughout is not estimated: its group stays absent.
+    if (b.index >= nav::state::kFull && (P.diagonal().segment(b.index, b.dof).array() == 0.0).all() &&
+        (e.segment(b.index, b.dof).array() == 0.0).all())
+      continue;
+    r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -122,13 +122,16 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
       const int line = t->keyLine("groups");
       const YAML::Node g = t->take("groups");
       if (!g.IsSequence() || g.size() == 0)
-        sim::yamlio::fail(file, line, t->keyPath("groups"), "must be a list of NEES groups (state, position, velocity, attitude, gyro, accel)");
+        sim::yamlio::fail(file, line, t->keyPath("groups"), "must be a list of NEES groups (state, position, velocity, attitude, gyro, accel, gps_error, "
+                          "gyro_scale, accel_scale, gyro_gsens)");
       for (const auto& x : g) {
         const std::string group = x.as<std::string>();
         std::size_t k = 0;
         while (k < analysis::kNeesGroups && group != analysis::trialMeanGroupName(k)) ++k;
         if (k == analysis::kNeesGroups)
-          sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + group + "' (state, position, velocity, attitude, gyro, accel)");
+          sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + group +
+                                                              "' (state, position, velocity, attitude, gyro, accel, gps_error, gyro_scale, "
+                                                              "accel_scale, gyro_gsens)");
         a.groups.push_back(k);
       }
     } else {

@@ -971,3 +971,28 @@ TEST(Memory, GivenA100sOrA100000sOutageOnA10msGrid_ThenOutageStatisticsHoldsTheS
 }
 
 }  // namespace
+
+// Given a 24-state record whose optional blocks have zero variance (a scenario without those
+// errors), when their error is zero, then they carry no dof: the whole-state NEES is the 15-state
+// one and their groups are absent; when one of them is wrong, the whole-state NEES is +inf.
+TEST(SetErrorsFromState, GivenZeroSigmaOptionalBlocks_ThenTheyLeaveTheNeesUnlessTheyAreWrong) {
+  std::mt19937_64 rng(3);
+  const Eigen::MatrixXd L = filterLikeCholesky(rng);
+  Eigen::VectorXd w(15);
+  std::normal_distribution<double> gauss;
+  for (int i = 0; i < 15; ++i) w(i) = gauss(rng);
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(24);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(24, 24);
+  e.head(15) = L * w;
+  P.topLeftCorner(15, 15) = L * L.transpose();
+  EpochRecord r;
+  analysis::setErrorsFromState(r, e, P, kLat, kH);
+  EXPECT_EQ(r.nees[index(NeesGroup::kState)].dof, 15);
+  EXPECT_NEAR(r.nees[index(NeesGroup::kState)].value, w.squaredNorm(), 1e-9 * w.squaredNorm());
+  EXPECT_FALSE(r.nees[index(NeesGroup::kGpsError)].present());
+  EXPECT_FALSE(r.nees[index(NeesGroup::kGyroScale)].present());
+  e(16) = 0.1;
+  EpochRecord wrong;
+  analysis::setErrorsFromState(wrong, e, P, kLat, kH);
+  EXPECT_TRUE(std::isinf(wrong.nees[index(NeesGroup::kState)].value));
+}

@@ -1,0 +1,86 @@
+# Every state layout on urban_outages (nav/error_state.hpp; `build/insmc gate
+# scenarios/gates/layouts.yaml --threads 2`, run by scripts/test after ci.yaml). urban_outages'
+# truth holds only the errors the 15-state filter models: no scale factor, no g-sensitivity, no
+# correlated GPS error. A larger layout must then be the 15-state filter with its added states
+# idle at zero sigma, so it is held to the same bounds as ci.yaml's urban_ekf15 (that file says
+# what each stands on): the trial-mean NEES of every window within 5 % of the dof and the NIS
+# within 2 %, the whole-state ANEES and the ANIS inside on the binomial limit of their epochs,
+# and the outage drift P95 bounds. No baseline: ci.yaml's ekf15 baseline already pins the numbers.
+name: layouts
+bootstrap: {resamples: 2000, seed: 20261214}
+checks:
+  - name: urban_ekf18_gps
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf18_gps
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
+  - name: urban_ekf21_sf
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf21_sf
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
+  - name: urban_ekf24
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf24
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
+  - name: urban_ekf27_gs
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf27_gs
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
+  - name: urban_ekf33
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf33
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
