@@ -169,15 +169,8 @@ void BM_PropagateStructured(benchmark::State& state) {
 }
 BENCHMARK(BM_PropagateStructured);
 
-// One 6-row GPS update (gate, Joseph form, feedback) on a filter that has run 10 s; each iteration
-// works on a fresh copy of that filter (the copy, about 2 kB, is included in the time).
-void BM_Ekf15UpdateGps(benchmark::State& state) {
-  const Urban& u = urban();
-  const nav::FilterConfig cfg = matchedConfig(u.sc, 1);
-  nav::Ekf15 base;
-  base.initialise(cfg, u.truth[0].state, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
-  for (std::size_t k = 0; k < 500; ++k) base.predict(u.ideal[k]);
-  const nav::NavState& s = u.truth[500].state;
+// An error-free fix at the truth with urban_outages' reported sigmas.
+nav::GpsFix fixAtTruth(const nav::NavState& s) {
   nav::GpsFix fix;
   fix.t = s.t;
   fix.lat = s.lat;
@@ -186,6 +179,18 @@ void BM_Ekf15UpdateGps(benchmark::State& state) {
   fix.v_l = s.v_l;
   fix.pos_std_enu = {2.12, 2.12, 4.24};
   fix.vel_std_enu = Eigen::Vector3d::Constant(0.1);
+  return fix;
+}
+
+// One 6-row GPS update (gate, Joseph form, feedback) on a filter that has run 10 s; each iteration
+// works on a fresh copy of that filter (the copy, about 2 kB, is included in the time).
+void BM_Ekf15UpdateGps(benchmark::State& state) {
+  const Urban& u = urban();
+  const nav::FilterConfig cfg = matchedConfig(u.sc, 1);
+  nav::Ekf15 base;
+  base.initialise(cfg, u.truth[0].state, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  for (std::size_t k = 0; k < 500; ++k) base.predict(u.ideal[k]);
+  const nav::GpsFix fix = fixAtTruth(u.truth[500].state);
   for (auto _ : state) {
     nav::Ekf15 ekf = base;
     benchmark::DoNotOptimize(ekf.updateGps(fix));
@@ -219,16 +224,7 @@ void BM_LayoutEpoch(benchmark::State& state) {
     ekf.predict(u.ideal[k]);
     ++k;
     if (k % 50 == 0) {
-      const nav::NavState& s = u.truth[k].state;
-      nav::GpsFix fix;
-      fix.t = s.t;
-      fix.lat = s.lat;
-      fix.lon = s.lon;
-      fix.h = s.h;
-      fix.v_l = s.v_l;
-      fix.pos_std_enu = {2.12, 2.12, 4.24};
-      fix.vel_std_enu = Eigen::Vector3d::Constant(0.1);
-      benchmark::DoNotOptimize(ekf.updateGps(fix));
+      benchmark::DoNotOptimize(ekf.updateGps(fixAtTruth(u.truth[k].state)));
     }
     ++epochs;
   }

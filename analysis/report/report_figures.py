@@ -297,6 +297,14 @@ def drift_figure(res):
 
 # ---- Figure 5: sensor-error states ----
 
+def state_panel(ax, res, name, trial, t, err, sig, t_epochs, rms):
+    """One state's panel: one trial's estimate minus truth inside its 3-sigma band, and the RMS
+    across trials."""
+    ax.fill_between(t, -3 * sig, 3 * sig, color="tab:gray", alpha=0.25, lw=0, label=f"+-3 sigma, trial {trial}")
+    ax.plot(t, err, color=colour(name), lw=1.1, label=f"estimate - truth, trial {trial}")
+    ax.plot(t_epochs, rms, color="black", lw=0.9, ls=":", label=f"RMS across {res.summary['trials']} trials")
+
+
 def sensor_figures(res):
     out = []
     tr, ep = res.trajectory, res.epochs
@@ -311,12 +319,8 @@ def sensor_figures(res):
             for c, axis in enumerate("xyz"):
                 ax = axes[row, c]
                 shade_outages(ax, res, label=(row == 0 and c == 0))
-                err, sig = e[f"{kind}_err_{axis}_{unit}"], e[f"{kind}_sigma_{axis}_{unit}"]
-                ax.fill_between(t, -3 * sig, 3 * sig, color="tab:gray", alpha=0.25, lw=0,
-                                label=f"+-3 sigma, trial {trial}")
-                ax.plot(t, err, color=colour(name), lw=1.1, label=f"estimate - truth, trial {trial}")
-                ax.plot(s["t_s"], s[f"rms_{kind}_{axis}_{unit}"], color="black", lw=0.9, ls=":",
-                        label=f"RMS across {res.summary['trials']} trials")
+                state_panel(ax, res, name, trial, t, e[f"{kind}_err_{axis}_{unit}"], e[f"{kind}_sigma_{axis}_{unit}"],
+                            s["t_s"], s[f"rms_{kind}_{axis}_{unit}"])
                 ax.set_title(f"{axis} ({'body right' if axis == 'x' else 'body forward' if axis == 'y' else 'body up'})")
                 if c == 0:
                     ax.set_ylabel(label)
@@ -364,11 +368,8 @@ def layout_figures(res):
             for c, a in enumerate(axes_names):
                 ax = axes[r, c]
                 shade_outages(ax, res, label=(r == 0 and c == 0))
-                err, sig = e[err_c.format(a=a)], e[sig_c.format(a=a)]
-                ax.fill_between(t, -3 * sig, 3 * sig, color="tab:gray", alpha=0.25, lw=0, label=f"+-3 sigma, trial {trial}")
-                ax.plot(t, err, color=colour(name), lw=1.1, label=f"estimate - truth, trial {trial}")
-                ax.plot(s["t_s"], s[rms_c.format(a=a)], color="black", lw=0.9, ls=":",
-                        label=f"RMS across {res.summary['trials']} trials")
+                state_panel(ax, res, name, trial, t, e[err_c.format(a=a)], e[sig_c.format(a=a)], s["t_s"],
+                            s[rms_c.format(a=a)])
                 ax.set_title(f"{label.split(' [')[0]} {a}")
                 if c == 0:
                     ax.set_ylabel(label)
