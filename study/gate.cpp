@@ -102,6 +102,23 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
   c.anees_inside_min = fractionKey(m, "anees_inside_min");
   c.anis_inside_min = fractionKey(m, "anis_inside_min");
   c.anees_effective_epochs = m.integer("anees_effective_epochs", 1, 100'000'000);
+  if (m.has("anees_groups")) {
+    const int line = m.keyLine("anees_groups");
+    const YAML::Node g = m.take("anees_groups");
+    if (!g.IsSequence() || g.size() == 0)
+      sim::yamlio::fail(file, line, m.keyPath("anees_groups"), "must be a list of NEES groups (state, position, ...)");
+    for (const auto& x : g) {
+      const std::string group = x.as<std::string>();
+      std::size_t k = 0;
+      while (k < analysis::kNeesGroups && group != analysis::toString(static_cast<analysis::NeesGroup>(k))) ++k;
+      if (k == analysis::kNeesGroups)
+        sim::yamlio::fail(file, line, m.keyPath("anees_groups"), "unknown NEES group '" + group + "'");
+      c.anees_groups.push_back(k);
+    }
+    if (!c.anees_inside_min)
+      sim::yamlio::fail(file, line, m.keyPath("anees_groups"), "applies to anees_inside_min, which is not set");
+  }
+  c.rms_sigma_tolerance = m.number("rms_sigma_tolerance", Range::open(0.0, 1.0));
   if (auto x = m.number("family_alpha", Range::open(0.0, 0.5))) c.family_alpha = *x;
   if (auto x = m.number("after_outage_s", Range::positive())) c.after_outage_s = *x;
   if (auto t = m.map("trial_mean_nees")) {
@@ -178,6 +195,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
   }
   m.finish();
   if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline &&
+      !c.rms_sigma_tolerance &&
       !c.trial_mean_nees && !c.trial_mean_nis)
     sim::yamlio::fail(file, c.line, item.path, "a check needs at least one assertion");
   return c;
@@ -418,9 +436,30 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
           std::to_string(f.inside) + " of " + std::to_string(f.epochs) + " epochs inside the 95 % bounds" +
               (std::isnan(min) ? " (bound: binomial 2.5 % limit, n = " + std::to_string(std::min(n, f.epochs)) + ")" : ""));
     };
-    if (c.anees_inside_min)
-      fractionCheck("ANEES(state) inside >=", es.anees[st].all, *c.anees_inside_min,
-                    c.anees_effective_epochs.value_or(es.anees[st].all.epochs));
+    if (c.anees_inside_min) {
+      const std::vector<std::size_t> groups = c.anees_groups.empty() ? std::vector<std::size_t>{st} : c.anees_groups;
+      for (const std::size_t g : groups) {
+        const std::string what =
+            std::string("ANEES(") + analysis::toString(static_cast<analysis::NeesGroup>(g)) + ") inside >=";
+        fractionCheck(what.c_str(), es.anees[g].all, *c.anees_inside_min,
+                      c.anees_effective_epochs.value_or(es.anees[g].all.epochs));
+      }
+    }
+    if (c.rms_sigma_tolerance) {
+      // The means over epochs that summary.json reports (mean_rms_over_epochs, mean_sigma_rms_over_epochs).
+      const std::size_t h = analysis::index(analysis::Channel::kPosHorizontal);
+      double rms = 0.0, sig = 0.0;
+      std::int64_t n_rms = 0, n_sig = 0;
+      for (const auto& e : es.epochs) {
+        if (std::isfinite(e.channels[h].rms)) rms += e.channels[h].rms, ++n_rms;
+        if (std::isfinite(e.channels[h].sigma_rms)) sig += e.channels[h].sigma_rms, ++n_sig;
+      }
+      rms = n_rms > 0 ? rms / static_cast<double>(n_rms) : kNaN;
+      sig = n_sig > 0 ? sig / static_cast<double>(n_sig) : kNaN;
+      const double dev = std::abs(rms / sig - 1.0);
+      add("|RMS_h / sigma_h - 1| <=", dev, *c.rms_sigma_tolerance, "fraction", std::isfinite(dev) && dev <= *c.rms_sigma_tolerance,
+          "mean over epochs: RMS " + fmtG(rms) + " m, sigma " + fmtG(sig) + " m");
+    }
     if (c.anis_inside_min) fractionCheck("ANIS inside >=", es.anis.all, *c.anis_inside_min, es.anis.all.epochs);
 
     // Trial-mean consistency: fail when the ratio is, with confidence 1 - a, further than the

@@ -6,6 +6,10 @@
 //   anees_inside_min / anis_inside_min: whole-state ANEES and ANIS inside their 95 % chi-square
 //     bounds (Bar-Shalom et al. 2001, sec. 5.4) on at least this fraction of epochs ('binomial':
 //     the binomial 2.5 % limit of study/sweep.hpp, with anees_effective_epochs as the ANEES's n);
+//     anees_groups: the NEES groups that ANEES check applies to, each on its own (default
+//     [state]; for example [position, velocity, attitude]);
+//   rms_sigma_tolerance: the horizontal RMS (mean over epochs of the across-trial RMS) within
+//     this fraction of the filter's mean sigma (the same mean of its RMS sigma), |RMS / sigma - 1|;
 //   outage_p95: horizontal drift at `at_s` into an outage, the upper end of a percentile-bootstrap
 //     95 % confidence interval of its P95 over the trials below max_m (B resamples of the per-trial
 //     values, std::mt19937_64 with a fixed seed: deterministic);
@@ -76,6 +80,8 @@ struct GateCheck {
   std::string estimator;
   std::optional<double> anees_inside_min, anis_inside_min;  // NaN: the binomial limit
   std::optional<std::int64_t> anees_effective_epochs;        // n of the ANEES binomial limit (sweep.hpp)
+  std::vector<std::size_t> anees_groups;                     // analysis::NeesGroup indices; empty: state
+  std::optional<double> rms_sigma_tolerance;                 // |mean RMS_h / mean sigma_h - 1| bound
   std::vector<OutageAssertion> outage_p95;
   std::optional<TrialMeanAssertion> trial_mean_nees, trial_mean_nis;
   double family_alpha = 0.05;    // over the check's trial-mean tests, Bonferroni

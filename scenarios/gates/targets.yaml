@@ -7,6 +7,13 @@
 #   consistency and drift assertions as ci.yaml's urban_ekf15 (see that file for every bound). The
 #   paper's EKF is optimistic after the 60 s outage (second-order gravity leak of the tilt the
 #   bias wander drives) and drifts past the 30 s and 60 s bounds.
+# - layouts_paper_drive, layouts_full_errors: issue 14's acceptance for the best state layout
+#   (ekf33, nav/error_state.hpp) on paper_drive and urban_outages_full_errors, the scenarios' own
+#   trials and seeds: the position, velocity and attitude block ANEES each inside its 95 % band on
+#   at least 90 % of epochs, the ANIS on at least 90 %, the horizontal RMS within 15 % of its
+#   sigma. Today paper_drive misses on the velocity block alone (88.3 %; 94.7-98.8 % on seeds 1-6),
+#   urban_outages_full_errors on velocity and attitude (67 and 80 %, the 0.16 deg/s gyro bias of
+#   issue 15).
 name: targets
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:
@@ -25,3 +32,21 @@ checks:
       - {outage: 1, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 60, max_m: 187}
+  - name: layouts_paper_drive
+    scenario: ../paper_drive.yaml
+    trials: 300
+    seed: 20180611
+    estimator: ekf33
+    anees_inside_min: 0.90
+    anees_groups: [position, velocity, attitude]
+    anis_inside_min: 0.90
+    rms_sigma_tolerance: 0.15
+  - name: layouts_full_errors
+    scenario: ../urban_outages_full_errors.yaml
+    trials: 200
+    seed: 4
+    estimator: ekf33
+    anees_inside_min: 0.90
+    anees_groups: [position, velocity, attitude]
+    anis_inside_min: 0.90
+    rms_sigma_tolerance: 0.15

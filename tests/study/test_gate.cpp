@@ -104,6 +104,37 @@ TEST(GateLoad, GivenBadGatesFilesWhenLoadedThenTheErrorNamesFileLineAndKey) {
   EXPECT_NE(e.find("at least one assertion"), std::string::npos) << e;
   e = err(writeFile(d / "f.yaml", head + "    rms_h_max_m: 3\n    set: {filter.q_scale_velocity: 0}\n"));
   EXPECT_NE(e.find("f.yaml:6: key 'checks[0].set.filter.q_scale_velocity'"), std::string::npos) << e;
+  e = err(writeFile(d / "g.yaml", head + "    anees_inside_min: 0.9\n    anees_groups: [position, heading]\n"));
+  EXPECT_NE(e.find("g.yaml:6: key 'checks[0].anees_groups': unknown NEES group 'heading'"), std::string::npos) << e;
+  e = err(writeFile(d / "h.yaml", head + "    anees_groups: [position]\n    rms_h_max_m: 3\n"));
+  EXPECT_NE(e.find("h.yaml:5: key 'checks[0].anees_groups': applies to anees_inside_min"), std::string::npos) << e;
+}
+
+// Given the matched ekf15_full on urban_outages, when a check asks for the position, velocity and
+// attitude blocks' ANEES and for the RMS within 15 % of its sigma, then each block is its own
+// assertion and they pass; asked for the RMS within 0.1 % of its sigma, that assertion fails.
+TEST(GateBlocks, GivenBlockAneesAndRmsOverSigmaChecks_ThenEachIsAnAssertionThatCanFail) {
+  const fs::path d = freshDir("blocks");
+  const auto gates = [&](const std::string& name, double tol) {
+    return writeFile(d / (name + ".yaml"), "name: " + name + "\nchecks:\n  - name: urban\n    scenario: " + urban() +
+                                                "\n    trials: 30\n    estimator: ekf15_full\n    anees_inside_min: binomial\n"
+                                                "    anees_effective_epochs: 25\n    anees_groups: [position, velocity, attitude]\n"
+                                                "    rms_sigma_tolerance: " + std::to_string(tol) + "\n");
+  };
+  study::GateOptions opt;
+  opt.threads = 2;
+  const study::GateOutput ok = study::runGates(study::loadGates(gates("ok", 0.15)), opt, d / "ok");
+  EXPECT_TRUE(ok.passed) << ok.table;
+  for (const char* what : {"ANEES(position) inside >=", "ANEES(velocity) inside >=", "ANEES(attitude) inside >=",
+                           "|RMS_h / sigma_h - 1| <="}) {
+    const study::AssertionResult* a = find(ok, what);
+    ASSERT_NE(a, nullptr) << what;
+    EXPECT_TRUE(a->pass) << what;
+  }
+  EXPECT_EQ(find(ok, "ANEES(state) inside >="), nullptr);
+  const study::GateOutput tight = study::runGates(study::loadGates(gates("tight", 0.001)), opt, d / "tight");
+  EXPECT_FALSE(tight.passed);
+  EXPECT_FALSE(find(tight, "|RMS_h / sigma_h - 1| <=")->pass) << tight.table;
 }
 
 // The gates can fail. On urban_outages (truth errors limited to what the filter models) the correct
