@@ -159,8 +159,8 @@ GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen:
 }
 
 bool validFix(const GpsFix& f) {
-  return std::isfinite(f.lat) && std::isfinite(f.lon) && std::isfinite(f.h) && (f.pos_std_enu.array() > 0.0).all() &&
-         f.pos_std_enu.allFinite() && std::abs(f.lat) <= 0.5 * std::numbers::pi &&
+  return std::isfinite(f.t) && std::isfinite(f.lat) && std::isfinite(f.lon) && std::isfinite(f.h) &&
+         (f.pos_std_enu.array() > 0.0).all() && f.pos_std_enu.allFinite() && std::abs(f.lat) <= 0.5 * std::numbers::pi &&
          (!f.has_velocity || (f.v_l.allFinite() && (f.vel_std_enu.array() > 0.0).all() && f.vel_std_enu.allFinite()));
 }
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "nav/nav.hpp"
@@ -127,6 +128,9 @@ TEST(FixTimeOfValidity, GivenAFixOutsideTheHistory_ThenNothingChangesAndTheStatu
   nav::GpsFix future = testdrive::fixOf(d.truth.back(), {5, 5, 5}, Eigen::Vector3d::Constant(2.0), true);
   future.t += 0.01;
   EXPECT_EQ(ekf.updateGps(future).status, nav::Status::kFixInFuture);
+  nav::GpsFix no_time = future;
+  no_time.t = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(ekf.updateGps(no_time).status, nav::Status::kBadInput);
   EXPECT_EQ(ekf.state().lat, before.lat);
   EXPECT_EQ(ekf.state().v_l, before.v_l);
   EXPECT_EQ(ekf.covariance(), P_before);
