@@ -293,15 +293,13 @@ Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const Align
   P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
   using L = StateLayout<N>;
   if constexpr (L::kHasGpsError) {
-    const earth::Radii r = earth::radii(st.state.lat);
-    // Position rows lat, lon, h [rad, rad, m] against the GPS-error axes N, E, U [m].
-    const double to_unit[3] = {1.0 / (r.M + st.state.h), 1.0 / ((r.N + st.state.h) * std::cos(st.state.lat)), 1.0};
-    constexpr int kAxisOfRow[3] = {1, 0, 2};
+    // Position rows lat, lon, h [rad, rad, m] against the GPS-error axes E, N, U [m].
+    const Eigen::Vector3d mpu = earth::metresPerPositionUnit(st.state.lat, st.state.h, earth::radii(st.state.lat));
     for (int i = 0; i < 3; ++i) {
-      const int g = L::kGpsError.index + kAxisOfRow[i];
-      const double var_pos_m2 = P0(i, i) / (to_unit[i] * to_unit[i]);
+      const int g = L::kGpsError.index + state::kPosRowAxis[i];
+      const double var_pos_m2 = P0(i, i) * mpu(i) * mpu(i);
       const double c_m2 = -std::min(P0(g, g), var_pos_m2);
-      P0(i, g) = P0(g, i) = c_m2 * to_unit[i];
+      P0(i, g) = P0(g, i) = c_m2 / mpu(i);
     }
   }
   return P0;

@@ -117,6 +117,11 @@ inline Eigen::Vector3d omegaElL(const LatTrig& t, double h, const Radii& r, cons
 
 // Converts a small local east/north/up displacement [m] into geodetic increments
 // [dlat rad, dlon rad, dh m] at the given position.
+// Metres per unit of the error state's position rows lat, lon, h: (M + h, (N + h) cos lat, 1).
+inline Eigen::Vector3d metresPerPositionUnit(double lat, double h, const Radii& r) {
+  return {r.M + h, (r.N + h) * std::cos(lat), 1.0};
+}
+
 inline Eigen::Vector3d enuToGeodeticDelta(double lat, double h, const Radii& r, const Eigen::Vector3d& d_enu) {
   return {d_enu.y() / (r.M + h), d_enu.x() / ((r.N + h) * std::cos(lat)), d_enu.z()};
 }

@@ -229,16 +229,15 @@ void Ekf<N>::feedback(const Vector& dx) {
   s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
   mech_.correct(s);
   // The same correction for the history, each sample at its own time (ekf.hpp).
-  const earth::Radii r = earth::radii(s.lat);
-  const double m_n = r.M + s.h, m_e = (r.N + s.h) * std::cos(s.lat);
+  const Eigen::Vector3d mpu = earth::metresPerPositionUnit(s.lat, s.h, earth::radii(s.lat));
   const Eigen::Vector3d dv = dx.template segment<3>(state::kVel.index);
   const Eigen::Quaterniond dq = quatFromRotationVector(-dx.template segment<3>(state::kAtt.index));
   for (int i = 0; i < history_.size(); ++i) {
     NavState& h = history_.fromNewest(i).state;
     const double tau = s.t - h.t;
-    h.lat -= dx(0) - dv.y() * tau / m_n;
-    h.lon -= dx(1) - dv.x() * tau / m_e;
-    h.h -= dx(2) - dv.z() * tau;
+    h.lat -= dx(0) - dv(state::kPosRowAxis[0]) * tau / mpu(0);
+    h.lon -= dx(1) - dv(state::kPosRowAxis[1]) * tau / mpu(1);
+    h.h -= dx(2) - dv(state::kPosRowAxis[2]) * tau;
     h.v_l -= dv;
     h.q_lb = (dq * h.q_lb).normalized();
   }

@@ -52,6 +52,9 @@ inline constexpr int kScale = 21;  // ekf21_sf: + gyro and accelerometer scale f
 inline constexpr int kAll = 24;   // ekf24: + both
 inline constexpr int kGpsGSens = 27;  // ekf27_gs: + GPS error and gyro g-sensitivity
 inline constexpr int kEvery = 33;     // ekf33: + GPS error, scale factors and g-sensitivity
+// The position rows are lat, lon, h; the ENU axis each stands for (lat <- N, lon <- E, h <- U),
+// to pair them with the blocks kept in E, N, U (velocity, GPS error).
+inline constexpr int kPosRowAxis[3] = {1, 0, 2};
 }  // namespace state
 
 // The state layout of an N-state filter (N one of the sizes above).

@@ -23,7 +23,7 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
   const Eigen::Vector3d lever_vel_l = R_lb * omega_lb_b.cross(l_b);
 
   GpsMeasurementModel m;
-  m.metres_per_unit = {r.M + s.h, (r.N + s.h) * std::cos(s.lat), 1.0};
+  m.metres_per_unit = earth::metresPerPositionUnit(s.lat, s.h, r);
   const Eigen::Vector3d d_geo = earth::enuToGeodeticDelta(s.lat, s.h, r, l_l);
   m.innovation(0) = s.lat + d_geo(0) - fix.lat;
   m.innovation(1) = wrapPi(s.lon + d_geo(1) - fix.lon);
@@ -72,9 +72,8 @@ void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::
   H.setZero();
   H.template leftCols<kCore>() = m.H.template leftCols<kCore>();
   if constexpr (L::kHasGpsError) {
-    constexpr int kAxisOfRow[3] = {1, 0, 2};  // lat <- N, lon <- E, h <- U
     for (int i = 0; i < 3; ++i) {
-      const int axis = kAxisOfRow[i];
+      const int axis = state::kPosRowAxis[i];
       const double mpu = m.metres_per_unit(i);
       m.innovation(i) += gps_error_enu(axis) / mpu;
       H(i, L::kGpsError.index + axis) = 1.0 / mpu;
@@ -184,22 +183,19 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   flushCovariance();
   // P as the update finds it (it may have been set from outside since the last step).
   guard_.check(P_, mech_.state().t);
+  // The innovation against the solution at fix.t (the newest sample, the current solution, for a
+  // fix valid now); for a delayed fix the GPS error estimate taken back along its Gauss-Markov
+  // mean and H referred to now.
   const double lag = mech_.state().t - at.state.t;
-  GpsMeasurementModel m;
-  Eigen::Matrix<double, 6, N> H;
-  if (lag <= kFixTimeTolerance) {
-    m = gpsMeasurementModel(cfg_, mech_.state(), omega_ib_b_, fix);
-    layoutMeasurement<N>(cfg_, mech_.state(), omega_ib_b_, history_.newest().f_ib_b, gps_error_enu_, fix, m, H);
-  } else {
-    // A delayed fix: the innovation against the solution at fix.t, the GPS error estimate taken
-    // back along its Gauss-Markov mean, and H referred to now.
-    Eigen::Vector3d gps_error_at_fix = gps_error_enu_;
-    if constexpr (StateLayout<N>::kHasGpsError)
+  const bool delayed = lag > kFixTimeTolerance;
+  Eigen::Vector3d gps_error_at_fix = gps_error_enu_;
+  if constexpr (StateLayout<N>::kHasGpsError)
+    if (delayed)
       for (int i = 0; i < 3; ++i) gps_error_at_fix(i) *= std::exp(lag / cfg_.gps_pos_error.tau(i));
-    m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
-    layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m, H);
-    referToNow(at.state.t, lag, H);
-  }
+  GpsMeasurementModel m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
+  Eigen::Matrix<double, 6, N> H;
+  layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m, H);
+  if (delayed) referToNow(at.state.t, lag, H);
   rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel)
                          : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos);
   rep.lag = lag;
@@ -257,8 +253,7 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
   Eigen::Matrix<double, 6, 6> Ppv = Eigen::Matrix<double, 6, 6>::Zero();  // the new position-velocity block
   for (int i = 0; i < 3; ++i) Ppv(i, i) = m.R(i, i);
   // Position rows in metres: lat -> north (metres_per_unit 0), lon -> east (1), h -> up (2); the
-  // velocity state is E, N, U, so position row i pairs with velocity axis kAxisOf[i].
-  constexpr int kAxisOf[3] = {1, 0, 2};
+  // velocity state is E, N, U, so position row i pairs with velocity axis state::kPosRowAxis[i].
   const double dt = t - prev_rejected_t_;
   if (fix.has_velocity) {
     dx.template segment<3>(V) = m.innovation.template segment<3>(3);
@@ -273,7 +268,7 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
     const double drift_var = 0.25 * dt * dt * (f2 * att_var + ba_var);
     for (int i = 0; i < 3; ++i) {
       const double mpu = m.metres_per_unit(i);
-      const int axis = kAxisOf[i];
+      const int axis = state::kPosRowAxis[i];
       const double r1 = prev_rejected_var_(i) * mpu * mpu, r2 = m.R(i, i) * mpu * mpu;  // [m^2]
       const double vrw = cfg_.imu.accel_vrw(axis) * std::sqrt(cfg_.q_scale_velocity);
       dx(V + axis) = (m.innovation(i) - prev_rejected_innovation_(i)) * mpu / dt;
@@ -284,7 +279,7 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
     // No earlier fix to difference with: keep the velocity, inflate its variance (ekf.hpp).
     const double T = std::max(cfg_.gps_reset_after, 1e-3);
     for (int i = 0; i < 3; ++i) {
-      const int axis = kAxisOf[i];
+      const int axis = state::kPosRowAxis[i];
       const double nu_m = m.innovation(i) * m.metres_per_unit(i);
       Ppv(3 + axis, 3 + axis) = std::max({P_(V + axis, V + axis), p0_diag_(V + axis), nu_m * nu_m / (T * T)});
     }
