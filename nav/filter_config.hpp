@@ -82,7 +82,7 @@ struct FilterConfig {
   double gps_min_pos_sigma = 0.17;
   double gps_min_vel_sigma = 0.028;
   // The receiver's coloured position error, E, N, U [m] as a first-order Gauss-Markov process: the
-  // state of the 18- and 24-state layouts. Those layouts take it out of R: each position variance
+  // state of the 18-, 24-, 27- and 33-state layouts. Those layouts take it out of R: each position variance
   // is the reported one minus sigma^2 (the white part), floored at gps_min_pos_sigma^2.
   GaussMarkov3 gps_pos_error{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(60.0)};
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]

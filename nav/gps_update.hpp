@@ -28,7 +28,7 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
                                         const GpsFix& fix);
 
 // H of the N-state layout (error_state.hpp): the 15-state columns of m.H, then the optional blocks.
-//   GPS error (18, 24): the predicted fix is the antenna plus the estimated receiver error
+//   GPS error (18, 24, 27, 33): the predicted fix is the antenna plus the estimated receiver error
 //     gps_error_enu [m], so the innovation gains D^-1 e and H its D^-1 columns; R keeps the white
 //     part only, per axis max(reported^2 - sigma_gps^2, gps_min_pos_sigma^2) (filter_config.hpp).
 //   Scale factors (21, 24, 33): a residual ds_g leaves ds_g * omega_ib_b in the compensated rate,

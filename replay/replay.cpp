@@ -13,6 +13,7 @@
 #include "nav/nav.hpp"
 #include "sim/filter_setup.hpp"
 #include "sim/imu_model.hpp"
+#include "sim/scenario_io.hpp"
 
 namespace replay {
 namespace {
@@ -688,14 +689,15 @@ std::vector<std::string> solutionCsvColumns(int states) {
 
 ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
                        const std::function<void(std::string_view)>& sink) {
-  const std::string& est = config.filter.estimators.front();
-  if (est == "ekf9_full" || est == "ekf9_paper") return Engine<nav::state::kNav>(config, options, sink).run();
-  if (est == "ekf18_gps") return Engine<nav::state::kGps>(config, options, sink).run();
-  if (est == "ekf21_sf") return Engine<nav::state::kScale>(config, options, sink).run();
-  if (est == "ekf24") return Engine<nav::state::kAll>(config, options, sink).run();
-  if (est == "ekf27_gs") return Engine<nav::state::kGpsGSens>(config, options, sink).run();
-  if (est == "ekf33") return Engine<nav::state::kEvery>(config, options, sink).run();
-  return Engine<nav::state::kFull>(config, options, sink).run();
+  switch (sim::estimatorLayout(config.filter.estimators.front())) {
+    case nav::state::kNav: return Engine<nav::state::kNav>(config, options, sink).run();
+    case nav::state::kGps: return Engine<nav::state::kGps>(config, options, sink).run();
+    case nav::state::kScale: return Engine<nav::state::kScale>(config, options, sink).run();
+    case nav::state::kAll: return Engine<nav::state::kAll>(config, options, sink).run();
+    case nav::state::kGpsGSens: return Engine<nav::state::kGpsGSens>(config, options, sink).run();
+    case nav::state::kEvery: return Engine<nav::state::kEvery>(config, options, sink).run();
+    default: return Engine<nav::state::kFull>(config, options, sink).run();
+  }
 }
 
 }  // namespace replay

@@ -149,12 +149,12 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
   c.filter = sim::readFilterSettings(*filter);
   filter->finish();
   if (!has_estimators) c.filter.estimators = {"ekf15_full"};
-  if (c.filter.estimators.size() != 1 || c.filter.estimators[0] == "ins_only" || c.filter.estimators[0] == "gps_only")
+  if (c.filter.estimators.size() != 1 || sim::estimatorLayout(c.filter.estimators[0]) == 0)
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
                       "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
                       "ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33");
   const std::string& est = c.filter.estimators[0];
-  if ((est == "ekf18_gps" || est == "ekf24" || est == "ekf27_gs" || est == "ekf33") &&
+  if (nav::layoutBlocks(sim::estimatorLayout(est)).gps_error.dof > 0 &&
       !(c.filter.gps_error_sigma_h && c.filter.gps_error_sigma_v && c.filter.gps_error_tau))
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
                       est + " carries the receiver's coloured position error as states: give its model as "

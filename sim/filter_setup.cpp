@@ -58,7 +58,7 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   if (f.gps_min_pos_sigma) c.gps_min_pos_sigma = *f.gps_min_pos_sigma;
   if (f.gps_min_vel_sigma) c.gps_min_vel_sigma = *f.gps_min_vel_sigma;
   c.lever_arm_b = sc.gps.lever_arm_b;
-  // The receiver's coloured error, for the layouts that carry it (nav::StateLayout<18>, <24>):
+  // The receiver's coloured error, for the layouts that carry it (18, 24, 27, 33):
   // the truth's own Gauss-Markov model (sim/gps_model.hpp), horizontal per axis and vertical.
   // The filter keys gps_error_* replace it (a replay's only source).
   const double gm_h = f.gps_error_sigma_h.value_or(sc.gps.gm_sigma_h);

@@ -51,7 +51,7 @@ class GpsSynthesizer {
   Antenna antennaTruth(double t) const;
 
   // The receiver's Gauss-Markov position error E, N, U [m] (the truth of a filter's GPS-error
-  // states, nav::StateLayout<18>, <24>) at the last GPS epoch at or before t: the process is
+  // states, nav::StateLayout<18>, <24>, <27>, <33>) at the last GPS epoch at or before t: the process is
   // defined at the epochs, delivered or in an outage. Valid for t up to the epoch of the last
   // fix next() returned (the synthesizer is always ahead of the filter that reads it).
   Eigen::Vector3d gaussMarkovErrorAt(double t) const;

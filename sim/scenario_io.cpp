@@ -36,6 +36,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "nav/error_state.hpp"
 #include "sim/imu_profiles.hpp"
 
 namespace sim {
@@ -453,6 +454,17 @@ void setIf(T& dst, const std::optional<T>& v) {
 }
 
 }  // namespace
+
+int estimatorLayout(const std::string& name) {
+  if (name == "ekf9_paper" || name == "ekf9_full") return nav::state::kNav;
+  if (name == "ekf15_paper" || name == "ekf15_full") return nav::state::kFull;
+  if (name == "ekf18_gps") return nav::state::kGps;
+  if (name == "ekf21_sf") return nav::state::kScale;
+  if (name == "ekf24") return nav::state::kAll;
+  if (name == "ekf27_gs") return nav::state::kGpsGSens;
+  if (name == "ekf33") return nav::state::kEvery;
+  return 0;
+}
 
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",

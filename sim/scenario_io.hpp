@@ -38,6 +38,9 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
 
 // The estimator names `filter.estimators` accepts.
 const std::vector<std::string>& estimatorNames();
+// The state layout (nav/error_state.hpp) of a GNSS-aided filter estimator by name: 9, 15, 18, 21,
+// 24, 27 or 33; 0 for ins_only, gps_only and unknown names (no filter a replay can run).
+int estimatorLayout(const std::string& name);
 
 namespace yamlio {
 

@@ -401,10 +401,7 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 
 }  // namespace
 
-bool replayCanRun(const std::string& e) {
-  return e == "ekf15_full" || e == "ekf15_paper" || e == "ekf9_full" || e == "ekf9_paper" || e == "ekf18_gps" ||
-         e == "ekf21_sf" || e == "ekf24" || e == "ekf27_gs" || e == "ekf33";
-}
+bool replayCanRun(const std::string& e) { return sim::estimatorLayout(e) > 0; }
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
   const auto wall0 = std::chrono::steady_clock::now();
