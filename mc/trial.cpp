@@ -205,25 +205,24 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   sim::RandomStream az_noise(sc.seed, trial, sim::NoiseSource::FilterInitialAttitude);
 
   auto start = [&](const nav::GpsFix& fix) {
-    const nav::AlignedStart& st = variants[kVarFull].st;
-    const nav::AlignedStart& st_scale = variants[kVarScale].st;
     for (Runner& rn : runners) {
-      switch (rn.spec.kind) {
-        case EstimatorKind::kInsOnly:
-        case EstimatorKind::kEkf15Full: rn.filter = std::make_unique<LayoutFilter<15>>(cfg_full, st, sc.source_path); break;
-        case EstimatorKind::kEkf15Paper: rn.filter = std::make_unique<LayoutFilter<15>>(cfg_paper, st, sc.source_path); break;
-        case EstimatorKind::kEkf9Paper: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_paper, st, sc.source_path); break;
-        case EstimatorKind::kEkf9Full: rn.filter = std::make_unique<LayoutFilter<9>>(cfg_full, st, sc.source_path); break;
-        case EstimatorKind::kEkf18Gps: rn.filter = std::make_unique<LayoutFilter<18>>(cfg_full, st, sc.source_path); break;
-        case EstimatorKind::kEkf21Scale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg_scale, st_scale, sc.source_path); break;
-        case EstimatorKind::kEkf24: rn.filter = std::make_unique<LayoutFilter<24>>(cfg_scale, st_scale, sc.source_path); break;
-        case EstimatorKind::kEkf27GSens:
-          rn.filter = std::make_unique<LayoutFilter<27>>(cfg_gsens, variants[kVarGSens].st, sc.source_path);
-          break;
-        case EstimatorKind::kEkf33:
-          rn.filter = std::make_unique<LayoutFilter<33>>(cfg_every, variants[kVarEvery].st, sc.source_path);
-          break;
-        case EstimatorKind::kGpsOnly: rn.last_fix = fix; break;
+      if (rn.spec.kind == EstimatorKind::kGpsOnly) {
+        rn.last_fix = fix;
+        continue;
+      }
+      // The noise variant's alignment; the paper's error model shares the full model's noise.
+      const Variant& v = variants[variantOf(rn.spec.kind)];
+      const bool paper = rn.spec.kind == EstimatorKind::kEkf15Paper || rn.spec.kind == EstimatorKind::kEkf9Paper;
+      const nav::FilterConfig& cfg = paper ? cfg_paper : *v.cfg;
+      switch (rn.spec.states()) {
+        case nav::state::kNav: rn.filter = std::make_unique<LayoutFilter<9>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kFull: rn.filter = std::make_unique<LayoutFilter<15>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kGps: rn.filter = std::make_unique<LayoutFilter<18>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kScale: rn.filter = std::make_unique<LayoutFilter<21>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kAll: rn.filter = std::make_unique<LayoutFilter<24>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kGpsGSens: rn.filter = std::make_unique<LayoutFilter<27>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kEvery: rn.filter = std::make_unique<LayoutFilter<33>>(cfg, v.st, sc.source_path); break;
+        default: throw std::logic_error("estimator " + rn.spec.name + ": no filter layout");
       }
     }
     started = true;
