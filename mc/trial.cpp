@@ -33,7 +33,10 @@ int EstimatorSpec::states() const {
 
 std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
   std::vector<EstimatorSpec> out;
-  for (const std::string& n : sc.filter.estimators) {
+  for (const std::string& name : sc.filter.estimators) {
+    const bool invariant = name.starts_with("iekf");
+    // The invariant EKF shares everything but its error model with the ekf of its layout.
+    const std::string n = !invariant ? name : name == "iekf15" ? "ekf15_full" : name == "iekf9" ? "ekf9_full" : name.substr(1);
     EstimatorKind k;
     if (n == "ins_only") k = EstimatorKind::kInsOnly;
     else if (n == "gps_only") k = EstimatorKind::kGpsOnly;
@@ -46,8 +49,8 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf24") k = EstimatorKind::kEkf24;
     else if (n == "ekf27_gs") k = EstimatorKind::kEkf27GSens;
     else if (n == "ekf33") k = EstimatorKind::kEkf33;
-    else throw std::runtime_error(sc.source_path + ": unknown estimator '" + n + "'");
-    out.push_back({n, k});
+    else throw std::runtime_error(sc.source_path + ": unknown estimator '" + name + "'");
+    out.push_back({name, k, invariant});
   }
   return out;
 }
@@ -213,7 +216,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       // The noise variant's alignment; the paper's error model shares the full model's noise.
       const Variant& v = variants[variantOf(rn.spec.kind)];
       const bool paper = rn.spec.kind == EstimatorKind::kEkf15Paper || rn.spec.kind == EstimatorKind::kEkf9Paper;
-      const nav::FilterConfig& cfg = paper ? cfg_paper : *v.cfg;
+      nav::FilterConfig cfg = paper ? cfg_paper : *v.cfg;
+      if (rn.spec.invariant) cfg.model = nav::ErrorModel::kInvariant;
       switch (rn.spec.states()) {
         case nav::state::kNav: rn.filter = std::make_unique<LayoutFilter<9>>(cfg, v.st, sc.source_path); break;
         case nav::state::kFull: rn.filter = std::make_unique<LayoutFilter<15>>(cfg, v.st, sc.source_path); break;

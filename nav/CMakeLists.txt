@@ -6,6 +6,7 @@ set(NAV_SOURCES
   gps_update.cpp
   alignment.cpp
   covariance_health.cpp
+  invariant_error.cpp
 )
 add_library(nav STATIC ${NAV_SOURCES})
 target_include_directories(nav PUBLIC ${PROJECT_SOURCE_DIR})

@@ -5,6 +5,7 @@
 
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
+#include "nav/invariant_error.hpp"
 
 namespace nav {
 
@@ -101,6 +102,9 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
+  // The reset's inflation floor stays in the standard coordinates P0 is given in (resetToFix works there).
+  p0_diag_ = P_.diagonal();
+  if (invariant()) mapNavigationBlock(invariantFromStandard(s0), P_);
   gyro_drift_b_ = gyro_drift0_b;
   accel_bias_b_ = accel_bias0_b;
   omega_ib_b_.setZero();
@@ -115,7 +119,6 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   pending_samples_ = 0;
   rejected_since_ = std::numeric_limits<double>::quiet_NaN();
   prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
-  p0_diag_ = P_.diagonal();
   history_.clear();
   pushHistory(Eigen::Vector3d::Zero());
   // The sensor states' ceilings scale with the largest sigma they were given (covariance_health.hpp).
@@ -138,8 +141,14 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
         double& s = sensor_sigma(L::kGyroGSens.index + 3 * i + j);
         s = std::max({s, cfg.imu.gyro_g_sensitivity_sigma(i, j), cfg.p0.gyro_g_sensitivity(i, j)});
       }
-  guard_.reset(P_, ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma),
-               cfg.covariance_full_check_interval);
+  Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
+  if (invariant()) {
+    // The invariant position error is in metres (body axes); velocity and attitude keep their units.
+    ceilings.template head<3>().setConstant(cfg.covariance_ceilings.pos_sigma_m * cfg.covariance_ceilings.pos_sigma_m);
+    const double cap = cfg.covariance_ceilings.att_sigma_rad * cfg.covariance_ceilings.att_sigma_rad;
+    ceilings.template segment<3>(state::kAtt.index).setConstant(cap);
+  }
+  guard_.reset(P_, ceilings, cfg.covariance_full_check_interval);
   // P0 through the full check: a well-formed one is left as it is; anything else is repaired
   // like any other P, and counted.
   guard_.check(P_, s0.t, true);
@@ -171,7 +180,7 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   pushHistory(c.dvel_b / imu.dt);
   pending_dt_ += imu.dt;
   pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;
-  if constexpr (L::kHasScale || L::kHasGSens) {
+  if (L::kHasScale || L::kHasGSens || invariant()) {
     pending_dtheta_b_ += c.dtheta_b;
     pending_dvel_b_ += c.dvel_b;
   }
@@ -215,18 +224,50 @@ template <int N>
 typename Ekf<N>::Matrix Ekf<N>::currentCovariance() const {
   Matrix P = P_;
   if (pending_samples_ > 0) propagatePending(P);
+  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P);
   return P;
 }
 
 template <int N>
+typename Ekf<N>::Matrix Ekf<N>::standardCovariance() const {
+  Matrix P = P_;
+  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P);
+  return P;
+}
+
+template <int N>
+void Ekf<N>::mapNavigationBlock(const Eigen::Matrix<double, 9, 9>& J, Matrix& P) {
+  Eigen::Matrix<double, 9, N> JP;
+  JP.noalias() = J * P.template topRows<9>();
+  const Eigen::Matrix<double, 9, 9> Pnn = JP.template leftCols<9>() * J.transpose();
+  P.template topRows<9>() = JP;
+  P.template leftCols<9>() = JP.transpose();
+  P.template topLeftCorner<9, 9>() = 0.5 * (Pnn + Pnn.transpose());
+}
+
+template <int N>
 void Ekf<N>::feedback(const Vector& dx) {
+  correct(dx);
+  if (invariant()) mapNavigationBlock(invariantResetJacobian(dx.template head<9>()), P_);
+}
+
+template <int N>
+void Ekf<N>::correct(const Vector& dx_own) {
+  // The invariant filter moves the state on the group; its history takes the standard
+  // equivalent of the same correction.
+  Eigen::Matrix<double, 9, 1> dx = dx_own.template head<9>();
   NavState s = mech_.state();
-  s.lat -= dx(0);
-  s.lon -= dx(1);
-  s.h -= dx(2);
-  s.v_l -= dx.template segment<3>(state::kVel.index);
-  // R_true = exp(-[eps x]) R_computed.
-  s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
+  if (invariant()) {
+    dx = standardFromInvariant(s) * dx;
+    s = invariantRetract(s, dx_own.template head<9>());
+  } else {
+    s.lat -= dx(0);
+    s.lon -= dx(1);
+    s.h -= dx(2);
+    s.v_l -= dx.template segment<3>(state::kVel.index);
+    // R_true = exp(-[eps x]) R_computed.
+    s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
+  }
   mech_.correct(s);
   // The same correction for the history, each sample at its own time (ekf.hpp).
   const Eigen::Vector3d mpu = earth::metresPerPositionUnit(s.lat, s.h, earth::radii(s.lat));
@@ -243,20 +284,21 @@ void Ekf<N>::feedback(const Vector& dx) {
   }
   if (history_.size() > 0) history_.fromNewest(0).state = mech_.state();
   using L = StateLayout<N>;
+  const Vector& dxs = dx_own;
   if constexpr (L::kHasBias) {
     // The states are residual errors (true minus estimate), so the estimates grow by them.
-    gyro_drift_b_ += dx.template segment<3>(L::kGyroDrift.index);
-    accel_bias_b_ += dx.template segment<3>(L::kAccelBias.index);
+    gyro_drift_b_ += dxs.template segment<3>(L::kGyroDrift.index);
+    accel_bias_b_ += dxs.template segment<3>(L::kAccelBias.index);
   }
   // The GPS error state is estimate minus truth, like position; the scale factors are residuals.
-  if constexpr (L::kHasGpsError) gps_error_enu_ -= dx.template segment<3>(L::kGpsError.index);
+  if constexpr (L::kHasGpsError) gps_error_enu_ -= dxs.template segment<3>(L::kGpsError.index);
   if constexpr (L::kHasScale) {
-    gyro_scale_b_ += dx.template segment<3>(L::kGyroScale.index);
-    accel_scale_b_ += dx.template segment<3>(L::kAccelScale.index);
+    gyro_scale_b_ += dxs.template segment<3>(L::kGyroScale.index);
+    accel_scale_b_ += dxs.template segment<3>(L::kAccelScale.index);
   }
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
+      for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dxs(L::kGyroGSens.index + 3 * i + j);
 }
 
 template <int N>

@@ -77,6 +77,9 @@ class Ekf {
   using History = StateHistory<64>;
   // A fix this close to an IMU epoch [s] is valid at it (the replay's split tolerance).
   static constexpr double kFixTimeTolerance = 1e-6;
+  // Gauss-Newton refinements of an invariant filter's update (gps_update.cpp: its position
+  // residual is nonlinear in attitude times position error); it stops earlier once converged.
+  static constexpr int kInvariantUpdateIterations = 3;
 
   // Starts the filter at s0 with sensor-error estimates (IMU body axes) and P0 built from
   // cfg.p0. Returns kBadInput for a non-positive noise parameter or correlation time.
@@ -105,11 +108,18 @@ class Ekf {
 
   // P at the current time without changing the filter: the propagation pending since the last
   // flush applied to a copy. For output, so that what is logged never changes what is computed.
+  // In the standard error coordinates of error_state.hpp whatever the filter's own (an invariant
+  // filter's P mapped through invariant_error.hpp's standardFromInvariant at the current state).
   Matrix currentCovariance() const;
+  // P as of the last propagation, in the standard coordinates (the same map).
+  Matrix standardCovariance() const;
 
   bool initialised() const { return initialised_; }
   const NavState& state() const { return mech_.state(); }
-  const Matrix& covariance() const { return P_; }  // as of the last propagation (see currentCovariance)
+  // P as of the last propagation (see currentCovariance), in the filter's own error coordinates:
+  // the standard ones, or for ErrorModel::kInvariant the invariant navigation error.
+  const Matrix& covariance() const { return P_; }
+  bool invariant() const { return cfg_.model == ErrorModel::kInvariant; }
   const Eigen::Vector3d& gyroDrift() const { return gyro_drift_b_; }  // estimate [rad/s]
   const Eigen::Vector3d& accelBias() const { return accel_bias_b_; }  // estimate [m/s^2]
   // Estimates of the optional blocks (zero in layouts without them): the GPS position error
@@ -131,10 +141,12 @@ class Ekf {
   // For tests of the guard (and nothing else: a filter never needs it).
   void setCovarianceUnchecked(const Matrix& P) { P_ = P; }
 
-  // Applies an estimated error dx (error_state.hpp conventions) to the nominal state and the
-  // sensor estimates, and carries it into the state history: a sample tau earlier gets the
-  // position correction minus the velocity correction's displacement over tau, the same velocity
-  // and attitude corrections. Public so that other aiding sources and tests share one feedback.
+  // Applies an estimated error dx in the filter's own coordinates (error_state.hpp; the invariant
+  // error for ErrorModel::kInvariant) to the nominal state and the sensor estimates, and carries it
+  // into the state history: a sample tau earlier gets the position correction minus the velocity
+  // correction's displacement over tau, the same velocity and attitude corrections (an invariant
+  // filter's through their standard equivalent). The invariant filter also resets P on the group
+  // (invariantResetJacobian). Public so that other aiding sources and tests share one feedback.
   void feedback(const Vector& dx);
 
   // P <- (I - K H) P (I - K H)^T + K R K^T for an M-row measurement, then symmetrised.
@@ -144,6 +156,10 @@ class Ekf {
 
  private:
   void propagatePending(Matrix& P) const;
+  // The state and history part of feedback(), without the covariance reset.
+  void correct(const Vector& dx);
+  // P <- T P T^T with T = blockdiag(J, I): a change of the navigation block's coordinates.
+  static void mapNavigationBlock(const Eigen::Matrix<double, 9, 9>& J, Matrix& P);
   // H of a fix valid lag seconds ago, referred to the current error state: dx(t_fix) =
   // Phi(t_fix -> now)^-1 dx(now), with Phi^-1 = exp(-F lag) to second order, F at the current
   // state with the mean inputs since t_fix. The process noise over the lag is neglected (its

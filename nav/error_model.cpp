@@ -83,6 +83,39 @@ Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d
   return F;
 }
 
+Matrix15d continuousFInvariant(const NavState& s, const Eigen::Vector3d& omega_ib_b, const Eigen::Vector3d& f_ib_b,
+                               const ImuNoiseModel& imu) {
+  const earth::LatTrig tr = earth::latTrig(s.lat);
+  const earth::Radii r = earth::radii(tr);
+  const earth::Gravity g = earth::normalGravity(tr, s.h);
+  const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+  const Eigen::Vector3d w_ie_b = R_lb.transpose() * earth::omegaIeL(tr);
+  // The gravity gradient in l per metre of displacement: the normal gravity vector turns with the
+  // l-frame over a horizontal step (-g / R: the Schuler loop) and its magnitude changes with height
+  // and latitude (invariant_error.hpp).
+  Eigen::Matrix3d Gamma_l = Eigen::Matrix3d::Zero();
+  Gamma_l(0, 0) = -g.g / (r.N + s.h);
+  Gamma_l(1, 1) = -g.g / (r.M + s.h);
+  Gamma_l(2, 1) = -g.dg_dlat / (r.M + s.h);
+  Gamma_l(2, 2) = -g.dg_dh;
+  const Eigen::Matrix3d W = skew(omega_ib_b);
+  const Eigen::Matrix3d E = skew(w_ie_b);
+  Matrix15d F = Matrix15d::Zero();
+  F.block<3, 3>(P, P) = E - W;
+  F.block<3, 3>(P, V).setIdentity();
+  F.block<3, 3>(V, P) = R_lb.transpose() * Gamma_l * R_lb;
+  F.block<3, 3>(V, V) = -W - E;
+  F.block<3, 3>(V, A) = -skew(f_ib_b);
+  F.block<3, 3>(V, B).setIdentity();
+  F.block<3, 3>(A, A) = -W;
+  F.block<3, 3>(A, G).setIdentity();
+  for (int i = 0; i < 3; ++i) {
+    F(G + i, G + i) = -1.0 / imu.gyro_drift.tau(i);
+    F(B + i, B + i) = -1.0 / imu.accel_bias.tau(i);
+  }
+  return F;
+}
+
 Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb) {
   Matrix15d Q = Matrix15d::Zero();
   const ImuNoiseModel& m = cfg.imu;
@@ -103,8 +136,10 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
                  const Eigen::Vector3d& f_ib_b, const FilterConfig& cfg, Eigen::Matrix<double, N, N>& F,
                  Eigen::Matrix<double, N, N>& Qc) {
   using L = StateLayout<N>;
-  const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
-  const Matrix15d F15 = continuousF(model, s, f_l, cfg.imu);
+  const bool invariant = model == ErrorModel::kInvariant;
+  // What a body-axis sensor error drives: the l-frame errors through R_lb, the invariant ones directly.
+  const Eigen::Matrix3d R_lb = invariant ? Eigen::Matrix3d::Identity() : s.q_lb.toRotationMatrix().eval();
+  const Matrix15d F15 = invariant ? continuousFInvariant(s, omega_ib_b, f_ib_b, cfg.imu) : continuousF(model, s, f_l, cfg.imu);
   const Matrix15d Q15 = continuousQ(cfg, R_lb);
   constexpr int kCore = N < 15 ? N : 15;
   F.setZero();

@@ -84,13 +84,23 @@ Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d
 // Qc = G Q G^T (15 x 15) at the attitude R_lb, with the tuning multipliers of the config.
 Matrix15d continuousQ(const FilterConfig& cfg, const Eigen::Matrix3d& R_lb);
 
+// F (15 x 15) of the left-invariant error (ErrorModel::kInvariant, invariant_error.hpp) at the
+// nominal state s, with the compensated rate and specific force in body axes: the navigation block
+// depends on the IMU's measurements, and on the estimate only through the Earth rate in body axes
+// and the gravity gradient; the biases drive their blocks directly (identity), not through R_lb.
+// Its Qc is continuousQ(cfg, I): the sensor noises enter in body axes.
+Matrix15d continuousFInvariant(const NavState& s, const Eigen::Vector3d& omega_ib_b, const Eigen::Vector3d& f_ib_b,
+                               const ImuNoiseModel& imu);
+
 // F and Qc of the N-state layout (error_state.hpp StateLayout): the 15-state model above (its
 // first nine states for N = 9) plus the optional blocks, each a first-order Gauss-Markov state:
 //   GPS error:     de' = -de / tau_gps (no coupling into the navigation states; it enters by H),
 //   scale factors: ds' = -ds / tau_s, and they drive what the biases drive, scaled by the motion:
 //                  eps' += R_lb diag(omega_ib_b) ds_g,  dv' += R_lb diag(f_ib_b) ds_a,
 // with omega_ib_b and f_ib_b the compensated rate and specific force over the interval (body).
-// Their driving noise is 2 sigma^2 / tau.
+// Their driving noise is 2 sigma^2 / tau. With ErrorModel::kInvariant the navigation core is
+// continuousFInvariant and every sensor block drives its navigation block in body axes (R_lb -> I).
+// f_l is used by the standard models only.
 template <int N>
 void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l, const Eigen::Vector3d& omega_ib_b,
                  const Eigen::Vector3d& f_ib_b, const FilterConfig& cfg, Eigen::Matrix<double, N, N>& F,

@@ -111,6 +111,12 @@ enum class ErrorModel {
   kPaper,  // F exactly as the paper's equations 1-9 write it
   kFull,   // the exact Jacobian of the mechanization: adds Earth-rate, transport-rate, Coriolis and
            // gravity/height couplings, and the radius derivatives the paper leaves out
+  kInvariant,  // the invariant EKF: the navigation blocks are the left-invariant error on SE_2(3)
+               // (invariant_error.hpp), position, velocity and attitude error in body axes, with the
+               // same slots; the sensor blocks are the additive states above. Its F depends on the
+               // IMU's measurements, not on the estimate (up to the Earth rate and gravity gradient),
+               // and its feedback and covariance reset act on the group. Ekf::covariance() is then
+               // in these coordinates; currentCovariance() maps it to the standard ones.
 };
 
 }  // namespace nav

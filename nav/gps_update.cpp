@@ -9,6 +9,7 @@
 #include "nav/earth.hpp"
 #include "nav/ekf.hpp"
 #include "nav/error_state.hpp"
+#include "nav/invariant_error.hpp"
 
 namespace nav {
 
@@ -109,13 +110,27 @@ NAV_LAYOUT_MEASUREMENT(33)
 
 namespace {
 
-template <int N, int M>
+// No relinearisation: the one-step update of the standard filters and of delayed fixes.
+struct NoRelinearisation {
+  template <int N>
+  bool operator()(const Eigen::Matrix<double, N, 1>&, Eigen::Matrix<double, 6, 1>&, Eigen::Matrix<double, 6, N>&) const {
+    return false;
+  }
+};
+
+// The update. With `relinearise` (the invariant filter's iterated update, Ekf::updateGps) the
+// correction is refined by Gauss-Newton steps on the group after the gate has passed: at the
+// candidate dx_i, relinearise gives the residual r_i of the fix against the candidate truth and its
+// H_i, and dx_{i+1} = K_i (r_i + H_i dx_i), K_i from H_i (the iterated EKF's MAP step); the
+// covariance update uses the last H and K. Returns the report; the gate and NIS are those of the
+// first linearisation.
+template <int N, int M, class Relinearise>
 GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen::Matrix<double, 6, N>& H_n,
-                         double gate) {
+                         double gate, int iterations, const Relinearise& relinearise) {
   GpsUpdateReport rep;
   rep.dim = M;
   rep.gate = gate;
-  const Eigen::Matrix<double, M, N> H = H_n.template topRows<M>();
+  Eigen::Matrix<double, M, N> H = H_n.template topRows<M>();
   const Eigen::Matrix<double, M, M> R = m.R.template topLeftCorner<M, M>();
   const Eigen::Matrix<double, M, 1> nu = m.innovation.template head<M>();
   rep.innovation.template head<M>() = nu;
@@ -129,7 +144,7 @@ GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen:
   S.noalias() = H * PHt;
   S += R;
   rep.S.template topLeftCorner<M, M>() = S;
-  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
   if (llt.info() != Eigen::Success) {
     rep.status = Status::kNumericalError;
     return rep;
@@ -144,11 +159,33 @@ GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen:
     return rep;
   }
   // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
-  const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
-  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
+  Eigen::Matrix<double, N, 1> dx = K * nu;
   if (!dx.allFinite() || !K.allFinite()) {
     rep.status = Status::kNumericalError;
     return rep;
+  }
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Matrix<double, 6, 1> r;
+    Eigen::Matrix<double, 6, N> H_i;
+    if (!relinearise(dx, r, H_i)) break;
+    const Eigen::Matrix<double, M, N> Hm = H_i.template topRows<M>();
+    Eigen::Matrix<double, N, M> PHt_i;
+    PHt_i.noalias() = P * Hm.transpose();
+    Eigen::Matrix<double, M, M> S_i;
+    S_i.noalias() = Hm * PHt_i;
+    S_i += R;
+    llt.compute(S_i);
+    if (llt.info() != Eigen::Success) break;
+    const Eigen::Matrix<double, N, M> K_i = llt.solve(PHt_i.transpose()).transpose();
+    const Eigen::Matrix<double, M, 1> z = r.template head<M>() + Hm * dx;
+    const Eigen::Matrix<double, N, 1> dx_i = K_i * z;
+    if (!dx_i.allFinite() || !K_i.allFinite()) break;
+    const double step = (dx_i - dx).squaredNorm();
+    H = Hm;
+    K = K_i;
+    dx = dx_i;
+    if (step <= 1e-18 * (1.0 + dx.squaredNorm())) break;  // converged to round-off
   }
   ekf.josephUpdate(K, H, R);
   ekf.feedback(dx);
@@ -195,9 +232,39 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
   GpsMeasurementModel m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
   Eigen::Matrix<double, 6, N> H;
   layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m, H);
+  // The invariant filter: the same residual, its H in the invariant error at the fix (the chain
+  // rule through standardFromInvariant; the update does not depend on the residual's coordinates).
+  if (invariant()) {
+    const Eigen::Matrix<double, 6, 9> H_std = H.template leftCols<9>();
+    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(at.state);
+  }
   if (delayed) referToNow(at.state.t, lag, H);
-  rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel)
-                         : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos);
+  if (invariant() && !delayed) {
+    // The invariant filter's position residual is nonlinear in the product of its attitude and
+    // position errors (the fix is compared in rotated axes: r = -J(-xi_att) xi_pos, so
+    // xi_att x xi_pos / 2: 9 m for 300 m and 3.4 deg after a long outage, more than the fix's
+    // sigma), so it iterates: at the candidate dx the fix is compared with the candidate truth,
+    // retract(state, dx), and H taken there, H(X_i) J(X_i) G(dx) on the navigation columns (G: the
+    // reset Jacobian, the first-order map from the error at X_hat to that at X_i). The sensor
+    // states enter the residual linearly: their part of dx is taken off through their columns.
+    // Delayed fixes take the single step (their H is referred to now through Phi, not retracted).
+    const auto relinearise = [&](const Vector& dx, Eigen::Matrix<double, 6, 1>& r, Eigen::Matrix<double, 6, N>& H_i) {
+      const NavState X_i = invariantRetract(at.state, dx.template head<9>());
+      GpsMeasurementModel m_i = gpsMeasurementModel(cfg_, X_i, at.omega_ib_b, fix);
+      layoutMeasurement<N>(cfg_, X_i, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m_i, H_i);
+      const Eigen::Matrix<double, 6, 9> H_std = H_i.template leftCols<9>();
+      H_i.template leftCols<9>().noalias() =
+          H_std * standardFromInvariant(X_i) * invariantResetJacobian(dx.template head<9>());
+      r = m_i.innovation;
+      if constexpr (N > 9) r.noalias() -= H_i.template rightCols<N - 9>() * dx.template tail<N - 9>();
+      return r.allFinite() && H_i.allFinite();
+    };
+    rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel, kInvariantUpdateIterations, relinearise)
+                           : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos, kInvariantUpdateIterations, relinearise);
+  } else {
+    rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel, 0, NoRelinearisation{})
+                           : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos, 0, NoRelinearisation{});
+  }
   rep.lag = lag;
   const double t = mech_.state().t;
   if (rep.status != Status::kRejectedByGate) {
@@ -244,6 +311,8 @@ void Ekf<N>::rememberRejected(const GpsMeasurementModel& m, double t) {
 template <int N>
 void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double t) {
   constexpr int V = state::kVel.index;
+  // The reset is written in the standard coordinates; an invariant filter's P goes there and back.
+  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P_);
   // Attitude and sensor errors: variances raised to at least their initial values (ekf.hpp).
   for (int i = state::kAtt.index; i < N; ++i) P_(i, i) = std::max(P_(i, i), p0_diag_(i));
   // The innovation is predicted minus measured in the error-state units (rad, rad, m, m/s), so
@@ -284,12 +353,14 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
       Ppv(3 + axis, 3 + axis) = std::max({P_(V + axis, V + axis), p0_diag_(V + axis), nu_m * nu_m / (T * T)});
     }
   }
-  feedback(dx);
+  if (invariant()) dx.template head<9>() = invariantFromStandard(mech_.state()) * dx.template head<9>().eval();
+  correct(dx);  // no covariance reset: the position and velocity rows are replaced below
   for (int i = 0; i < 6; ++i) {
     P_.row(i).setZero();
     P_.col(i).setZero();
   }
   P_.template topLeftCorner<6, 6>() = Ppv;
+  if (invariant()) mapNavigationBlock(invariantFromStandard(mech_.state()), P_);
 }
 
 #define NAV_GPS_INSTANTIATE(N)                                                  \

@@ -22,6 +22,7 @@
 //   mechanization.hpp  strapdown update at the IMU rate (coning, sculling, Earth and transport rate)
 //   error_state.hpp    error-state order and sign conventions, ErrorModel (paper / full)
 //   error_model.hpp    F, G Q G^T and their discretisation Phi, Qd
+//   invariant_error.hpp  the invariant EKF's error on SE_2(3), its maps to the standard error, its feedback
 //   covariance_health.hpp  the covariance guard: checks, repairs and their counters
 //   ekf.hpp            Ekf<15> (ekf15) and Ekf<9> (ekf9): predict, feedback, Joseph update
 //   gps_update.hpp     the GPS position and velocity measurement with lever arm and chi-square gate
@@ -37,5 +38,6 @@
 #include "nav/error_state.hpp"
 #include "nav/filter_config.hpp"
 #include "nav/gps_update.hpp"
+#include "nav/invariant_error.hpp"
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"

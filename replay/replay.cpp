@@ -342,7 +342,7 @@ void Engine<N>::compareReferences(double t_upto) {
         h += d(2);
       }
       const Eigen::Vector3d e_enu = nav::earth::enuOffset(r.lat, r.lon, r.h, lat, lon, h);
-      const auto P = ekf_.covariance();
+      const auto P = ekf_.standardCovariance();
       const nav::earth::Radii rr = nav::earth::radii(s.lat);
       const double mN = rr.M + s.h, mE = (rr.N + s.h) * std::cos(s.lat);
       analysis::EpochRecord rec;
@@ -416,7 +416,7 @@ void Engine<N>::writeRow(double t) {
       !s.q_lb.coeffs().allFinite() || !ekf_.covariance().allFinite())
     ++res_.nonfinite_rows;
   // As of the last propagation: logging must not cost a covariance propagation per row.
-  const auto& P = ekf_.covariance();
+  const auto P = ekf_.standardCovariance();
   const nav::earth::Radii rr = nav::earth::radii(s.lat);
   const double mN = rr.M + s.h, mE = (rr.N + s.h) * std::cos(s.lat);
   const nav::EulerAngles e = nav::eulerFromRotationLb(s.q_lb.toRotationMatrix());
@@ -490,7 +490,7 @@ ReplayResult Engine<N>::run() {
     }
     motion_ = ms.result();
   }
-  cfg_ = sim::filterConfigOf(view, est.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull, motion_,
+  cfg_ = sim::filterConfigOf(view, sim::estimatorModel(est), motion_,
                              c_.gyro_bias_from_static && c_.level_s > 0.0 ? c_.level_s : 0.0, N);
   res_.filter = cfg_;
   if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
+#include "nav/error_state.hpp"
 #include "sim/scenario.hpp"
 
 namespace sim {
@@ -41,6 +42,9 @@ const std::vector<std::string>& estimatorNames();
 // The state layout (nav/error_state.hpp) of a GNSS-aided filter estimator by name: 9, 15, 18, 21,
 // 24, 27 or 33; 0 for ins_only, gps_only and unknown names (no filter a replay can run).
 int estimatorLayout(const std::string& name);
+// The error model a filter estimator by name linearises: kInvariant for the iekf* estimators (the
+// invariant EKF, nav/invariant_error.hpp), kPaper for *_paper, kFull otherwise.
+nav::ErrorModel estimatorModel(const std::string& name);
 
 namespace yamlio {
 

@@ -135,8 +135,7 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
   std::vector<std::string> d;
   // Any motion: with every noise value given, the noise rule's motion must not matter, so the
   // configuration is built at rest (DriveMotion{}) where the trial used the drive's.
-  const nav::ErrorModel model =
-      loaded.filter.estimators.front().ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull;
+  const nav::ErrorModel model = sim::estimatorModel(loaded.filter.estimators.front());
   const int layout = mc::estimatorsOf(replay::scenarioView(loaded)).front().states();
   const nav::FilterConfig c = sim::filterConfigOf(replay::scenarioView(loaded), model, sim::DriveMotion{}, 0.0, layout);
   const nav::FilterConfig& t = trial_cfg;
@@ -418,7 +417,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (!replayCanRun(estimator))
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
-                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs or ekf33)");
+                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33 or an iekf of one of those layouts)");
   } else {
     for (const auto& s : all)
       if (replayCanRun(s.name)) {
@@ -428,7 +427,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (estimator.empty())
       throw std::runtime_error(sc.source_path + ": none of the scenario's estimators can be replayed (insmc replay runs "
                                "one GNSS-aided filter: ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, "
-                               "ekf24, ekf27_gs or ekf33)");
+                               "ekf24, ekf27_gs, ekf33 or an iekf of one of those layouts)");
   }
   const mc::EstimatorSpec spec = *std::find_if(all.begin(), all.end(), [&](const auto& s) { return s.name == estimator; });
 
@@ -469,12 +468,13 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     throw std::runtime_error(sc.source_path + ": trial " + std::to_string(cfg.trial) +
                              ": the filters never started: " + run.not_started_reason + "; nothing exported");
   imu_file.commit();
-  const nav::FilterConfig& filter_cfg =
+  nav::FilterConfig filter_cfg =
       spec.kind == mc::EstimatorKind::kEkf15Paper || spec.kind == mc::EstimatorKind::kEkf9Paper ? run.config_paper
       : spec.kind == mc::EstimatorKind::kEkf21Scale || spec.kind == mc::EstimatorKind::kEkf24   ? run.config_scale
       : spec.kind == mc::EstimatorKind::kEkf27GSens                                             ? run.config_gsens
       : spec.kind == mc::EstimatorKind::kEkf33                                                  ? run.config_every
                                                                                                   : run.config_full;
+  if (spec.invariant) filter_cfg.model = nav::ErrorModel::kInvariant;
 
   // The start fix's age when the trial took it, which its alignment carries it over (gps.latency_s,
   // up to the IMU grid). Rounding-level values are the exact ones they round.

@@ -37,6 +37,7 @@ insmc_test(test_result_dir study/test_result_dir.cpp LIBS study mc sim analysis 
 insmc_test(test_propagation nav/test_propagation.cpp LIBS nav)
 insmc_test(test_layouts nav/test_layouts.cpp LIBS nav)
 insmc_test(test_state_history nav/test_state_history.cpp LIBS nav)
+insmc_test(test_invariant nav/test_invariant.cpp LIBS nav)
 insmc_test(test_random_normal sim/test_random_normal.cpp LIBS sim nav Boost::headers)
 insmc_test(test_decimation mc/test_decimation.cpp LIBS mc sim analysis nav)
 insmc_test(test_latency mc/test_latency.cpp LIBS mc sim analysis nav)
