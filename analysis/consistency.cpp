@@ -39,7 +39,7 @@ static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
 static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 1) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
-static_assert(sizeof(EpochSums) == 2096, "the memory figure in consistency.hpp's file comment says 2,096 bytes");
+static_assert(sizeof(EpochSums) == 2128, "the memory figure in consistency.hpp's file comment says 2,128 bytes");
 static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
               "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
@@ -265,6 +265,7 @@ const char* toString(NeesGroup g) {
     case NeesGroup::kGyroScale: return "gyro_scale";
     case NeesGroup::kAccelScale: return "accel_scale";
     case NeesGroup::kGyroGSens: return "gyro_gsens";
+    case NeesGroup::kHeading: return "heading";
   }
   return "unknown";
 }
@@ -376,7 +377,8 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
       {NeesGroup::kAttitude, nav::state::kAtt},   {NeesGroup::kGyro, L.gyro_drift},
       {NeesGroup::kAccel, L.accel_bias},          {NeesGroup::kGpsError, L.gps_error},
       {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale},
-      {NeesGroup::kGyroGSens, L.gyro_g_sensitivity}};
+      {NeesGroup::kGyroGSens, L.gyro_g_sensitivity},
+      {NeesGroup::kHeading, nav::StateBlock{nav::state::kAtt.index + 2, 1}}};
   for (const auto& [g, b] : blocks) {
     if (b.dof == 0 || b.index + b.dof > n) continue;
     // An optional block at zero sigma throughout is not estimated: its group stays absent.

@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,096 bytes; 3600 epochs = 7.5 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,128 bytes; 3600 epochs = 7.7 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -102,12 +102,14 @@ Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
 // The NEES groups: the whole error state and its blocks (nav/error_state.hpp); the gyro-drift and
 // accelerometer-bias blocks exist only for the 15-state filters.
 // The blocks after kAccel exist only in the layouts that carry them (nav/error_state.hpp).
+// kHeading is the up component of the attitude error alone (1 dof): for a land vehicle near level,
+// minus its azimuth error, the state a straight drive at constant speed does not observe.
 enum class NeesGroup : int {
-  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale, kGyroGSens
+  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale, kGyroGSens, kHeading
 };
-inline constexpr std::size_t kNeesGroups = 10;
+inline constexpr std::size_t kNeesGroups = 11;
 // "state", "position", "velocity", "attitude", "gyro", "accel", "gps_error", "gyro_scale", "accel_scale",
-// "gyro_gsens" (9 dof)
+// "gyro_gsens" (9 dof), "heading" (1 dof)
 const char* toString(NeesGroup g);
 
 // A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).

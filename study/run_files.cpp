@@ -60,6 +60,9 @@ const std::vector<std::string>& epochsCsvColumns() {
     for (const char* what : {"mean", "rms", "sigma"})
       for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
         c.push_back(std::string(what) + "_gyro_gs_" + ij + "_dphpg");
+    for (const char* h : {"anees_heading", "anees_heading_lo", "anees_heading_hi", "mean_att_u_deg", "rms_att_u_deg",
+                          "sigma_att_u_deg"})
+      c.push_back(h);
     return c;
   }();
   return all;
@@ -127,6 +130,10 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
       for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].mean));
       for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].rms));
       for (std::size_t a = 0; a < 9; ++a) row.push_back(fmt(ch[g0 + a].sigma_rms));
+      const auto& hd = e.nees[index(NeesGroup::kHeading)];
+      for (const double x : {hd.average, hd.lower, hd.upper}) row.push_back(fmt(x));
+      const auto& au = ch[index(Channel::kAttU)];
+      for (const double x : {au.mean, au.rms, au.sigma_rms}) row.push_back(fmt(x));
       out << csvLine(row);
     }
   }

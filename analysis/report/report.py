@@ -277,7 +277,7 @@ def estimator_table_html(res):
 
 
 BLOCKS = [("state", "whole state"), ("position", "position"), ("velocity", "velocity"), ("attitude", "attitude"),
-          ("gyro", "gyro drift"), ("accel", "accel bias"), ("nis", "NIS")]
+          ("gyro", "gyro drift"), ("accel", "accel bias"), ("heading", "heading"), ("nis", "NIS")]
 
 
 def trial_mean_cell(s, i, w_i, group):

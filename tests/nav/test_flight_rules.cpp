@@ -13,7 +13,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 template <class Filter>
-void runStepsWithHeapForbidden() {
+void runStepsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
   nav::NavState s;
   s.lat = 30.09 * kDeg;
   s.lon = 31.37 * kDeg;
@@ -21,6 +21,7 @@ void runStepsWithHeapForbidden() {
   s.v_l = {3.0, 10.0, 0.0};
   s.q_lb = nav::quatLbFromEuler({0.0, 0.0, 17.0 * kDeg});
   nav::FilterConfig cfg;
+  cfg.model = model;
   cfg.imu.gyro_arw.setConstant(1e-4);
   cfg.imu.accel_vrw.setConstant(4e-3);
   cfg.imu.gyro_drift.sigma.setConstant(5e-5);
@@ -48,12 +49,13 @@ void runStepsWithHeapForbidden() {
 // The covariance guard's repairs (restore, ceiling, eigenvalue floor) inside predict and update,
 // with the heap forbidden: every kind of fault put into P, then steps.
 template <class Filter>
-void runRepairsWithHeapForbidden() {
+void runRepairsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
   nav::NavState s;
   s.lat = 30.09 * kDeg;
   s.lon = 31.37 * kDeg;
   s.h = 100.0;
   nav::FilterConfig cfg;
+  cfg.model = model;
   cfg.imu.gyro_arw.setConstant(1e-4);
   cfg.imu.accel_vrw.setConstant(4e-3);
   cfg.imu.gyro_drift.sigma.setConstant(5e-5);
@@ -87,12 +89,13 @@ void runRepairsWithHeapForbidden() {
 // The reset after a run of rejected fixes (position-only, so the velocity comes from the change
 // between the last two rejected fixes), with the heap forbidden.
 template <class Filter>
-void runResetWithHeapForbidden() {
+void runResetWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
   nav::NavState s;
   s.lat = 30.09 * kDeg;
   s.lon = 31.37 * kDeg;
   s.h = 100.0;
   nav::FilterConfig cfg;
+  cfg.model = model;
   cfg.imu.gyro_arw.setConstant(1e-4);
   cfg.imu.accel_vrw.setConstant(4e-3);
   cfg.imu.gyro_drift.sigma.setConstant(5e-5);
@@ -123,15 +126,22 @@ void runResetWithHeapForbidden() {
 TEST(FlightRules, ResetToFixDoesNotAllocate) {
   runResetWithHeapForbidden<nav::Ekf15>();
   runResetWithHeapForbidden<nav::Ekf9>();
+  runResetWithHeapForbidden<nav::Ekf15>(nav::ErrorModel::kInvariant);
 }
 
 TEST(FlightRules, CovarianceRepairsDoNotAllocate) {
   runRepairsWithHeapForbidden<nav::Ekf15>();
   runRepairsWithHeapForbidden<nav::Ekf9>();
+  runRepairsWithHeapForbidden<nav::Ekf15>(nav::ErrorModel::kInvariant);
 }
 
 TEST(FlightRules, Ekf15PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf15>(); }
 TEST(FlightRules, Ekf9PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden<nav::Ekf9>(); }
+// The invariant filter's iterated update and group feedback, on the largest layout too.
+TEST(FlightRules, InvariantPredictAndUpdateDoNotAllocate) {
+  runStepsWithHeapForbidden<nav::Ekf15>(nav::ErrorModel::kInvariant);
+  runStepsWithHeapForbidden<nav::Ekf33>(nav::ErrorModel::kInvariant);
+}
 
 TEST(FlightRules, TheHeapCheckIsLive) {
   EXPECT_DEATH(

@@ -104,8 +104,8 @@ TEST(GateLoad, GivenBadGatesFilesWhenLoadedThenTheErrorNamesFileLineAndKey) {
   EXPECT_NE(e.find("at least one assertion"), std::string::npos) << e;
   e = err(writeFile(d / "f.yaml", head + "    rms_h_max_m: 3\n    set: {filter.q_scale_velocity: 0}\n"));
   EXPECT_NE(e.find("f.yaml:6: key 'checks[0].set.filter.q_scale_velocity'"), std::string::npos) << e;
-  e = err(writeFile(d / "g.yaml", head + "    anees_inside_min: 0.9\n    anees_groups: [position, heading]\n"));
-  EXPECT_NE(e.find("g.yaml:6: key 'checks[0].anees_groups': unknown NEES group 'heading'"), std::string::npos) << e;
+  e = err(writeFile(d / "g.yaml", head + "    anees_inside_min: 0.9\n    anees_groups: [position, yaw]\n"));
+  EXPECT_NE(e.find("g.yaml:6: key 'checks[0].anees_groups': unknown NEES group 'yaw'"), std::string::npos) << e;
   e = err(writeFile(d / "h.yaml", head + "    anees_groups: [position]\n    rms_h_max_m: 3\n"));
   EXPECT_NE(e.find("h.yaml:5: key 'checks[0].anees_groups': applies to anees_inside_min"), std::string::npos) << e;
 }
