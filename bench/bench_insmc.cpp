@@ -205,9 +205,10 @@ BENCHMARK(BM_Ekf15UpdateGps);
 // (1 Hz at 50 Hz), with every optional block's sigma set, so that all of its arithmetic runs. The
 // truth's own increments and fixes at the truth (no sensor synthesis). Items = IMU epochs.
 template <int N>
-void BM_LayoutEpoch(benchmark::State& state) {
+void layoutEpochs(benchmark::State& state, nav::ErrorModel model) {
   const Urban& u = urban();
   nav::FilterConfig cfg = matchedConfig(u.sc, 10);
+  cfg.model = model;
   cfg.gps_pos_error.sigma = {1.96, 1.96, 3.9};
   cfg.imu.gyro_scale.sigma.setConstant(2e-3);
   cfg.imu.accel_scale.sigma.setConstant(1e-3);
@@ -230,6 +231,18 @@ void BM_LayoutEpoch(benchmark::State& state) {
   }
   state.SetItemsProcessed(epochs);
 }
+template <int N>
+void BM_LayoutEpoch(benchmark::State& state) {
+  layoutEpochs<N>(state, nav::ErrorModel::kFull);
+}
+// The invariant EKF (nav/invariant_error.hpp) on the same epochs: its F, the map of P0, the
+// iterated update and the group feedback with its covariance reset.
+template <int N>
+void BM_InvariantEpoch(benchmark::State& state) {
+  layoutEpochs<N>(state, nav::ErrorModel::kInvariant);
+}
+BENCHMARK(BM_InvariantEpoch<15>);
+BENCHMARK(BM_InvariantEpoch<33>);
 BENCHMARK(BM_LayoutEpoch<9>);
 BENCHMARK(BM_LayoutEpoch<15>);
 BENCHMARK(BM_LayoutEpoch<18>);

@@ -97,6 +97,8 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     out.row.estimators.assign(specs.size(), {});
     std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
     std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
+    std::vector<double> max_hz(specs.size(), -1.0);  // -1: no heading NEES yet; NaN: a non-finite one
+
     std::vector<analysis::TrialWindowSums> window_sums(specs.size(), analysis::TrialWindowSums(windows));
     for (auto& r : out.row.estimators) {
       r.outage_end_h_err_m.assign(sc.gps.outages.size(), analysis::kNaN);
@@ -127,6 +129,9 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
         sum_nees[i] += ne.value;
         ++n_nees[i];
       }
+      const auto& nh = rec.nees[analysis::index(analysis::NeesGroup::kHeading)];
+      if (nh.present() && !std::isnan(max_hz[i]))
+        max_hz[i] = std::isfinite(nh.value) ? std::max(max_hz[i], std::sqrt(nh.value)) : analysis::kNaN;
       row.end_h_err_m = herr;
       row.end_v_err_m = rec.verticalError();
       row.end_estimate = ep.estimate;
@@ -137,6 +142,7 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       TrialEstimatorRow& row = out.row.estimators[i];
       if (n_h[i] > 0) row.rms_h_err_m = std::sqrt(sum_h2[i] / n_h[i]);
       if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
+      if (max_hz[i] != -1.0) row.max_heading_z = max_hz[i];
       row.windows = window_sums[i].values();
     }
     out.imu_epochs = run.imu_epochs;
@@ -206,6 +212,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put(e.end_v_err_m);
       w.put(e.rms_h_err_m);
       w.put(e.mean_nees);
+      w.put(e.max_heading_z);
       w.putVector(e.outage_end_h_err_m);
       w.putVector(e.probe_h_err_m);
       w.putVector(e.windows);
@@ -238,6 +245,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.end_v_err_m = r.get<double>();
       e.rms_h_err_m = r.get<double>();
       e.mean_nees = r.get<double>();
+      e.max_heading_z = r.get<double>();
       e.outage_end_h_err_m = r.getVector<double>();
       e.probe_h_err_m = r.getVector<double>();
       e.windows = r.getVector<analysis::TrialWindowValues>();
@@ -330,6 +338,18 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].covariance_repairs += out.row.estimators[i].covariance_repairs;
         if (out.row.estimators[i].covariance_repairs > 0) ++res.estimators[i].trials_with_repairs;
         res.estimators[i].fix_time_rejections += out.row.estimators[i].fix_time_rejections;
+        // Every filter has an attitude (9 states or more); gps_only has none.
+        if (out.row.started && specs[i].states() >= nav::state::kNav) {
+          const double z = out.row.estimators[i].max_heading_z;
+          EstimatorResult& er = res.estimators[i];
+          if (std::isnan(z)) {
+            ++er.trials_heading_nan;
+          } else {
+            ++er.trials_heading;
+            er.max_heading_z = std::isnan(er.max_heading_z) ? z : std::max(er.max_heading_z, z);
+            if (z > 5.0) ++er.trials_heading_beyond_5;
+          }
+        }
       }
       res.imu_epochs += out.imu_epochs;
       if (!out.row.started) {

@@ -49,6 +49,9 @@ struct TrialEstimatorRow {
   double end_v_err_m = analysis::kNaN;   // vertical error (signed) at the last output epoch
   double rms_h_err_m = analysis::kNaN;   // RMS of the horizontal error over the output epochs
   double mean_nees = analysis::kNaN;     // mean whole-state NEES over the output epochs
+  // The largest |up attitude error| / its sigma over the output epochs (the square root of the
+  // heading NEES); NaN if the estimator has none or any epoch's was not finite.
+  double max_heading_z = analysis::kNaN;
   std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
   std::vector<double> probe_h_err_m;       // horizontal error at each RunOptions::probe_times (NaN: no epoch there)
   // The trial's NEES / NIS sums per consistency window (analysis/trial_consistency.hpp), in the
@@ -80,6 +83,10 @@ struct EstimatorResult {
   std::int64_t covariance_repairs = 0;  // summed over the trials
   std::int64_t trials_with_repairs = 0;
   std::int64_t fix_time_rejections = 0;  // summed over the trials
+  // TrialEstimatorRow::max_heading_z over the trials: the largest, how many trials have one, how
+  // many of those exceed 5 (a heading error beyond 5 sigma), and how many are NaN.
+  double max_heading_z = analysis::kNaN;
+  std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
 };
 
 struct MonteCarloResult {

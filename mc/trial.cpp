@@ -36,7 +36,11 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
   for (const std::string& name : sc.filter.estimators) {
     const bool invariant = name.starts_with("iekf");
     // The invariant EKF shares everything but its error model with the ekf of its layout.
-    const std::string n = !invariant ? name : name == "iekf15" ? "ekf15_full" : name == "iekf9" ? "ekf9_full" : name.substr(1);
+    const std::string n = name == "ekf15_oc" ? "ekf15_full"
+                          : !invariant       ? name
+                          : name == "iekf15" ? "ekf15_full"
+                          : name == "iekf9"  ? "ekf9_full"
+                                             : name.substr(1);
     EstimatorKind k;
     if (n == "ins_only") k = EstimatorKind::kInsOnly;
     else if (n == "gps_only") k = EstimatorKind::kGpsOnly;
@@ -218,6 +222,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       const bool paper = rn.spec.kind == EstimatorKind::kEkf15Paper || rn.spec.kind == EstimatorKind::kEkf9Paper;
       nav::FilterConfig cfg = paper ? cfg_paper : *v.cfg;
       if (rn.spec.invariant) cfg.model = nav::ErrorModel::kInvariant;
+      sim::applyEstimatorOptions(rn.spec.name, cfg);
       switch (rn.spec.states()) {
         case nav::state::kNav: rn.filter = std::make_unique<LayoutFilter<9>>(cfg, v.st, sc.source_path); break;
         case nav::state::kFull: rn.filter = std::make_unique<LayoutFilter<15>>(cfg, v.st, sc.source_path); break;

@@ -81,6 +81,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
       !(cfg.gps_reset_after >= 0.0) || !std::isfinite(cfg.gps_reset_after) ||
       !(cfg.gps_min_pos_sigma >= 0.0) || !std::isfinite(cfg.gps_min_pos_sigma) ||
       !(cfg.gps_min_vel_sigma >= 0.0) || !std::isfinite(cfg.gps_min_vel_sigma) ||
+      !(cfg.heading_coupling_min_accel >= 0.0) || !std::isfinite(cfg.heading_coupling_min_accel) ||
       cfg.covariance_full_check_interval < 1 || !(cfg.covariance_ceilings.pos_sigma_m > 0.0) ||
       !(cfg.covariance_ceilings.vel_sigma_mps > 0.0) || !(cfg.covariance_ceilings.att_sigma_rad > 0.0) ||
       !(cfg.covariance_ceilings.sensor_sigma_factor > 0.0) ||

@@ -87,6 +87,15 @@ struct FilterConfig {
   GaussMarkov3 gps_pos_error{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(60.0)};
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // GPS antenna from the IMU, body frame [m]
   InitialUncertainty p0;
+  // Observability-constrained heading (0: off) [m/s^2]. On a straight at constant speed heading is
+  // not observable: the only horizontal specific force is Coriolis and transport rate (2.2e-3 m/s^2
+  // at 30 m/s and 30 deg N). The filter's own horizontal specific force R_lb f_b carries its tilt
+  // and accelerometer-bias estimate errors, which GPS noise keeps at ~1e-2 m/s^2, and through the
+  // heading column of -[f_l x] in F they make heading look observable where it is not (measured:
+  // README, highway_1h). With this set, that column is used only where the horizontal specific force
+  // exceeds it; the harness's ekf*_oc estimators set it to three times the root-sum-square of the
+  // horizontal accelerometer-bias sigmas, the size of the error levelling leaves in R_lb f_b.
+  double heading_coupling_min_accel = 0.0;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates
   // the mechanization at every sample but propagates P over n samples at once with the averaged
   // specific force (P is always brought up to date before a measurement update).

@@ -492,6 +492,7 @@ ReplayResult Engine<N>::run() {
   }
   cfg_ = sim::filterConfigOf(view, sim::estimatorModel(est), motion_,
                              c_.gyro_bias_from_static && c_.level_s > 0.0 ? c_.level_s : 0.0, N);
+  sim::applyEstimatorOptions(est, cfg_);
   res_.filter = cfg_;
   if (aligner_.configure(alignmentSettingsOf(c_), cfg_) != nav::Status::kOk)
     throw std::runtime_error(c_.source_path + ": the alignment rejected its settings");

@@ -98,4 +98,9 @@ nav::AlignmentSettings alignmentSettingsOf(const Scenario& sc) {
   return a;
 }
 
+void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg) {
+  if (estimator.ends_with("_oc"))
+    cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
+}
+
 }  // namespace sim

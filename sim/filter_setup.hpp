@@ -6,6 +6,8 @@
 // Units SI in and out.
 #pragma once
 
+#include <string>
+
 #include "nav/alignment.hpp"
 #include "nav/filter_config.hpp"
 #include "sim/effective_error.hpp"
@@ -30,6 +32,12 @@ namespace sim {
 // the truth's sigma.
 nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
                                  double static_gyro_average_s = 0.0, int layout = nav::state::kFull);
+
+// The options an estimator's name adds to the configuration filterConfigOf gives: the ekf*_oc
+// estimators (ekf15_oc) get the observability-constrained heading (nav/filter_config.hpp), its
+// threshold three times the root-sum-square of the horizontal accelerometer-bias sigmas of cfg.
+// Other names leave cfg as it is.
+void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg);
 
 // The alignment of the scenario: static levelling over alignment_s, the azimuth given (its sigma)
 // or from the GPS course above alignment_speed_mps, the p0 keys in place of the derived sigmas.

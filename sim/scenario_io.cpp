@@ -459,7 +459,7 @@ int estimatorLayout(const std::string& name) {
   // iekf<layout>: the invariant EKF on the layout of ekf<layout> (iekf15 is ekf15_full's).
   const std::string base = name.starts_with("iekf") ? name.substr(1) : name;
   if (base == "ekf9_paper" || base == "ekf9_full" || name == "iekf9") return nav::state::kNav;
-  if (base == "ekf15_paper" || base == "ekf15_full" || name == "iekf15") return nav::state::kFull;
+  if (base == "ekf15_paper" || base == "ekf15_full" || name == "iekf15" || name == "ekf15_oc") return nav::state::kFull;
   if (base == "ekf18_gps") return nav::state::kGps;
   if (base == "ekf21_sf") return nav::state::kScale;
   if (base == "ekf24") return nav::state::kAll;
@@ -475,7 +475,7 @@ nav::ErrorModel estimatorModel(const std::string& name) {
 
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
-                                                "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "iekf9", "iekf15", "iekf18_gps",
+                                                "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
                                                 "iekf21_sf", "iekf24", "iekf27_gs", "iekf33"};
   return names;
 }

@@ -137,7 +137,8 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
   // configuration is built at rest (DriveMotion{}) where the trial used the drive's.
   const nav::ErrorModel model = sim::estimatorModel(loaded.filter.estimators.front());
   const int layout = mc::estimatorsOf(replay::scenarioView(loaded)).front().states();
-  const nav::FilterConfig c = sim::filterConfigOf(replay::scenarioView(loaded), model, sim::DriveMotion{}, 0.0, layout);
+  nav::FilterConfig c = sim::filterConfigOf(replay::scenarioView(loaded), model, sim::DriveMotion{}, 0.0, layout);
+  sim::applyEstimatorOptions(loaded.filter.estimators.front(), c);
   const nav::FilterConfig& t = trial_cfg;
   const auto same = [&](const char* name, const auto& a, const auto& b) {
     if (!(a == b)) d.push_back(name);
@@ -152,6 +153,7 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     if (off) d.push_back(name);
   };
   same("model", c.model, t.model);
+  same("heading_coupling_min_accel", c.heading_coupling_min_accel, t.heading_coupling_min_accel);
   same("imu.gyro_arw", c.imu.gyro_arw, t.imu.gyro_arw);
   same("imu.accel_vrw", c.imu.accel_vrw, t.imu.accel_vrw);
   same("imu.gyro_drift.sigma", c.imu.gyro_drift.sigma, t.imu.gyro_drift.sigma);
@@ -475,6 +477,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       : spec.kind == mc::EstimatorKind::kEkf33                                                  ? run.config_every
                                                                                                   : run.config_full;
   if (spec.invariant) filter_cfg.model = nav::ErrorModel::kInvariant;
+  sim::applyEstimatorOptions(spec.name, filter_cfg);
 
   // The start fix's age when the trial took it, which its alignment carries it over (gps.latency_s,
   // up to the IMU grid). Rounding-level values are the exact ones they round.

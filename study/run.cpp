@@ -237,6 +237,12 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     e["epochs"] = epochSummaryJson(esum[i]);
     e["outages"] = outageSummaryJson(osum[i]);
     e["trial_mean_consistency"] = trialMeanJson(tsum[i]);
+    const mc::EstimatorResult& er = mcr.estimators[i];
+    if (specs[i].states() >= nav::state::kNav)
+      e["heading_z"] = {{"max", jsonNumber(er.max_heading_z)},
+                        {"trials", er.trials_heading},
+                        {"trials_beyond_5", er.trials_heading_beyond_5},
+                        {"trials_nan", er.trials_heading_nan}};
     est.push_back(e);
   }
   j["estimators"] = est;
@@ -288,7 +294,17 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                 sc.name.c_str(), mcr.trials, static_cast<unsigned long long>(sc.seed), mcr.threads, mcr.wall_s,
                 mcr.cpu_s > 0 ? static_cast<double>(mcr.imu_epochs) / mcr.cpu_s : 0.0);
   s << line;
-  for (std::size_t i = 0; i < specs.size(); ++i) s << outageReport(names[i], esum[i], osum[i], tsum[i]);
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    s << outageReport(names[i], esum[i], osum[i], tsum[i]);
+    const mc::EstimatorResult& er = mcr.estimators[i];
+    if (specs[i].states() >= nav::state::kNav) {
+      std::snprintf(line, sizeof line, "    heading |error|/sigma: largest %.2f over %lld trials, %lld beyond 5 sigma%s\n",
+                    er.max_heading_z, static_cast<long long>(er.trials_heading),
+                    static_cast<long long>(er.trials_heading_beyond_5),
+                    er.trials_heading_nan > 0 ? (", " + std::to_string(er.trials_heading_nan) + " trials NaN").c_str() : "");
+      s << line;
+    }
+  }
   s << report;
   s << "results: " << (res.out_dir / "summary.json").string() << ", " << (res.out_dir / "epochs.csv").string() << ", "
     << (res.out_dir / "trials.csv").string() << ", outage_curves.csv, trajectory.csv, gps_fixes.csv\n";

@@ -385,7 +385,14 @@ TEST(EpochStatistics, GivenA24StateLayout_ThenItsOptionalBlocksAreScoredLikeTheC
   EXPECT_GT(s.epochs[0].channels[index(Channel::kGyroScaleX)].sigma_rms, 0.0);
   m.states = 15;
   const auto s15 = runGaussian(m);
-  for (std::size_t g = groupsOf(15); g < analysis::kNeesGroups; ++g) EXPECT_EQ(s15.anees[g].all.epochs, 0);
+  // The heading group (the up attitude error alone) exists in every layout.
+  for (std::size_t g = groupsOf(15); g < analysis::kNeesGroups; ++g)
+    EXPECT_EQ(s15.anees[g].all.epochs, g == index(NeesGroup::kHeading) ? 600 : 0) << analysis::toString(static_cast<NeesGroup>(g));
+  const auto& h = s.anees[index(NeesGroup::kHeading)];
+  ASSERT_EQ(h.all.epochs, 600);
+  const auto [lo, hi] = binomialRange(h.all.epochs);
+  EXPECT_GE(static_cast<double>(h.all.inside), lo);
+  EXPECT_LE(static_cast<double>(h.all.inside), hi);
 }
 
 TEST(EpochStatistics, GivenAConsistentGaussianModel_ThenAneesIsInsideOnAboutNinetyFivePercentOfEpochs) {
