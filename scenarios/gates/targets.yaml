@@ -14,6 +14,10 @@
 #   sigma. Today paper_drive misses on the velocity block alone (88.3 %; 94.7-98.8 % on seeds 1-6),
 #   urban_outages_full_errors on velocity and attitude (67 and 80 %, the 0.16 deg/s gyro bias of
 #   issue 15).
+# - highway_1h_heading: highway_1h.yaml (issue 15), an hour of 850 s straights: the heading NEES
+#   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
+#   5 sigma, for ekf15_oc and iekf15. ekf15_oc holds it on the first straight (100 %) but not
+#   after the first curve, where it must re-acquire a heading 26 deg RMS off (24.5 % overall).
 name: targets
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:
@@ -50,3 +54,17 @@ checks:
     anees_groups: [position, velocity, attitude]
     anis_inside_min: 0.90
     rms_sigma_tolerance: 0.15
+  - name: highway_1h_heading_oc
+    scenario: ../highway_1h.yaml
+    trials: 200
+    seed: 15
+    estimator: ekf15_oc
+    anees_inside_min: 0.90
+    anees_groups: [heading]
+  - name: highway_1h_heading_iekf
+    scenario: ../highway_1h.yaml
+    trials: 200
+    seed: 15
+    estimator: iekf15
+    anees_inside_min: 0.90
+    anees_groups: [heading]
