@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <ctime>
 #include <exception>
@@ -98,6 +99,10 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
     std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
     std::vector<double> max_hz(specs.size(), -1.0);  // -1: no heading NEES yet; NaN: a non-finite one
+    // The last epoch with the heading off by more than kHeadingSettleDeg (-inf: none; NaN: a
+    // non-finite error), and whether an attitude error was seen at all.
+    std::vector<double> last_off_t(specs.size(), -std::numeric_limits<double>::infinity());
+    std::vector<char> has_att(specs.size(), 0);
 
     std::vector<analysis::TrialWindowSums> window_sums(specs.size(), analysis::TrialWindowSums(windows));
     for (auto& r : out.row.estimators) {
@@ -129,6 +134,12 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
         sum_nees[i] += ne.value;
         ++n_nees[i];
       }
+      const double au = rec.att_err_enu_deg[2];
+      if (ep.states >= nav::state::kNav && !std::isnan(last_off_t[i])) {
+        has_att[i] = 1;
+        if (!std::isfinite(au)) last_off_t[i] = analysis::kNaN;
+        else if (std::abs(au) > kHeadingSettleDeg) last_off_t[i] = ep.t;
+      }
       const auto& nh = rec.nees[analysis::index(analysis::NeesGroup::kHeading)];
       if (nh.present() && !std::isnan(max_hz[i]))
         max_hz[i] = std::isfinite(nh.value) ? std::max(max_hz[i], std::sqrt(nh.value)) : analysis::kNaN;
@@ -143,6 +154,10 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       if (n_h[i] > 0) row.rms_h_err_m = std::sqrt(sum_h2[i] / n_h[i]);
       if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
       if (max_hz[i] != -1.0) row.max_heading_z = max_hz[i];
+      if (has_att[i])
+        row.heading_settle_s = std::isnan(last_off_t[i]) ? analysis::kNaN
+                               : std::isinf(last_off_t[i]) ? 0.0
+                                                           : std::max(0.0, last_off_t[i] - run.start_t);
       row.windows = window_sums[i].values();
     }
     out.imu_epochs = run.imu_epochs;
@@ -213,6 +228,7 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put(e.rms_h_err_m);
       w.put(e.mean_nees);
       w.put(e.max_heading_z);
+      w.put(e.heading_settle_s);
       w.putVector(e.outage_end_h_err_m);
       w.putVector(e.probe_h_err_m);
       w.putVector(e.windows);
@@ -246,6 +262,7 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.rms_h_err_m = r.get<double>();
       e.mean_nees = r.get<double>();
       e.max_heading_z = r.get<double>();
+      e.heading_settle_s = r.get<double>();
       e.outage_end_h_err_m = r.getVector<double>();
       e.probe_h_err_m = r.getVector<double>();
       e.windows = r.getVector<analysis::TrialWindowValues>();
@@ -342,6 +359,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         if (out.row.started && specs[i].states() >= nav::state::kNav) {
           const double z = out.row.estimators[i].max_heading_z;
           EstimatorResult& er = res.estimators[i];
+          er.heading_settle_s.push_back(out.row.estimators[i].heading_settle_s);
           if (std::isnan(z)) {
             ++er.trials_heading_nan;
           } else {

@@ -44,6 +44,8 @@ struct RunOptions {
 };
 
 // One trial's row of trials.csv, per estimator.
+inline constexpr double kHeadingSettleDeg = 3.0;
+
 struct TrialEstimatorRow {
   double end_h_err_m = analysis::kNaN;   // horizontal error at the last output epoch
   double end_v_err_m = analysis::kNaN;   // vertical error (signed) at the last output epoch
@@ -52,6 +54,9 @@ struct TrialEstimatorRow {
   // The largest |up attitude error| / its sigma over the output epochs (the square root of the
   // heading NEES); NaN if the estimator has none or any epoch's was not finite.
   double max_heading_z = analysis::kNaN;
+  // Heading convergence: the time from the filters' start to the last output epoch whose |up
+  // attitude error| exceeded kHeadingSettleDeg (0: never; NaN: no attitude, or a non-finite error).
+  double heading_settle_s = analysis::kNaN;
   std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
   std::vector<double> probe_h_err_m;       // horizontal error at each RunOptions::probe_times (NaN: no epoch there)
   // The trial's NEES / NIS sums per consistency window (analysis/trial_consistency.hpp), in the
@@ -87,6 +92,8 @@ struct EstimatorResult {
   // many of those exceed 5 (a heading error beyond 5 sigma), and how many are NaN.
   double max_heading_z = analysis::kNaN;
   std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
+  // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN kept).
+  std::vector<double> heading_settle_s;
 };
 
 struct MonteCarloResult {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <variant>
 
@@ -284,11 +285,13 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       } else if (aligner.levelled()) {
         ++fixes_after_levelling;
         if (gm.fix.has_velocity) fastest_fix_mps = std::max(fastest_fix_mps, std::hypot(gm.fix.v_l.x(), gm.fix.v_l.y()));
-        // A given heading is the truth's at this epoch plus a draw of its stated error.
+        // A given heading is the truth's at this epoch plus a draw of its stated error; an unknown
+        // one is drawn uniformly in +-180 deg.
+        const double true_azimuth = nav::eulerFromRotationLb(truth[k].state.q_lb.toRotationMatrix()).azimuth;
         const double given_azimuth =
-            sc.filter.azimuth_given ? nav::eulerFromRotationLb(truth[k].state.q_lb.toRotationMatrix()).azimuth +
-                                          sc.filter.azimuth_sigma * az_noise.normal()
-                                    : 0.0;
+            !sc.filter.azimuth_given   ? 0.0
+            : sc.filter.azimuth_unknown ? nav::wrapTwoPi(true_azimuth + std::numbers::pi * (2.0 * az_noise.uniform() - 1.0))
+                                        : true_azimuth + sc.filter.azimuth_sigma * az_noise.normal();
         const nav::AlignWait wait = aligner.tryStart(fix, t, given_azimuth, variants[kVarFull].st);
         for (int v = kVarFull + 1; v < kVariants; ++v)
           if (variants[v].used && variants[v].aligner.tryStart(fix, t, given_azimuth, variants[v].st) != wait)

@@ -128,6 +128,9 @@ struct FilterSettings {
   double alignment_speed = 2.0;         // speed at which azimuth is taken from GPS velocity [m/s]
   bool azimuth_given = false;           // take the initial azimuth from the scenario instead
   double azimuth_sigma = 0.0;           // 1-sigma error of a given azimuth [rad]
+  // `azimuth: unknown`: the filter's azimuth drawn uniformly in +-180 deg per trial, and the filter
+  // told so: azimuth_given with azimuth_sigma = pi / sqrt(3), the uniform's standard deviation.
+  bool azimuth_unknown = false;
   double output_rate_hz = 1.0;          // statistics epoch rate [Hz]
   // Initial 1-sigma uncertainties (nav::InitialUncertainty); unset: the harness's defaults.
   std::optional<Eigen::Vector3d> p0_pos;         // E, N, U [m]

@@ -23,7 +23,7 @@
 //        r_scale_{position,velocity}, gate_probability, gps_reset_after_s, gps_min_pos_sigma_m,
 //        gps_min_vel_sigma_mps, gps_latency_s, gps_error_{sigma_h_m,sigma_v_m,tau_s},
 //        {gyro,accel}_scale_sigma_ppm, gyro_g_sensitivity_sigma_dph_per_g,
-//        alignment_speed_mps, azimuth (given | gps),
+//        alignment_speed_mps, azimuth (given | gps | unknown: uniform in +-180 deg per trial),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
 //        covariance_decimation
 #include "sim/scenario_io.hpp"
@@ -676,9 +676,16 @@ FilterSettings readFilterSettings(MapReader& m) {
   f.gyro_g_sensitivity_sigma = m.number("gyro_g_sensitivity_sigma_dph_per_g", Range::closed(0.0, 1e5),
                                         kDegPerHour / kStandardGravity);
   setIf(f.alignment_speed, m.number("alignment_speed_mps", Range::positive()));
-  if (auto az = m.choice("azimuth", {"given", "gps"}, "azimuth source")) f.azimuth_given = (*az == "given");
+  if (auto az = m.choice("azimuth", {"given", "gps", "unknown"}, "azimuth source")) {
+    f.azimuth_given = *az != "gps";
+    f.azimuth_unknown = *az == "unknown";
+    // Uniform in +-180 deg: its standard deviation, 360 deg / sqrt(12).
+    if (f.azimuth_unknown) f.azimuth_sigma = std::numbers::pi / std::sqrt(3.0);
+  }
   if (auto s = m.number("azimuth_sigma_deg", Range::closed(0.0, 180.0), kDeg)) {
-    if (!f.azimuth_given) m.fail("azimuth_sigma_deg", "applies only with 'azimuth: given' (the GPS-derived azimuth has no preset sigma)");
+    if (!f.azimuth_given || f.azimuth_unknown)
+      m.fail("azimuth_sigma_deg", "applies only with 'azimuth: given' (the GPS-derived azimuth has no preset sigma, an "
+                                  "unknown one is uniform in +-180 deg)");
     f.azimuth_sigma = *s;
   }
   setIf(f.output_rate_hz, m.number("output_rate_hz", Range::positive()));

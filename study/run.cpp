@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -90,6 +91,29 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
 }
 
 }  // namespace
+
+// The heading-convergence times of the trials (mc::TrialEstimatorRow::heading_settle_s): how many,
+// how many NaN (reported, never dropped silently), their quantiles over the finite ones, and how
+// many settle within 30, 60 and 120 s.
+static nlohmann::json headingSettleJson(const std::vector<double>& settle) {
+  std::vector<double> v;
+  std::int64_t nan = 0;
+  for (const double x : settle) {
+    if (std::isnan(x)) ++nan;
+    else v.push_back(x);
+  }
+  std::sort(v.begin(), v.end());
+  const auto q = [&](double p) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    const auto k = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1;
+    return v[std::min(k, v.size() - 1)];
+  };
+  const auto within = [&](double s) { return std::count_if(v.begin(), v.end(), [s](double x) { return x <= s; }); };
+  return {{"threshold_deg", mc::kHeadingSettleDeg}, {"trials", settle.size()}, {"trials_nan", nan},
+          {"p50_s", jsonNumber(q(0.5))}, {"p95_s", jsonNumber(q(0.95))}, {"p99_s", jsonNumber(q(0.99))},
+          {"max_s", jsonNumber(v.empty() ? std::numeric_limits<double>::quiet_NaN() : v.back())},
+          {"within_30_s", within(30.0)}, {"within_60_s", within(60.0)}, {"within_120_s", within(120.0)}};
+}
 
 std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr) {
   std::vector<RunWarning> w;
@@ -238,11 +262,13 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     e["outages"] = outageSummaryJson(osum[i]);
     e["trial_mean_consistency"] = trialMeanJson(tsum[i]);
     const mc::EstimatorResult& er = mcr.estimators[i];
-    if (specs[i].states() >= nav::state::kNav)
+    if (specs[i].states() >= nav::state::kNav) {
       e["heading_z"] = {{"max", jsonNumber(er.max_heading_z)},
                         {"trials", er.trials_heading},
                         {"trials_beyond_5", er.trials_heading_beyond_5},
                         {"trials_nan", er.trials_heading_nan}};
+      e["heading_settle"] = headingSettleJson(er.heading_settle_s);
+    }
     est.push_back(e);
   }
   j["estimators"] = est;
@@ -302,6 +328,15 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                     er.max_heading_z, static_cast<long long>(er.trials_heading),
                     static_cast<long long>(er.trials_heading_beyond_5),
                     er.trials_heading_nan > 0 ? (", " + std::to_string(er.trials_heading_nan) + " trials NaN").c_str() : "");
+      s << line;
+      const nlohmann::json hs = headingSettleJson(er.heading_settle_s);
+      const auto num = [](const nlohmann::json& x) { return x.is_number() ? x.get<double>() : std::numeric_limits<double>::quiet_NaN(); };
+      std::snprintf(line, sizeof line,
+                    "    heading within %.0f deg for good after the start: P50 %.1f s, P99 %.1f s, max %.1f s; %lld of %lld trials within 60 s%s\n",
+                    mc::kHeadingSettleDeg, num(hs["p50_s"]), num(hs["p99_s"]), num(hs["max_s"]),
+                    static_cast<long long>(hs["within_60_s"].get<std::int64_t>()),
+                    static_cast<long long>(er.heading_settle_s.size()),
+                    hs["trials_nan"].get<std::int64_t>() > 0 ? ", some NaN" : "");
       s << line;
     }
   }

@@ -150,6 +150,7 @@ std::vector<std::string> trialsCsvColumns(const std::vector<std::string>& names,
     c.push_back(n + ".mean_nees");
     for (std::size_t w = 0; w < outages; ++w) c.push_back(n + ".outage" + std::to_string(w) + "_end_h_err_m");
     c.push_back(n + ".max_heading_z");
+    c.push_back(n + ".heading_settle_s");
   }
   return c;
 }
@@ -163,6 +164,7 @@ std::string trialsCsvRow(const mc::TrialRow& row) {
     f.push_back(fmt(e.mean_nees));
     for (const double v : e.outage_end_h_err_m) f.push_back(fmt(v));
     f.push_back(fmt(e.max_heading_z));
+    f.push_back(fmt(e.heading_settle_s));
   }
   return csvLine(f);
 }

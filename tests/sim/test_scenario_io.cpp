@@ -183,6 +183,9 @@ TEST(ScenarioErrors, GivenContradictoryKeys_WhenLoaded_ThenBothAreNamed) {
                                              std::to_string(lineOf(alias, "gyro_arw_dps_rthz")) + ")");
   const std::string az = kDrive + "filter:\n  azimuth: gps\n  azimuth_sigma_deg: 2\n";
   expectError(az, "azimuth_sigma_deg", "key 'filter.azimuth_sigma_deg': applies only with 'azimuth: given'");
+  // An unknown azimuth is uniform in +-180 deg: it has its own sigma and takes no other.
+  expectError(kDrive + "filter:\n  azimuth: unknown\n  azimuth_sigma_deg: 2\n", "azimuth_sigma_deg",
+              "key 'filter.azimuth_sigma_deg': applies only with 'azimuth: given'");
   const std::string fs = kDrive + "imu:\n  gyro_full_scale_dps: 300\n";
   expectError(fs, "gyro_full_scale_dps",
               "key 'imu.gyro_full_scale_dps': must be one of 0 (ideal), 250, 500, 1000, 2000 for profile 'mpu6050', got 300");
@@ -557,4 +560,11 @@ TEST(ImuProfiles, GivenAnOverrideKeyForEachImuErrorsField_WhenLoaded_ThenThatFie
     const sim::Scenario sc = load(text.str());
     EXPECT_NEAR(c.field(sc.imu.errors), c.si, 1e-12 * std::abs(c.si));
   }
+}
+
+TEST(ScenarioFilter, GivenAnUnknownAzimuth_WhenLoaded_ThenItIsGivenWithTheUniformsSigma) {
+  const sim::Scenario sc = sim::loadScenarioFromString(kDrive + "filter:\n  azimuth: unknown\n", "unknown.yaml");
+  EXPECT_TRUE(sc.filter.azimuth_given);
+  EXPECT_TRUE(sc.filter.azimuth_unknown);
+  EXPECT_NEAR(sc.filter.azimuth_sigma, 2.0 * std::numbers::pi / std::sqrt(12.0), 1e-15);
 }

@@ -160,14 +160,14 @@ TEST(Format, GivenDoublesThenTheTextReadsBackToTheSameValue) {
   EXPECT_EQ(study::fmt(std::nan("")), "nan");
 }
 
-TEST(Columns, GivenTwoEstimatorsAndTwoOutagesThenTrialsCsvHasTrialSeedAndEightColumnsPerEstimator) {
+TEST(Columns, GivenTwoEstimatorsAndTwoOutagesThenTrialsCsvHasTrialSeedAndNineColumnsPerEstimator) {
   const std::vector<std::string> cols = study::trialsCsvColumns({"ekf15_full", "ins_only"}, 2);
   const std::vector<std::string> expected = {
       "trial", "seed",
       "ekf15_full.end_h_err_m", "ekf15_full.end_v_err_m", "ekf15_full.rms_h_err_m", "ekf15_full.mean_nees",
-      "ekf15_full.outage0_end_h_err_m", "ekf15_full.outage1_end_h_err_m", "ekf15_full.max_heading_z",
+      "ekf15_full.outage0_end_h_err_m", "ekf15_full.outage1_end_h_err_m", "ekf15_full.max_heading_z", "ekf15_full.heading_settle_s",
       "ins_only.end_h_err_m", "ins_only.end_v_err_m", "ins_only.rms_h_err_m", "ins_only.mean_nees",
-      "ins_only.outage0_end_h_err_m", "ins_only.outage1_end_h_err_m", "ins_only.max_heading_z"};
+      "ins_only.outage0_end_h_err_m", "ins_only.outage1_end_h_err_m", "ins_only.max_heading_z", "ins_only.heading_settle_s"};
   EXPECT_EQ(cols, expected);
 
   mc::TrialRow row;
