@@ -99,9 +99,11 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
     std::vector<double> sum_h2(specs.size(), 0.0), sum_nees(specs.size(), 0.0);
     std::vector<int> n_h(specs.size(), 0), n_nees(specs.size(), 0);
     std::vector<double> max_hz(specs.size(), -1.0);  // -1: no heading NEES yet; NaN: a non-finite one
-    // The last epoch with the heading off by more than kHeadingSettleDeg (-inf: none; NaN: a
-    // non-finite error), and whether an attitude error was seen at all.
-    std::vector<double> last_off_t(specs.size(), -std::numeric_limits<double>::infinity());
+    // Heading convergence per estimator: the start of the current run of epochs within
+    // kHeadingSettleDeg (NaN: outside), the first run that lasted kHeadingSettleHoldS (+inf: none
+    // yet; NaN: a non-finite error came first), and whether an attitude error was seen at all.
+    std::vector<double> within_since(specs.size(), analysis::kNaN);
+    std::vector<double> converged_t(specs.size(), std::numeric_limits<double>::infinity());
     std::vector<char> has_att(specs.size(), 0);
 
     std::vector<analysis::TrialWindowSums> window_sums(specs.size(), analysis::TrialWindowSums(windows));
@@ -135,10 +137,16 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
         ++n_nees[i];
       }
       const double au = rec.att_err_enu_deg[2];
-      if (ep.states >= nav::state::kNav && !std::isnan(last_off_t[i])) {
+      if (ep.states >= nav::state::kNav && std::isinf(converged_t[i])) {
         has_att[i] = 1;
-        if (!std::isfinite(au)) last_off_t[i] = analysis::kNaN;
-        else if (std::abs(au) > kHeadingSettleDeg) last_off_t[i] = ep.t;
+        if (!std::isfinite(au)) {
+          converged_t[i] = analysis::kNaN;
+        } else if (std::abs(au) > kHeadingSettleDeg) {
+          within_since[i] = analysis::kNaN;
+        } else {
+          if (std::isnan(within_since[i])) within_since[i] = ep.t;
+          if (ep.t - within_since[i] >= kHeadingSettleHoldS - 1e-9) converged_t[i] = within_since[i];
+        }
       }
       const auto& nh = rec.nees[analysis::index(analysis::NeesGroup::kHeading)];
       if (nh.present() && !std::isnan(max_hz[i]))
@@ -155,9 +163,7 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       if (n_nees[i] > 0) row.mean_nees = sum_nees[i] / n_nees[i];
       if (max_hz[i] != -1.0) row.max_heading_z = max_hz[i];
       if (has_att[i])
-        row.heading_settle_s = std::isnan(last_off_t[i]) ? analysis::kNaN
-                               : std::isinf(last_off_t[i]) ? 0.0
-                                                           : std::max(0.0, last_off_t[i] - run.start_t);
+        row.heading_settle_s = std::isfinite(converged_t[i]) ? std::max(0.0, converged_t[i] - run.start_t) : converged_t[i];
       row.windows = window_sums[i].values();
     }
     out.imu_epochs = run.imu_epochs;

@@ -45,6 +45,7 @@ struct RunOptions {
 
 // One trial's row of trials.csv, per estimator.
 inline constexpr double kHeadingSettleDeg = 3.0;
+inline constexpr double kHeadingSettleHoldS = 10.0;
 
 struct TrialEstimatorRow {
   double end_h_err_m = analysis::kNaN;   // horizontal error at the last output epoch
@@ -54,8 +55,9 @@ struct TrialEstimatorRow {
   // The largest |up attitude error| / its sigma over the output epochs (the square root of the
   // heading NEES); NaN if the estimator has none or any epoch's was not finite.
   double max_heading_z = analysis::kNaN;
-  // Heading convergence: the time from the filters' start to the last output epoch whose |up
-  // attitude error| exceeded kHeadingSettleDeg (0: never; NaN: no attitude, or a non-finite error).
+  // Heading convergence: the time from the filters' start to the first output epoch from which
+  // the |up attitude error| stays within kHeadingSettleDeg for kHeadingSettleHoldS (+inf: never;
+  // NaN: no attitude, or a non-finite error before it converged).
   double heading_settle_s = analysis::kNaN;
   std::vector<double> outage_end_h_err_m;  // horizontal error at the end of each outage window
   std::vector<double> probe_h_err_m;       // horizontal error at each RunOptions::probe_times (NaN: no epoch there)
@@ -92,7 +94,7 @@ struct EstimatorResult {
   // many of those exceed 5 (a heading error beyond 5 sigma), and how many are NaN.
   double max_heading_z = analysis::kNaN;
   std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
-  // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN kept).
+  // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN and +inf kept).
   std::vector<double> heading_settle_s;
 };
 

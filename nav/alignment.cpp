@@ -282,7 +282,10 @@ Eigen::Matrix<double, 15, 15> alignmentCovariance(const FilterConfig& cfg, const
   const double tilt_sigma = std::sqrt(0.5 * (Patt(0, 0) + Patt(1, 1)));
   P(6, 6) += std::pow(azimuth_sigma * tilt_sigma, 2);
   P(7, 7) += std::pow(azimuth_sigma * tilt_sigma, 2);
-  P(8, 8) += std::pow(azimuth_sigma * azimuth_sigma, 2);
+  // The course's second-order term belongs to an azimuth from the GPS velocity only: added to a
+  // given one it would turn the uniform 104 deg of an unknown azimuth into 214 deg, beyond the
+  // covariance guard's ceiling of pi, whose clamp then decorrelates the heading at every step.
+  if (azimuth_from_velocity) P(8, 8) += std::pow(azimuth_sigma * azimuth_sigma, 2);
   return P;
 }
 

@@ -93,14 +93,16 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
 }  // namespace
 
 // The heading-convergence times of the trials (mc::TrialEstimatorRow::heading_settle_s): how many,
-// how many NaN (reported, never dropped silently), their quantiles over the finite ones, and how
-// many settle within 30, 60 and 120 s.
+// how many never converged and how many are NaN (reported, never dropped silently), quantiles over
+// all but the NaN ones (a trial that never converged counts as later than any), and how many
+// converge within 30, 60 and 120 s.
 static nlohmann::json headingSettleJson(const std::vector<double>& settle) {
   std::vector<double> v;
-  std::int64_t nan = 0;
+  std::int64_t nan = 0, never = 0;
   for (const double x : settle) {
     if (std::isnan(x)) ++nan;
     else v.push_back(x);
+    if (std::isinf(x)) ++never;
   }
   std::sort(v.begin(), v.end());
   const auto q = [&](double p) {
@@ -109,7 +111,8 @@ static nlohmann::json headingSettleJson(const std::vector<double>& settle) {
     return v[std::min(k, v.size() - 1)];
   };
   const auto within = [&](double s) { return std::count_if(v.begin(), v.end(), [s](double x) { return x <= s; }); };
-  return {{"threshold_deg", mc::kHeadingSettleDeg}, {"trials", settle.size()}, {"trials_nan", nan},
+  return {{"threshold_deg", mc::kHeadingSettleDeg}, {"hold_s", mc::kHeadingSettleHoldS}, {"trials", settle.size()},
+          {"trials_nan", nan}, {"trials_never", never},
           {"p50_s", jsonNumber(q(0.5))}, {"p95_s", jsonNumber(q(0.95))}, {"p99_s", jsonNumber(q(0.99))},
           {"max_s", jsonNumber(v.empty() ? std::numeric_limits<double>::quiet_NaN() : v.back())},
           {"within_30_s", within(30.0)}, {"within_60_s", within(60.0)}, {"within_120_s", within(120.0)}};
@@ -332,8 +335,9 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
       const nlohmann::json hs = headingSettleJson(er.heading_settle_s);
       const auto num = [](const nlohmann::json& x) { return x.is_number() ? x.get<double>() : std::numeric_limits<double>::quiet_NaN(); };
       std::snprintf(line, sizeof line,
-                    "    heading within %.0f deg for good after the start: P50 %.1f s, P99 %.1f s, max %.1f s; %lld of %lld trials within 60 s%s\n",
-                    mc::kHeadingSettleDeg, num(hs["p50_s"]), num(hs["p99_s"]), num(hs["max_s"]),
+                    "    heading converged (within %.0f deg for %.0f s) after the start: P50 %.1f s, P99 %.1f s; %lld never; %lld of %lld trials within 60 s%s\n",
+                    mc::kHeadingSettleDeg, mc::kHeadingSettleHoldS, num(hs["p50_s"]), num(hs["p99_s"]),
+                    static_cast<long long>(hs["trials_never"].get<std::int64_t>()),
                     static_cast<long long>(hs["within_60_s"].get<std::int64_t>()),
                     static_cast<long long>(er.heading_settle_s.size()),
                     hs["trials_nan"].get<std::int64_t>() > 0 ? ", some NaN" : "");
