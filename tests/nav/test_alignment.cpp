@@ -149,3 +149,27 @@ TEST(Alignment, GivenP0Sigmas_WhenTheFilterStarts_ThenTheyReplaceTheDerivedOnesA
 }
 
 }  // namespace
+
+TEST(Alignment, GivenAnUnknownAzimuth_WhenTheFilterStartsAtRest_ThenItsHeadingSigmaIsTheGivenOne) {
+  // Given a levelled vehicle and a given azimuth of sigma 104 deg (a uniform +-180 deg: the
+  // scenario's `azimuth: unknown`)
+  nav::AlignmentSettings s;
+  s.level_s = 10.0;
+  s.azimuth_given = true;
+  s.azimuth_sigma = std::numbers::pi / std::sqrt(3.0);
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(1e-3);
+  cfg.imu.gyro_drift.sigma.setConstant(0.05 * kDeg);
+  cfg.imu.accel_bias.sigma.setConstant(0.01);
+  nav::Aligner a;
+  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  for (int k = 1; k <= 1000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
+  nav::AlignedStart st;
+  ASSERT_EQ(a.tryStart(fixAtRest(10.0), 10.0, 0.0, st), nav::AlignWait::kNone);
+  // When the start covariance is read, then the heading sigma is the given one, plus the tilt it
+  // rotates and nothing of the GPS course's second-order term (sigma^4 would make it 214 deg,
+  // beyond the covariance guard's ceiling of pi), and it is below that ceiling
+  const double tilt2 = 0.5 * (st.P0(6, 6) + st.P0(7, 7));
+  EXPECT_NEAR(std::sqrt(st.P0(8, 8)), s.azimuth_sigma, 1e-3 * s.azimuth_sigma + 10.0 * std::sqrt(tilt2));
+  EXPECT_LT(std::sqrt(st.P0(8, 8)), std::numbers::pi);
+}
