@@ -12,6 +12,7 @@
 #include "sim/gps_model.hpp"
 #include "sim/imu_model.hpp"
 #include "sim/random.hpp"
+#include "sim/scenario_io.hpp"
 
 namespace mc {
 
@@ -35,13 +36,7 @@ int EstimatorSpec::states() const {
 std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
   std::vector<EstimatorSpec> out;
   for (const std::string& name : sc.filter.estimators) {
-    const bool invariant = name.starts_with("iekf");
-    // The invariant EKF shares everything but its error model with the ekf of its layout.
-    const std::string n = name == "ekf15_oc" ? "ekf15_full"
-                          : !invariant       ? name
-                          : name == "iekf15" ? "ekf15_full"
-                          : name == "iekf9"  ? "ekf9_full"
-                                             : name.substr(1);
+    const std::string n = sim::standardEstimator(name);
     EstimatorKind k;
     if (n == "ins_only") k = EstimatorKind::kInsOnly;
     else if (n == "gps_only") k = EstimatorKind::kGpsOnly;
@@ -55,7 +50,7 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf27_gs") k = EstimatorKind::kEkf27GSens;
     else if (n == "ekf33") k = EstimatorKind::kEkf33;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + name + "'");
-    out.push_back({name, k, invariant});
+    out.push_back({name, k});
   }
   return out;
 }
@@ -193,7 +188,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
     nav::AlignedStart st;
   };
   enum { kVarFull, kVarScale, kVarGSens, kVarEvery, kVariants };
-  Variant variants[kVariants] = {{&cfg_full}, {&cfg_scale}, {&cfg_gsens}, {&cfg_every}};
+  Variant variants[kVariants] = {{&cfg_full, false, {}, {}}, {&cfg_scale, false, {}, {}}, {&cfg_gsens, false, {}, {}}, {&cfg_every, false, {}, {}}};
   const auto variantOf = [](EstimatorKind kind) {
     switch (kind) {
       case EstimatorKind::kEkf21Scale:
@@ -222,7 +217,6 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
       const Variant& v = variants[variantOf(rn.spec.kind)];
       const bool paper = rn.spec.kind == EstimatorKind::kEkf15Paper || rn.spec.kind == EstimatorKind::kEkf9Paper;
       nav::FilterConfig cfg = paper ? cfg_paper : *v.cfg;
-      if (rn.spec.invariant) cfg.model = nav::ErrorModel::kInvariant;
       sim::applyEstimatorOptions(rn.spec.name, cfg);
       switch (rn.spec.states()) {
         case nav::state::kNav: rn.filter = std::make_unique<LayoutFilter<9>>(cfg, v.st, sc.source_path); break;

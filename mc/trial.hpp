@@ -52,10 +52,7 @@ enum class EstimatorKind {
 
 struct EstimatorSpec {
   std::string name;
-  EstimatorKind kind;
-  // The iekf* estimators: the invariant EKF (nav::ErrorModel::kInvariant) on the layout and noise
-  // of `kind` (iekf15 -> kEkf15Full, iekf33 -> kEkf33, ...).
-  bool invariant = false;
+  EstimatorKind kind;  // of sim::standardEstimator(name): the iekf* share their layout and noise
   int states() const;  // error states it carries a covariance for: its layout's size (6 for gps_only)
 };
 

@@ -33,8 +33,8 @@ namespace sim {
 nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, const DriveMotion& motion,
                                  double static_gyro_average_s = 0.0, int layout = nav::state::kFull);
 
-// The options an estimator's name adds to the configuration filterConfigOf gives: the ekf*_oc
-// estimators (ekf15_oc) get the observability-constrained heading (nav/filter_config.hpp), its
+// The options an estimator's name adds to the configuration filterConfigOf gives: the iekf*
+// estimators the invariant error model (nav/invariant_error.hpp), the ekf*_oc estimators (ekf15_oc) get the observability-constrained heading (nav/filter_config.hpp), its
 // threshold three times the root-sum-square of the horizontal accelerometer-bias sigmas of cfg.
 // Other names leave cfg as it is.
 void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg);

@@ -455,11 +455,17 @@ void setIf(T& dst, const std::optional<T>& v) {
 
 }  // namespace
 
+std::string standardEstimator(const std::string& name) {
+  if (name == "ekf15_oc" || name == "iekf15") return "ekf15_full";
+  if (name == "iekf9") return "ekf9_full";
+  if (name.starts_with("iekf")) return name.substr(1);
+  return name;
+}
+
 int estimatorLayout(const std::string& name) {
-  // iekf<layout>: the invariant EKF on the layout of ekf<layout> (iekf15 is ekf15_full's).
-  const std::string base = name.starts_with("iekf") ? name.substr(1) : name;
-  if (base == "ekf9_paper" || base == "ekf9_full" || name == "iekf9") return nav::state::kNav;
-  if (base == "ekf15_paper" || base == "ekf15_full" || name == "iekf15" || name == "ekf15_oc") return nav::state::kFull;
+  const std::string base = standardEstimator(name);
+  if (base == "ekf9_paper" || base == "ekf9_full") return nav::state::kNav;
+  if (base == "ekf15_paper" || base == "ekf15_full") return nav::state::kFull;
   if (base == "ekf18_gps") return nav::state::kGps;
   if (base == "ekf21_sf") return nav::state::kScale;
   if (base == "ekf24") return nav::state::kAll;

@@ -308,8 +308,8 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
     << "  gps_min_vel_sigma_mps: " << num(c.gps_min_vel_sigma) << "\n";
   if (f.gps_latency) y << "  gps_latency_s: " << num(*f.gps_latency) << "\n";
   int layout = nav::state::kFull;
-  for (const mc::EstimatorSpec& e : mc::estimatorsOf(sc))
-    if (e.name == in.estimator) layout = e.states();
+  for (const mc::EstimatorSpec& spec : mc::estimatorsOf(sc))
+    if (spec.name == in.estimator) layout = spec.states();
   const nav::LayoutBlocks blocks = nav::layoutBlocks(layout);
   if (blocks.gps_error.dof)
     y << "  # The receiver's coloured error the filter carries as states (the scenario's gps: model).\n"
@@ -476,7 +476,6 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       : spec.kind == mc::EstimatorKind::kEkf27GSens                                             ? run.config_gsens
       : spec.kind == mc::EstimatorKind::kEkf33                                                  ? run.config_every
                                                                                                   : run.config_full;
-  if (spec.invariant) filter_cfg.model = nav::ErrorModel::kInvariant;
   sim::applyEstimatorOptions(spec.name, filter_cfg);
 
   // The start fix's age when the trial took it, which its alignment carries it over (gps.latency_s,
