@@ -143,12 +143,9 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
         s = std::max({s, cfg.imu.gyro_g_sensitivity_sigma(i, j), cfg.p0.gyro_g_sensitivity(i, j)});
       }
   Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
-  if (invariant()) {
-    // The invariant position error is in metres (body axes); velocity and attitude keep their units.
+  // The invariant position error is in metres (body axes); velocity and attitude keep their units.
+  if (invariant())
     ceilings.template head<3>().setConstant(cfg.covariance_ceilings.pos_sigma_m * cfg.covariance_ceilings.pos_sigma_m);
-    const double cap = cfg.covariance_ceilings.att_sigma_rad * cfg.covariance_ceilings.att_sigma_rad;
-    ceilings.template segment<3>(state::kAtt.index).setConstant(cap);
-  }
   guard_.reset(P_, ceilings, cfg.covariance_full_check_interval);
   // P0 through the full check: a well-formed one is left as it is; anything else is repaired
   // like any other P, and counted.
@@ -225,15 +222,20 @@ template <int N>
 typename Ekf<N>::Matrix Ekf<N>::currentCovariance() const {
   Matrix P = P_;
   if (pending_samples_ > 0) propagatePending(P);
-  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P);
+  toStandard(P);
   return P;
 }
 
 template <int N>
 typename Ekf<N>::Matrix Ekf<N>::standardCovariance() const {
   Matrix P = P_;
-  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P);
+  toStandard(P);
   return P;
+}
+
+template <int N>
+void Ekf<N>::toStandard(Matrix& P) const {
+  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P);
 }
 
 template <int N>
@@ -253,53 +255,52 @@ void Ekf<N>::feedback(const Vector& dx) {
 }
 
 template <int N>
-void Ekf<N>::correct(const Vector& dx_own) {
+void Ekf<N>::correct(const Vector& dx) {
   // The invariant filter moves the state on the group; its history takes the standard
   // equivalent of the same correction.
-  Eigen::Matrix<double, 9, 1> dx = dx_own.template head<9>();
+  Eigen::Matrix<double, 9, 1> dx_std = dx.template head<9>();
   NavState s = mech_.state();
   if (invariant()) {
-    dx = standardFromInvariant(s) * dx;
-    s = invariantRetract(s, dx_own.template head<9>());
+    dx_std = standardFromInvariant(s) * dx_std;
+    s = invariantRetract(s, dx.template head<9>());
   } else {
-    s.lat -= dx(0);
-    s.lon -= dx(1);
-    s.h -= dx(2);
-    s.v_l -= dx.template segment<3>(state::kVel.index);
+    s.lat -= dx_std(0);
+    s.lon -= dx_std(1);
+    s.h -= dx_std(2);
+    s.v_l -= dx_std.template segment<3>(state::kVel.index);
     // R_true = exp(-[eps x]) R_computed.
-    s.q_lb = (quatFromRotationVector(-dx.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
+    s.q_lb = (quatFromRotationVector(-dx_std.template segment<3>(state::kAtt.index)) * s.q_lb).normalized();
   }
   mech_.correct(s);
   // The same correction for the history, each sample at its own time (ekf.hpp).
   const Eigen::Vector3d mpu = earth::metresPerPositionUnit(s.lat, s.h, earth::radii(s.lat));
-  const Eigen::Vector3d dv = dx.template segment<3>(state::kVel.index);
-  const Eigen::Quaterniond dq = quatFromRotationVector(-dx.template segment<3>(state::kAtt.index));
+  const Eigen::Vector3d dv = dx_std.template segment<3>(state::kVel.index);
+  const Eigen::Quaterniond dq = quatFromRotationVector(-dx_std.template segment<3>(state::kAtt.index));
   for (int i = 0; i < history_.size(); ++i) {
     NavState& h = history_.fromNewest(i).state;
     const double tau = s.t - h.t;
-    h.lat -= dx(0) - dv(state::kPosRowAxis[0]) * tau / mpu(0);
-    h.lon -= dx(1) - dv(state::kPosRowAxis[1]) * tau / mpu(1);
-    h.h -= dx(2) - dv(state::kPosRowAxis[2]) * tau;
+    h.lat -= dx_std(0) - dv(state::kPosRowAxis[0]) * tau / mpu(0);
+    h.lon -= dx_std(1) - dv(state::kPosRowAxis[1]) * tau / mpu(1);
+    h.h -= dx_std(2) - dv(state::kPosRowAxis[2]) * tau;
     h.v_l -= dv;
     h.q_lb = (dq * h.q_lb).normalized();
   }
   if (history_.size() > 0) history_.fromNewest(0).state = mech_.state();
   using L = StateLayout<N>;
-  const Vector& dxs = dx_own;
   if constexpr (L::kHasBias) {
     // The states are residual errors (true minus estimate), so the estimates grow by them.
-    gyro_drift_b_ += dxs.template segment<3>(L::kGyroDrift.index);
-    accel_bias_b_ += dxs.template segment<3>(L::kAccelBias.index);
+    gyro_drift_b_ += dx.template segment<3>(L::kGyroDrift.index);
+    accel_bias_b_ += dx.template segment<3>(L::kAccelBias.index);
   }
   // The GPS error state is estimate minus truth, like position; the scale factors are residuals.
-  if constexpr (L::kHasGpsError) gps_error_enu_ -= dxs.template segment<3>(L::kGpsError.index);
+  if constexpr (L::kHasGpsError) gps_error_enu_ -= dx.template segment<3>(L::kGpsError.index);
   if constexpr (L::kHasScale) {
-    gyro_scale_b_ += dxs.template segment<3>(L::kGyroScale.index);
-    accel_scale_b_ += dxs.template segment<3>(L::kAccelScale.index);
+    gyro_scale_b_ += dx.template segment<3>(L::kGyroScale.index);
+    accel_scale_b_ += dx.template segment<3>(L::kAccelScale.index);
   }
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dxs(L::kGyroGSens.index + 3 * i + j);
+      for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
 }
 
 template <int N>

@@ -160,6 +160,9 @@ class Ekf {
   void correct(const Vector& dx);
   // P <- T P T^T with T = blockdiag(J, I): a change of the navigation block's coordinates.
   static void mapNavigationBlock(const Eigen::Matrix<double, 9, 9>& J, Matrix& P);
+  // An invariant filter's P (its own coordinates, at the current state) in the standard error
+  // state's; a standard filter's is left as it is.
+  void toStandard(Matrix& P) const;
   // H of a fix valid lag seconds ago, referred to the current error state: dx(t_fix) =
   // Phi(t_fix -> now)^-1 dx(now), with Phi^-1 = exp(-F lag) to second order, F at the current
   // state with the mean inputs since t_fix. The process noise over the lag is neglected (its

@@ -111,13 +111,6 @@ NAV_LAYOUT_MEASUREMENT(33)
 namespace {
 
 // No relinearisation: the one-step update of the standard filters and of delayed fixes.
-struct NoRelinearisation {
-  template <int N>
-  bool operator()(const Eigen::Matrix<double, N, 1>&, Eigen::Matrix<double, 6, 1>&, Eigen::Matrix<double, 6, N>&) const {
-    return false;
-  }
-};
-
 // The update. With `relinearise` (the invariant filter's iterated update, Ekf::updateGps) the
 // correction is refined by Gauss-Newton steps on the group after the gate has passed: at the
 // candidate dx_i, relinearise gives the residual r_i of the fix against the candidate truth and its
@@ -239,32 +232,29 @@ GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
     H.template leftCols<9>().noalias() = H_std * standardFromInvariant(at.state);
   }
   if (delayed) referToNow(at.state.t, lag, H);
-  if (invariant() && !delayed) {
-    // The invariant filter's position residual is nonlinear in the product of its attitude and
-    // position errors (the fix is compared in rotated axes: r = -J(-xi_att) xi_pos, so
-    // xi_att x xi_pos / 2: 9 m for 300 m and 3.4 deg after a long outage, more than the fix's
-    // sigma), so it iterates: at the candidate dx the fix is compared with the candidate truth,
-    // retract(state, dx), and H taken there, H(X_i) J(X_i) G(dx) on the navigation columns (G: the
-    // reset Jacobian, the first-order map from the error at X_hat to that at X_i). The sensor
-    // states enter the residual linearly: their part of dx is taken off through their columns.
-    // Delayed fixes take the single step (their H is referred to now through Phi, not retracted).
-    const auto relinearise = [&](const Vector& dx, Eigen::Matrix<double, 6, 1>& r, Eigen::Matrix<double, 6, N>& H_i) {
-      const NavState X_i = invariantRetract(at.state, dx.template head<9>());
-      GpsMeasurementModel m_i = gpsMeasurementModel(cfg_, X_i, at.omega_ib_b, fix);
-      layoutMeasurement<N>(cfg_, X_i, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m_i, H_i);
-      const Eigen::Matrix<double, 6, 9> H_std = H_i.template leftCols<9>();
-      H_i.template leftCols<9>().noalias() =
-          H_std * standardFromInvariant(X_i) * invariantResetJacobian(dx.template head<9>());
-      r = m_i.innovation;
-      if constexpr (N > 9) r.noalias() -= H_i.template rightCols<N - 9>() * dx.template tail<N - 9>();
-      return r.allFinite() && H_i.allFinite();
-    };
-    rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel, kInvariantUpdateIterations, relinearise)
-                           : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos, kInvariantUpdateIterations, relinearise);
-  } else {
-    rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel, 0, NoRelinearisation{})
-                           : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos, 0, NoRelinearisation{});
-  }
+  // The invariant filter's position residual is nonlinear in the product of its attitude and
+  // position errors (the fix is compared in rotated axes: r = -J(-xi_att) xi_pos, so
+  // xi_att x xi_pos / 2: 9 m for 300 m and 3.4 deg after a long outage, more than the fix's
+  // sigma), so it iterates: at the candidate dx the fix is compared with the candidate truth,
+  // retract(state, dx), and H taken there, H(X_i) J(X_i) G(dx) on the navigation columns (G: the
+  // reset Jacobian, the first-order map from the error at X_hat to that at X_i). The sensor
+  // states enter the residual linearly: their part of dx is taken off through their columns.
+  // Delayed fixes (their H is referred to now through Phi, not retracted) and the standard filter
+  // take the single step.
+  const auto relinearise = [&](const Vector& dx, Eigen::Matrix<double, 6, 1>& r, Eigen::Matrix<double, 6, N>& H_i) {
+    const NavState X_i = invariantRetract(at.state, dx.template head<9>());
+    GpsMeasurementModel m_i = gpsMeasurementModel(cfg_, X_i, at.omega_ib_b, fix);
+    layoutMeasurement<N>(cfg_, X_i, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m_i, H_i);
+    const Eigen::Matrix<double, 6, 9> H_std = H_i.template leftCols<9>();
+    H_i.template leftCols<9>().noalias() =
+        H_std * standardFromInvariant(X_i) * invariantResetJacobian(dx.template head<9>());
+    r = m_i.innovation;
+    if constexpr (N > 9) r.noalias() -= H_i.template rightCols<N - 9>() * dx.template tail<N - 9>();
+    return r.allFinite() && H_i.allFinite();
+  };
+  const int iterations = invariant() && !delayed ? kInvariantUpdateIterations : 0;
+  rep = fix.has_velocity ? applyGps<N, 6>(*this, m, H, cfg_.gate_chi2_pos_vel, iterations, relinearise)
+                         : applyGps<N, 3>(*this, m, H, cfg_.gate_chi2_pos, iterations, relinearise);
   rep.lag = lag;
   const double t = mech_.state().t;
   if (rep.status != Status::kRejectedByGate) {
@@ -312,7 +302,7 @@ template <int N>
 void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double t) {
   constexpr int V = state::kVel.index;
   // The reset is written in the standard coordinates; an invariant filter's P goes there and back.
-  if (invariant()) mapNavigationBlock(standardFromInvariant(mech_.state()), P_);
+  toStandard(P_);
   // Attitude and sensor errors: variances raised to at least their initial values (ekf.hpp).
   for (int i = state::kAtt.index; i < N; ++i) P_(i, i) = std::max(P_(i, i), p0_diag_(i));
   // The innovation is predicted minus measured in the error-state units (rad, rad, m, m/s), so
