@@ -95,7 +95,7 @@ struct EstimatorResult {
   double max_heading_z = analysis::kNaN;
   std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
   // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN and +inf kept).
-  std::vector<double> heading_settle_s;
+  std::vector<double> heading_settle_s{};
 };
 
 struct MonteCarloResult {

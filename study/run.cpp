@@ -96,13 +96,20 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
 // how many never converged and how many are NaN (reported, never dropped silently), quantiles over
 // all but the NaN ones (a trial that never converged counts as later than any), and how many
 // converge within 30, 60 and 120 s.
-static nlohmann::json headingSettleJson(const std::vector<double>& settle) {
+struct HeadingSettle {
+  std::int64_t trials = 0, nan = 0, never = 0;
+  double p50_s = 0.0, p95_s = 0.0, p99_s = 0.0, max_s = 0.0;  // [s]; NaN: beyond every converged trial
+  std::int64_t within_30_s = 0, within_60_s = 0, within_120_s = 0;
+};
+
+static HeadingSettle headingSettle(const std::vector<double>& settle) {
   std::vector<double> v;
-  std::int64_t nan = 0, never = 0;
+  HeadingSettle h;
+  h.trials = static_cast<std::int64_t>(settle.size());
   for (const double x : settle) {
-    if (std::isnan(x)) ++nan;
+    if (std::isnan(x)) ++h.nan;
     else v.push_back(x);
-    if (std::isinf(x)) ++never;
+    if (std::isinf(x)) ++h.never;
   }
   std::sort(v.begin(), v.end());
   const auto q = [&](double p) {
@@ -111,11 +118,22 @@ static nlohmann::json headingSettleJson(const std::vector<double>& settle) {
     return v[std::min(k, v.size() - 1)];
   };
   const auto within = [&](double s) { return std::count_if(v.begin(), v.end(), [s](double x) { return x <= s; }); };
-  return {{"threshold_deg", mc::kHeadingSettleDeg}, {"hold_s", mc::kHeadingSettleHoldS}, {"trials", settle.size()},
-          {"trials_nan", nan}, {"trials_never", never},
-          {"p50_s", jsonNumber(q(0.5))}, {"p95_s", jsonNumber(q(0.95))}, {"p99_s", jsonNumber(q(0.99))},
-          {"max_s", jsonNumber(v.empty() ? std::numeric_limits<double>::quiet_NaN() : v.back())},
-          {"within_30_s", within(30.0)}, {"within_60_s", within(60.0)}, {"within_120_s", within(120.0)}};
+  h.p50_s = q(0.5);
+  h.p95_s = q(0.95);
+  h.p99_s = q(0.99);
+  h.max_s = v.empty() ? std::numeric_limits<double>::quiet_NaN() : v.back();
+  h.within_30_s = within(30.0);
+  h.within_60_s = within(60.0);
+  h.within_120_s = within(120.0);
+  return h;
+}
+
+static nlohmann::json headingSettleJson(const HeadingSettle& h) {
+  return {{"threshold_deg", mc::kHeadingSettleDeg}, {"hold_s", mc::kHeadingSettleHoldS}, {"trials", h.trials},
+          {"trials_nan", h.nan}, {"trials_never", h.never},
+          {"p50_s", jsonNumber(h.p50_s)}, {"p95_s", jsonNumber(h.p95_s)}, {"p99_s", jsonNumber(h.p99_s)},
+          {"max_s", jsonNumber(h.max_s)},
+          {"within_30_s", h.within_30_s}, {"within_60_s", h.within_60_s}, {"within_120_s", h.within_120_s}};
 }
 
 std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarloResult& mcr) {
@@ -258,6 +276,8 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                 {"end_lon_deg", mcr.truth_end.lon * kRadToDeg},
                 {"end_h_m", mcr.truth_end.h},
                 {"duration_s", truth.duration()}};
+  std::vector<HeadingSettle> settle;
+  for (const mc::EstimatorResult& er : mcr.estimators) settle.push_back(headingSettle(er.heading_settle_s));
   nlohmann::json est = nlohmann::json::array();
   for (std::size_t i = 0; i < specs.size(); ++i) {
     nlohmann::json e = {{"name", names[i]}, {"states", specs[i].states()}};
@@ -270,7 +290,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                         {"trials", er.trials_heading},
                         {"trials_beyond_5", er.trials_heading_beyond_5},
                         {"trials_nan", er.trials_heading_nan}};
-      e["heading_settle"] = headingSettleJson(er.heading_settle_s);
+      e["heading_settle"] = headingSettleJson(settle[i]);
     }
     est.push_back(e);
   }
@@ -332,15 +352,19 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                     static_cast<long long>(er.trials_heading_beyond_5),
                     er.trials_heading_nan > 0 ? (", " + std::to_string(er.trials_heading_nan) + " trials NaN").c_str() : "");
       s << line;
-      const nlohmann::json hs = headingSettleJson(er.heading_settle_s);
-      const auto num = [](const nlohmann::json& x) { return x.is_number() ? x.get<double>() : std::numeric_limits<double>::quiet_NaN(); };
+      const HeadingSettle& hs = settle[i];
+      // A quantile among the trials that never converged is "never", not a number.
+      const auto when = [](double x) {
+        if (!std::isfinite(x)) return std::string("never");
+        char b[32];
+        std::snprintf(b, sizeof b, "%.1f s", x);
+        return std::string(b);
+      };
       std::snprintf(line, sizeof line,
-                    "    heading converged (within %.0f deg for %.0f s) after the start: P50 %.1f s, P99 %.1f s; %lld never; %lld of %lld trials within 60 s%s\n",
-                    mc::kHeadingSettleDeg, mc::kHeadingSettleHoldS, num(hs["p50_s"]), num(hs["p99_s"]),
-                    static_cast<long long>(hs["trials_never"].get<std::int64_t>()),
-                    static_cast<long long>(hs["within_60_s"].get<std::int64_t>()),
-                    static_cast<long long>(er.heading_settle_s.size()),
-                    hs["trials_nan"].get<std::int64_t>() > 0 ? ", some NaN" : "");
+                    "    heading converged (within %.0f deg for %.0f s) after the start: P50 %s, P99 %s; %lld never; %lld of %lld trials within 60 s%s\n",
+                    mc::kHeadingSettleDeg, mc::kHeadingSettleHoldS, when(hs.p50_s).c_str(), when(hs.p99_s).c_str(),
+                    static_cast<long long>(hs.never), static_cast<long long>(hs.within_60_s), static_cast<long long>(hs.trials),
+                    hs.nan > 0 ? ", some NaN" : "");
       s << line;
     }
   }

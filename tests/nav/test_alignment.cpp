@@ -66,6 +66,18 @@ AlignRun align(const nav::EulerAngles& att, const Eigen::Vector3d& bias, bool bi
   return r;
 }
 
+// A level vehicle at rest for settings.level_s, then a fix: the start the aligner gives.
+nav::AlignedStart startAtRest(const nav::AlignmentSettings& settings, const nav::FilterConfig& cfg) {
+  nav::Aligner a;
+  EXPECT_EQ(a.configure(settings, cfg), nav::Status::kOk);
+  const double dt = 0.01;
+  const auto n = static_cast<int>(std::lround(settings.level_s / dt));
+  for (int k = 1; k <= n; ++k) a.addImu(atRest(k * dt, dt, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
+  nav::AlignedStart st;
+  EXPECT_EQ(a.tryStart(fixAtRest(n * dt), n * dt, 0.0, st), nav::AlignWait::kNone);
+  return st;
+}
+
 TEST(Alignment, GivenAStaticGyroBias_WhenTheBiasIsTakenFromTheStaticMean_ThenTheEstimateIsTheBiasAndTheAttitudeExact) {
   // Given a vehicle at rest heading 30 deg, tilted, with a gyro bias of a few tenths of deg/s
   const nav::EulerAngles att{2.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg};
@@ -129,11 +141,7 @@ TEST(Alignment, GivenP0Sigmas_WhenTheFilterStarts_ThenTheyReplaceTheDerivedOnesA
   cfg.imu.accel_vrw.setConstant(1e-3);
   cfg.imu.gyro_drift.sigma.setConstant(0.2 * kDeg);
   cfg.imu.accel_bias.sigma.setConstant(0.01);
-  nav::Aligner a;
-  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
-  for (int k = 1; k <= 1000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
-  nav::AlignedStart st;
-  ASSERT_EQ(a.tryStart(fixAtRest(10.0), 10.0, 0.0, st), nav::AlignWait::kNone);
+  const nav::AlignedStart st = startAtRest(s, cfg);
   // When the start covariance is read, then its sigmas are the user's
   const nav::earth::Radii r = nav::earth::radii(kLat);
   EXPECT_NEAR(std::sqrt(st.P0(1, 1)) * (r.N + kH) * std::cos(kLat), 5.0, 1e-9);
@@ -148,8 +156,6 @@ TEST(Alignment, GivenP0Sigmas_WhenTheFilterStarts_ThenTheyReplaceTheDerivedOnesA
   EXPECT_EQ(llt.info(), Eigen::Success);
 }
 
-}  // namespace
-
 TEST(Alignment, GivenAnUnknownAzimuth_WhenTheFilterStartsAtRest_ThenItsHeadingSigmaIsTheGivenOne) {
   // Given a levelled vehicle and a given azimuth of sigma 104 deg (a uniform +-180 deg: the
   // scenario's `azimuth: unknown`)
@@ -161,11 +167,7 @@ TEST(Alignment, GivenAnUnknownAzimuth_WhenTheFilterStartsAtRest_ThenItsHeadingSi
   cfg.imu.accel_vrw.setConstant(1e-3);
   cfg.imu.gyro_drift.sigma.setConstant(0.05 * kDeg);
   cfg.imu.accel_bias.sigma.setConstant(0.01);
-  nav::Aligner a;
-  ASSERT_EQ(a.configure(s, cfg), nav::Status::kOk);
-  for (int k = 1; k <= 1000; ++k) a.addImu(atRest(k * 0.01, 0.01, {0.0, 0.0, 0.0}, Eigen::Vector3d::Zero()));
-  nav::AlignedStart st;
-  ASSERT_EQ(a.tryStart(fixAtRest(10.0), 10.0, 0.0, st), nav::AlignWait::kNone);
+  const nav::AlignedStart st = startAtRest(s, cfg);
   // When the start covariance is read, then the heading sigma is the given one, plus the tilt it
   // rotates and nothing of the GPS course's second-order term (sigma^4 would make it 214 deg,
   // beyond the covariance guard's ceiling of pi), and it is below that ceiling
@@ -173,3 +175,5 @@ TEST(Alignment, GivenAnUnknownAzimuth_WhenTheFilterStartsAtRest_ThenItsHeadingSi
   EXPECT_NEAR(std::sqrt(st.P0(8, 8)), s.azimuth_sigma, 1e-3 * s.azimuth_sigma + 10.0 * std::sqrt(tilt2));
   EXPECT_LT(std::sqrt(st.P0(8, 8)), std::numbers::pi);
 }
+
+}  // namespace
