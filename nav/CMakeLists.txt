@@ -7,6 +7,7 @@ set(NAV_SOURCES
   alignment.cpp
   covariance_health.cpp
   invariant_error.cpp
+  yaw_bank.cpp
 )
 add_library(nav STATIC ${NAV_SOURCES})
 target_include_directories(nav PUBLIC ${PROJECT_SOURCE_DIR})

@@ -108,6 +108,19 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   if (invariant()) mapNavigationBlock(invariantFromStandard(s0), P_);
   gyro_drift_b_ = gyro_drift0_b;
   accel_bias_b_ = accel_bias0_b;
+  gyro_drift0_b_ = gyro_drift0_b;
+  accel_bias0_b_ = accel_bias0_b;
+  yaw_bank_disagreement_ = std::numeric_limits<double>::quiet_NaN();
+  yaw_bank_reset_ = false;
+  {
+    const Eigen::Matrix2d P_vel_en = P0.template block<2, 2>(state::kVel.index, state::kVel.index);
+    const double tilt_var = 0.5 * (P0(state::kAtt.index, state::kAtt.index) + P0(state::kAtt.index + 1, state::kAtt.index + 1));
+    yaw_bank_.stop();
+    if (cfg.yaw_bank.models > 0) {
+      yaw_bank_.start(cfg, s0, gyro_drift0_b, accel_bias0_b, P_vel_en, tilt_var);
+      if (!yaw_bank_.running()) return Status::kBadInput;
+    }
+  }
   omega_ib_b_.setZero();
   gps_error_enu_.setZero();
   gyro_scale_b_.setZero();
@@ -158,6 +171,7 @@ template <int N>
 Status Ekf<N>::predict(const ImuIncrement& imu) {
   if (!initialised_) return Status::kNotInitialised;
   if (!(imu.dt > 0.0) || !imu.dtheta_b.allFinite() || !imu.dvel_b.allFinite()) return Status::kBadInput;
+  if (yaw_bank_.running()) yaw_bank_.predict(imu);
   ImuIncrement c = imu;
   c.dtheta_b -= gyro_drift_b_ * imu.dt;
   c.dvel_b -= accel_bias_b_ * imu.dt;

@@ -32,6 +32,7 @@
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
 #include "nav/state_history.hpp"
+#include "nav/yaw_bank.hpp"
 
 namespace nav {
 
@@ -149,6 +150,21 @@ class Ekf {
   // (invariantResetJacobian). Public so that other aiding sources and tests share one feedback.
   void feedback(const Vector& dx);
 
+  // Sets the heading (clockwise from north [rad]) with variance heading_var [rad^2]: the attitude
+  // and its history turn about l's up axis, position and velocity stay (they come from the fixes).
+  // A heading that was far off has corrupted what the filter learnt through it, so the sensor
+  // estimates restart from their initial values with P0's variances and no correlations, the tilt
+  // variances are raised to at least P0's, and the heading's correlations are zeroed. The yaw
+  // bank's handover (FilterConfig::yaw_bank); public for other heading sources and tests.
+  void resetHeading(double heading, double heading_var);
+
+  // The heading-hypothesis bank (yaw_bank.hpp; off unless FilterConfig::yaw_bank.models > 0) and
+  // what its handover did: the filter's heading minus the bank's when it resolved [rad] (NaN
+  // before), and whether that reset the filter's heading.
+  const YawBank& yawBank() const { return yaw_bank_; }
+  double yawBankDisagreement() const { return yaw_bank_disagreement_; }
+  bool yawBankReset() const { return yaw_bank_reset_; }
+
   // P <- (I - K H) P (I - K H)^T + K R K^T for an M-row measurement, then symmetrised.
   template <int M>
   void josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
@@ -156,6 +172,11 @@ class Ekf {
 
  private:
   void propagatePending(Matrix& P) const;
+  // The update of updateGps() without the yaw bank.
+  GpsUpdateReport updateGpsFilter(const GpsFix& fix);
+  // The yaw bank's update with a fix, referred to now through the solution's velocity change since
+  // fix.t, and its handover once it resolves.
+  void updateYawBank(const GpsFix& fix);
   // The state and history part of feedback(), without the covariance reset.
   void correct(const Vector& dx);
   // P <- T P T^T with T = blockdiag(J, I): a change of the navigation block's coordinates.
@@ -226,6 +247,11 @@ class Ekf {
   Eigen::Vector3d prev_rejected_innovation_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d prev_rejected_var_ = Eigen::Vector3d::Zero();
   Vector p0_diag_ = Vector::Zero();  // the initial covariance's diagonal, the reset's inflation floor
+  Eigen::Vector3d gyro_drift0_b_ = Eigen::Vector3d::Zero();  // the estimates initialise() was given
+  Eigen::Vector3d accel_bias0_b_ = Eigen::Vector3d::Zero();
+  YawBank yaw_bank_;
+  double yaw_bank_disagreement_ = std::numeric_limits<double>::quiet_NaN();
+  bool yaw_bank_reset_ = false;
   bool initialised_ = false;
 };
 

@@ -2,6 +2,8 @@
 // initial covariance. SI throughout; the YAML loaders of the harness convert units at load.
 #pragma once
 
+#include <numbers>
+
 #include <Eigen/Core>
 
 #include "nav/covariance_health.hpp"
@@ -42,6 +44,22 @@ struct InitialUncertainty {
   Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero();  // 1-sigma [-]
   Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero(); // 1-sigma [-]
   Eigen::Matrix3d gyro_g_sensitivity = Eigen::Matrix3d::Zero();  // 1-sigma per element [rad/s per m/s^2]
+};
+
+// The heading-hypothesis bank for a start whose heading is unknown (yaw_bank.hpp); models = 0 is
+// off. The harness's *_gsf estimators set models = 8: 45 deg sectors, so each hypothesis starts
+// within 22.5 deg of its sector's every heading, where a linearised update of sin and cos is
+// still within 2.6 % (1 - sin(x)/x at 22.5 deg). When the bank's composite sigma falls below
+// converged_sigma the filter compares: if its own heading sigma is larger than the bank's, or
+// the two differ by more than 3 sigma of both (chi-square, 1 dof, 99.7 %: a filter settled in the
+// wrong basin), it is reset to the bank's heading with the bank's variance (Ekf::resetHeading),
+// and its position and velocity to the fix (Ekf::resetToFix); either way the bank stops. converged_sigma 10 deg: inside the range where the EKF's own
+// linearisation holds (sin 10 deg / 10 deg = 0.995), so the filter converges on from there.
+struct YawBankConfig {
+  int models = 0;                                    // hypotheses, 2..YawBank::kMaxModels; 0 off
+  double converged_sigma = 10.0 * std::numbers::pi / 180.0;  // [rad]
+  int min_fixes = 3;                                 // velocity fixes before it may resolve
+  double max_duration = 600.0;                       // [s] after the start it gives up (reported)
 };
 
 struct FilterConfig {
@@ -96,6 +114,7 @@ struct FilterConfig {
   // exceeds it; the harness's ekf*_oc estimators set it to three times the root-sum-square of the
   // horizontal accelerometer-bias sigmas, the size of the error levelling leaves in R_lb f_b.
   double heading_coupling_min_accel = 0.0;
+  YawBankConfig yaw_bank;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates
   // the mechanization at every sample but propagates P over n samples at once with the averaged
   // specific force (P is always brought up to date before a measurement update).

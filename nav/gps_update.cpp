@@ -197,6 +197,91 @@ bool validFix(const GpsFix& f) {
 
 template <int N>
 GpsUpdateReport Ekf<N>::updateGps(const GpsFix& fix) {
+  const GpsUpdateReport rep = updateGpsFilter(fix);
+  // The bank sees every fix the filter could place in time, accepted by its gate or not: a filter
+  // in the wrong heading basin may be rejecting them.
+  if (yaw_bank_.running() && fix.has_velocity &&
+      (rep.status == Status::kOk || rep.status == Status::kRejectedByGate || rep.status == Status::kResetToFix))
+    updateYawBank(fix);
+  return rep;
+}
+
+template <int N>
+void Ekf<N>::updateYawBank(const GpsFix& fix) {
+  HistorySample at;
+  if (history_.at(fix.t, kFixTimeTolerance, at) != HistoryLookup::kOk) return;
+  // The fix referred to now with the solution's own velocity change since fix.t; that change is
+  // rotated by the solution's heading error, up to twice its size at 180 deg, which R takes.
+  const Eigen::Vector2d dv = (mech_.state().v_l - at.state.v_l).template head<2>();
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    const double sd = std::max(fix.vel_std_enu(i), cfg_.gps_min_vel_sigma);
+    R(i, i) = sd * sd * cfg_.r_scale_velocity + 4.0 * dv.squaredNorm();
+  }
+  if (!yaw_bank_.update(fix.v_l.template head<2>() + dv, R, mech_.state())) return;
+  // Resolved: the filter's heading against the bank's, each with its variance. The filter takes
+  // the bank's when the bank knows more (a start heading given as unknown), or when the two
+  // disagree beyond 3 sigma of both (a filter that has settled in the wrong basin).
+  flushCovariance();
+  const Matrix P = standardCovariance();
+  const int a = state::kAtt.index + 2;
+  const double psi = eulerFromRotationLb(mech_.state().q_lb.toRotationMatrix()).azimuth;
+  yaw_bank_disagreement_ = wrapPi(psi - yaw_bank_.heading());
+  const double var_bank = yaw_bank_.headingVariance();
+  const double d2 = yaw_bank_disagreement_ * yaw_bank_disagreement_;
+  if (var_bank < P(a, a) || d2 > 9.0 * (P(a, a) + var_bank)) {
+    resetHeading(yaw_bank_.heading(), var_bank);
+    yaw_bank_reset_ = true;
+    // Position and velocity were propagated with the wrong heading since the last accepted fix, and
+    // the gate may be rejecting the fixes for it: they restart from this fix (resetToFix, whose
+    // attitude floor is now the bank's heading variance).
+    if (history_.at(fix.t, kFixTimeTolerance, at) == HistoryLookup::kOk) {
+      const GpsMeasurementModel m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
+      resetToFix(m, fix, mech_.state().t);
+      guard_.check(P_, mech_.state().t);
+      rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+      prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+}
+
+template <int N>
+void Ekf<N>::resetHeading(double heading, double heading_var) {
+  if (!initialised_ || !std::isfinite(heading) || !(heading_var >= 0.0) || !std::isfinite(heading_var)) return;
+  flushCovariance();
+  toStandard(P_);
+  NavState s = mech_.state();
+  const double d = wrapPi(heading - eulerFromRotationLb(s.q_lb.toRotationMatrix()).azimuth);
+  // Heading is clockwise from north, a rotation about up counter-clockwise: R_lb <- Rz(-d) R_lb.
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(-d, Eigen::Vector3d::UnitZ()));
+  s.q_lb = (turn * s.q_lb).normalized();
+  mech_.correct(s);
+  for (int i = 0; i < history_.size(); ++i) {
+    NavState& h = history_.fromNewest(i).state;
+    h.q_lb = (turn * h.q_lb).normalized();
+  }
+  gyro_drift_b_ = gyro_drift0_b_;
+  accel_bias_b_ = accel_bias0_b_;
+  gps_error_enu_.setZero();
+  gyro_scale_b_.setZero();
+  accel_scale_b_.setZero();
+  gyro_g_sens_b_.setZero();
+  const auto restart = [&](int i, double var) {
+    P_.row(i).setZero();
+    P_.col(i).setZero();
+    P_(i, i) = var;
+  };
+  for (int i = 9; i < N; ++i) restart(i, p0_diag_(i));
+  restart(state::kAtt.index + 2, heading_var);
+  // What the filter now knows of heading at the least, the floor a later resetToFix raises it to.
+  p0_diag_(state::kAtt.index + 2) = heading_var;
+  for (int i = state::kAtt.index; i < state::kAtt.index + 2; ++i) P_(i, i) = std::max(P_(i, i), p0_diag_(i));
+  if (invariant()) mapNavigationBlock(invariantFromStandard(mech_.state()), P_);
+  guard_.check(P_, s.t);
+}
+
+template <int N>
+GpsUpdateReport Ekf<N>::updateGpsFilter(const GpsFix& fix) {
   GpsUpdateReport rep;
   if (!initialised_) return rep;
   if (!validFix(fix)) {
@@ -355,6 +440,9 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
 
 #define NAV_GPS_INSTANTIATE(N)                                                  \
   template GpsUpdateReport Ekf<N>::updateGps(const GpsFix&);                   \
+  template GpsUpdateReport Ekf<N>::updateGpsFilter(const GpsFix&);             \
+  template void Ekf<N>::updateYawBank(const GpsFix&);                          \
+  template void Ekf<N>::resetHeading(double, double);                          \
   template void Ekf<N>::resetToFix(const GpsMeasurementModel&, const GpsFix&, double); \
   template void Ekf<N>::rememberRejected(const GpsMeasurementModel&, double);            \
   template void Ekf<N>::referToNow(double, double, Eigen::Matrix<double, 6, N>&) const;

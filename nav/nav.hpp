@@ -41,3 +41,4 @@
 #include "nav/invariant_error.hpp"
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
+#include "nav/yaw_bank.hpp"

@@ -13,7 +13,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 template <class Filter>
-void runStepsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
+void runStepsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull, int yaw_bank_models = 0) {
   nav::NavState s;
   s.lat = 30.09 * kDeg;
   s.lon = 31.37 * kDeg;
@@ -27,6 +27,7 @@ void runStepsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
   cfg.imu.gyro_drift.sigma.setConstant(5e-5);
   cfg.imu.accel_bias.sigma.setConstant(0.05);
   cfg.lever_arm_b = {0.1, 0.5, 1.0};
+  cfg.yaw_bank.models = yaw_bank_models;
   Filter ekf;
   ASSERT_EQ(ekf.initialise(cfg, s, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
   nav::GpsFix fix;
@@ -42,9 +43,13 @@ void runStepsWithHeapForbidden(nav::ErrorModel model = nav::ErrorModel::kFull) {
   const nav::GpsUpdateReport rep = ekf.updateGps(testnav::validNow(fix, ekf));
   fix.has_velocity = false;
   const nav::GpsUpdateReport rep3 = ekf.updateGps(testnav::validNow(fix, ekf));
+  if (yaw_bank_models > 0) ekf.resetHeading(1.0, 0.01);
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_NE(rep.status, nav::Status::kNotInitialised);
   EXPECT_EQ(rep3.dim, 3);
+  if (yaw_bank_models > 0) {
+    EXPECT_GT(ekf.yawBank().fixes(), 0);
+  }
 }
 // The covariance guard's repairs (restore, ceiling, eigenvalue floor) inside predict and update,
 // with the heap forbidden: every kind of fault put into P, then steps.
@@ -141,6 +146,12 @@ TEST(FlightRules, Ekf9PredictAndUpdateDoNotAllocate) { runStepsWithHeapForbidden
 TEST(FlightRules, InvariantPredictAndUpdateDoNotAllocate) {
   runStepsWithHeapForbidden<nav::Ekf15>(nav::ErrorModel::kInvariant);
   runStepsWithHeapForbidden<nav::Ekf33>(nav::ErrorModel::kInvariant);
+}
+
+// The yaw bank's prediction and update, and the heading reset, inside the filter's steps.
+TEST(FlightRules, YawBankAndHeadingResetDoNotAllocate) {
+  runStepsWithHeapForbidden<nav::Ekf15>(nav::ErrorModel::kFull, 8);
+  runStepsWithHeapForbidden<nav::Ekf33>(nav::ErrorModel::kInvariant, 16);
 }
 
 TEST(FlightRules, TheHeapCheckIsLive) {
