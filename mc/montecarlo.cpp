@@ -171,6 +171,12 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       out.row.estimators[i].covariance_repairs = static_cast<std::int64_t>(run.covariance_repairs[i]);
     for (std::size_t i = 0; i < specs.size() && i < run.fix_time_rejections.size(); ++i)
       out.row.estimators[i].fix_time_rejections = static_cast<std::int64_t>(run.fix_time_rejections[i]);
+    for (std::size_t i = 0; i < specs.size() && i < run.yaw_bank.size(); ++i) {
+      TrialEstimatorRow& row = out.row.estimators[i];
+      row.yaw_bank = run.yaw_bank[i].on;
+      row.yaw_bank_resolved_s = run.yaw_bank[i].resolved_s;
+      row.yaw_bank_reset = run.yaw_bank[i].reset;
+    }
     out.row.started = run.started;
     out.row.start_t = run.start_t;
     out.row.not_started_reason = run.not_started_reason;
@@ -241,6 +247,9 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put<std::int64_t>(e.nonfinite_epochs);
       w.put<std::int64_t>(e.covariance_repairs);
       w.put<std::int64_t>(e.fix_time_rejections);
+      w.put<std::uint8_t>(e.yaw_bank ? 1 : 0);
+      w.put(e.yaw_bank_resolved_s);
+      w.put<std::uint8_t>(e.yaw_bank_reset ? 1 : 0);
       putState(w, e.end_estimate);
     }
     w.put<std::uint64_t>(o.records.size());
@@ -275,6 +284,9 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.nonfinite_epochs = r.get<std::int64_t>();
       e.covariance_repairs = r.get<std::int64_t>();
       e.fix_time_rejections = r.get<std::int64_t>();
+      e.yaw_bank = r.get<std::uint8_t>() != 0;
+      e.yaw_bank_resolved_s = r.get<double>();
+      e.yaw_bank_reset = r.get<std::uint8_t>() != 0;
       e.end_estimate = getState(r);
     }
     o.records.resize(r.get<std::uint64_t>());
@@ -366,6 +378,12 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
           const double z = out.row.estimators[i].max_heading_z;
           EstimatorResult& er = res.estimators[i];
           er.heading_settle_s.push_back(out.row.estimators[i].heading_settle_s);
+          if (out.row.estimators[i].yaw_bank) {
+            ++er.trials_yaw_bank;
+            er.yaw_bank_resolved_s.push_back(out.row.estimators[i].yaw_bank_resolved_s);
+            if (std::isfinite(out.row.estimators[i].yaw_bank_resolved_s)) ++er.trials_yaw_bank_resolved;
+            if (out.row.estimators[i].yaw_bank_reset) ++er.trials_yaw_bank_reset;
+          }
           if (std::isnan(z)) {
             ++er.trials_heading_nan;
           } else {

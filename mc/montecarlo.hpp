@@ -69,6 +69,11 @@ struct TrialEstimatorRow {
   std::int64_t nonfinite_epochs = 0;
   std::int64_t covariance_repairs = 0;  // nav::CovarianceHealth::repairs() of the trial's filter
   std::int64_t fix_time_rejections = 0;  // fixes refused for their time of validity (TrialRun)
+  // The estimator's yaw bank (TrialRun::yaw_bank): whether it has one, when it resolved after the
+  // start [s] (+inf: never; NaN: no bank) and whether it reset the heading.
+  bool yaw_bank = false;
+  double yaw_bank_resolved_s = analysis::kNaN;
+  bool yaw_bank_reset = false;
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
@@ -96,6 +101,10 @@ struct EstimatorResult {
   std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
   // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN and +inf kept).
   std::vector<double> heading_settle_s{};
+  // Yaw bank (trials that started, estimators with one): trials, resolved, heading reset, and the
+  // resolution times (+inf: never) in trial order.
+  std::int64_t trials_yaw_bank = 0, trials_yaw_bank_resolved = 0, trials_yaw_bank_reset = 0;
+  std::vector<double> yaw_bank_resolved_s{};
 };
 
 struct MonteCarloResult {

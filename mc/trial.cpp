@@ -89,6 +89,7 @@ class Filter {
   // and P (the caller fills the navigation errors).
   virtual void fill(TrialEpoch& ep, const SensorTruth& truth) const = 0;
   virtual std::uint64_t repairs() const = 0;
+  virtual YawBankOutcome yawBank(double start_t) const = 0;
 };
 
 template <int N>
@@ -104,6 +105,15 @@ class LayoutFilter final : public Filter {
   void predict(const nav::ImuIncrement& inc) override { ekf_.predict(inc); }
   nav::GpsUpdateReport update(const nav::GpsFix& fix) override { return ekf_.updateGps(fix); }
   std::uint64_t repairs() const override { return ekf_.covarianceHealth().repairs(); }
+  YawBankOutcome yawBank(double start_t) const override {
+    const nav::YawBank& b = ekf_.yawBank();
+    YawBankOutcome o;
+    o.on = ekf_.config().yaw_bank.models > 0;
+    if (!o.on) return o;
+    o.resolved_s = b.state() == nav::YawBank::State::kResolved ? b.resolvedTime() - start_t : std::numeric_limits<double>::infinity();
+    o.reset = ekf_.yawBankReset();
+    return o;
+  }
   void fill(TrialEpoch& ep, const SensorTruth& tr) const override {
     ep.estimate = ekf_.state();
     ep.gyro_drift_est = ekf_.gyroDrift();
@@ -355,6 +365,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
   for (const Runner& rn : runners) {
     result.covariance_repairs.push_back(rn.filter ? rn.filter->repairs() : 0);
     result.fix_time_rejections.push_back(rn.fix_time_rejections);
+    result.yaw_bank.push_back(rn.filter ? rn.filter->yawBank(result.start_t) : YawBankOutcome{});
   }
   if (!started) {
     char why[320];

@@ -100,6 +100,14 @@ struct TrialOptions {
   std::function<void(const sim::GpsMeasurement& gm, double t_applied)> on_fix;
 };
 
+// A yaw bank's outcome in one trial: when it resolved, from the filters' start [s] (+inf: it never
+// did, or gave up at its maximum duration), and whether its handover reset the filter's heading.
+struct YawBankOutcome {
+  bool on = false;
+  double resolved_s = std::numeric_limits<double>::quiet_NaN();
+  bool reset = false;
+};
+
 // What a trial did: how many IMU epochs it ran and whether its filters started (alignment done and
 // a fix that gave an azimuth), and if not, why, in words a user can act on.
 struct TrialRun {
@@ -113,6 +121,8 @@ struct TrialRun {
   // Per estimator: fixes its filter refused for their time of validity (nav::Status::kFixTooOld,
   // kFixInFuture: a latency beyond the state history, or filter.gps_latency_s above the truth's).
   std::vector<std::uint64_t> fix_time_rejections;
+  // Per estimator: what its yaw bank did (nav/yaw_bank.hpp; `on` false without one).
+  std::vector<YawBankOutcome> yaw_bank;
   // What the filters were configured with, so a replay can be given the same values: the filter
   // configurations of the two error models (sim::filterConfigOf after the decimation override and
   // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is

@@ -11,7 +11,10 @@
 # urban_outages errors and a 30 s outage on a later straight to check the consistency after.
 # Truth: the errors the filter models at urban_outages' size (0.05 deg/s gyro bias), so any
 # inconsistency is the filter's.
-# Work: 16 000 IMU epochs x 3 estimators x 200 trials = 10 M estimator-epochs (~5 s on 2 cores).
+# Estimators: the paper's EKF, its observability-constrained variant and the invariant EKF alone,
+# then the standard and the invariant EKF each with the heading-hypothesis bank (*_gsf,
+# nav/yaw_bank.hpp), all on the same trials.
+# Work: 16 000 IMU epochs x 5 estimators x 200 trials = 16 M estimator-epochs (~6 s on 2 cores).
 name: unknown_heading
 description: >-
   Levelled at rest, initial azimuth uniform in +-180 deg (the filter told so), then a minute of
@@ -63,5 +66,5 @@ gps:
 trials: 200
 seed: 16
 filter:
-  estimators: [ekf15_full, ekf15_oc, iekf15]
+  estimators: [ekf15_full, ekf15_oc, iekf15, ekf15_gsf, iekf15_gsf]
   azimuth: unknown

@@ -168,6 +168,17 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
     c.trial_mean_nis = a;
   }
   c.rms_h_max_m = m.number("rms_h_max_m", Range::positive());
+  if (auto h = m.map("heading_converged")) {
+    GateCheck::HeadingConverged a;
+    const auto w = h->number("within_s", Range::positive());
+    if (!w) h->failMissing("within_s");
+    const auto f = h->number("min_fraction", Range::closed(0.0, 1.0));
+    if (!f) h->failMissing("min_fraction");
+    a.within_s = *w;
+    a.min_fraction = *f;
+    h->finish();
+    c.heading_converged = a;
+  }
   if (auto list = m.list("outage_p95")) {
     for (const auto& it : *list) {
       MapReader o(it.node, file, it.path, it.line);
@@ -195,6 +206,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
   }
   m.finish();
   if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline &&
+      !c.heading_converged &&
       !c.rms_sigma_tolerance &&
       !c.trial_mean_nees && !c.trial_mean_nis)
     sim::yamlio::fail(file, c.line, item.path, "a check needs at least one assertion");
@@ -515,6 +527,19 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
     if (c.rms_h_max_m)
       add("RMS horizontal <=", rms, *c.rms_h_max_m, "m", std::isfinite(rms) && rms <= *c.rms_h_max_m,
           "over " + std::to_string(nr) + " trials x all output epochs");
+    if (c.heading_converged) {
+      std::int64_t in = 0, nan = 0;
+      for (const double s : er.heading_settle_s) {
+        if (std::isnan(s)) ++nan;
+        else if (s <= c.heading_converged->within_s) ++in;
+      }
+      const auto n = static_cast<std::int64_t>(er.heading_settle_s.size());
+      const double frac = n > 0 ? static_cast<double>(in) / static_cast<double>(n) : kNaN;
+      add("heading converged within " + fmtG(c.heading_converged->within_s) + " s >=", frac, c.heading_converged->min_fraction,
+          "fraction", n > 0 && frac >= c.heading_converged->min_fraction,
+          std::to_string(in) + " of " + std::to_string(n) + " trials within " + fmtG(mc::kHeadingSettleDeg) + " deg for " +
+              fmtG(mc::kHeadingSettleHoldS) + " s" + (nan > 0 ? ", " + std::to_string(nan) + " NaN (not converged)" : ""));
+    }
 
     // The per-trial metrics a baseline holds.
     // Error metrics are tested for worsening, the trial-mean ratios for a change either way.

@@ -20,6 +20,10 @@
 //     with a = family_alpha / m over the check's m such tests (Bonferroni). Its power grows with
 //     the trials, unlike the inside fractions;
 //   rms_h_max_m: RMS horizontal error over all trials and epochs below a bound;
+//   heading_converged: {within_s, min_fraction}: the fraction of started trials whose heading
+//     converged (mc::TrialEstimatorRow::heading_settle_s: within 3 deg for 10 s) no later than
+//     within_s after the start, at least min_fraction (a requirement's own figure, for example the
+//     99 % of issue 15; a NaN settle time counts as not converged and is named in the detail);
 //   baseline: no significant worsening against a committed baseline (results/baselines/*.json), by
 //     a one-sided paired t test (boost::math::students_t) on the per-trial differences current minus
 //     baseline, paired by trial index on the same seed, against a practical margin:
@@ -87,6 +91,10 @@ struct GateCheck {
   double family_alpha = 0.05;    // over the check's trial-mean tests, Bonferroni
   double after_outage_s = 40.0;  // length of the window after each outage [s]
   std::optional<double> rms_h_max_m;
+  struct HeadingConverged {
+    double within_s = 0.0, min_fraction = 0.0;
+  };
+  std::optional<HeadingConverged> heading_converged;
   std::optional<BaselineAssertion> baseline;
   int line = 0;
 };

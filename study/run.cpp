@@ -292,6 +292,14 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                         {"trials_nan", er.trials_heading_nan}};
       e["heading_settle"] = headingSettleJson(settle[i]);
     }
+    if (er.trials_yaw_bank > 0) {
+      const HeadingSettle yb = headingSettle(er.yaw_bank_resolved_s);
+      e["yaw_bank"] = {{"trials", er.trials_yaw_bank}, {"trials_resolved", er.trials_yaw_bank_resolved},
+                       {"trials_never", er.trials_yaw_bank - er.trials_yaw_bank_resolved},
+                       {"trials_heading_reset", er.trials_yaw_bank_reset},
+                       {"resolved_p50_s", jsonNumber(yb.p50_s)}, {"resolved_p99_s", jsonNumber(yb.p99_s)},
+                       {"resolved_max_s", jsonNumber(yb.max_s)}};
+    }
     est.push_back(e);
   }
   j["estimators"] = est;
@@ -365,6 +373,14 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                     mc::kHeadingSettleDeg, mc::kHeadingSettleHoldS, when(hs.p50_s).c_str(), when(hs.p99_s).c_str(),
                     static_cast<long long>(hs.never), static_cast<long long>(hs.within_60_s), static_cast<long long>(hs.trials),
                     hs.nan > 0 ? ", some NaN" : "");
+      s << line;
+    }
+    if (er.trials_yaw_bank > 0) {
+      const HeadingSettle yb = headingSettle(er.yaw_bank_resolved_s);
+      std::snprintf(line, sizeof line,
+                    "    yaw bank: resolved in %lld of %lld trials (P50 %.1f s, largest %.1f s after the start), the filter's heading reset in %lld\n",
+                    static_cast<long long>(er.trials_yaw_bank_resolved), static_cast<long long>(er.trials_yaw_bank), yb.p50_s,
+                    yb.max_s, static_cast<long long>(er.trials_yaw_bank_reset));
       s << line;
     }
   }

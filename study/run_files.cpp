@@ -11,6 +11,7 @@
 
 #include "analysis/consistency.hpp"
 #include "nav/nav.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/gps_model.hpp"
 #include "sim/truth.hpp"
 
@@ -151,6 +152,10 @@ std::vector<std::string> trialsCsvColumns(const std::vector<std::string>& names,
     for (std::size_t w = 0; w < outages; ++w) c.push_back(n + ".outage" + std::to_string(w) + "_end_h_err_m");
     c.push_back(n + ".max_heading_z");
     c.push_back(n + ".heading_settle_s");
+    if (sim::hasYawBank(n)) {
+      c.push_back(n + ".yaw_bank_resolved_s");
+      c.push_back(n + ".yaw_bank_reset");
+    }
   }
   return c;
 }
@@ -165,6 +170,10 @@ std::string trialsCsvRow(const mc::TrialRow& row) {
     for (const double v : e.outage_end_h_err_m) f.push_back(fmt(v));
     f.push_back(fmt(e.max_heading_z));
     f.push_back(fmt(e.heading_settle_s));
+    if (e.yaw_bank) {
+      f.push_back(fmt(e.yaw_bank_resolved_s));
+      f.push_back(e.yaw_bank_reset ? "1" : "0");
+    }
   }
   return csvLine(f);
 }

@@ -7,6 +7,13 @@
 #   the 40 s after the 60 s outage (targets.yaml's mpu6050_gyro_bias): iekf15 on the same trials
 #   with the consistency statistics alone (the drift bounds are urban_outages' for a 0.05 deg/s
 #   gyro, which no filter meets with 0.16) and the ANIS inside on at least 90 % of epochs.
+# - unknown_heading_iekf_gsf, unknown_heading_ekf_gsf: unknown_heading (azimuth uniform in
+#   +-180 deg), the invariant and the standard EKF with the yaw bank: the heading within 3 deg
+#   (for 10 s) no later than 60 s after the start on at least 99 % of trials (issue 15's figure),
+#   the heading, position, velocity and attitude ANEES inside their bands on the binomial share of
+#   epochs (n = 25 effective epochs, as above) and ANIS as well. Heading and attitude pass near
+#   that share's edge (84-87 % against 84 %): the heading NEES is 0.55-0.8 (pessimistic) for the
+#   20 s after the handover, and 0.75 at the final stop (every estimator, a given azimuth too).
 name: invariant
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:
@@ -50,3 +57,23 @@ checks:
     anis_inside_min: 0.90
     trial_mean_nees: {windows: every, tolerance: 0.05}
     trial_mean_nis: {tolerance: 0.02}
+  - name: unknown_heading_iekf_gsf
+    scenario: ../unknown_heading.yaml
+    trials: 200
+    seed: 16
+    estimator: iekf15_gsf
+    heading_converged: {within_s: 60, min_fraction: 0.99}
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anees_groups: [heading, position, velocity, attitude]
+    anis_inside_min: binomial
+  - name: unknown_heading_ekf_gsf
+    scenario: ../unknown_heading.yaml
+    trials: 200
+    seed: 16
+    estimator: ekf15_gsf
+    heading_converged: {within_s: 60, min_fraction: 0.99}
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anees_groups: [heading, position, velocity, attitude]
+    anis_inside_min: binomial

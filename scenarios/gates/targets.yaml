@@ -18,6 +18,9 @@
 #   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
 #   5 sigma, for ekf15_oc and iekf15. ekf15_oc holds it on the first straight (100 %) but not
 #   after the first curve, where it must re-acquire a heading 26 deg RMS off (24.5 % overall).
+# - unknown_heading_ekf15: unknown_heading.yaml (issue 15). ekf15_full without the yaw bank
+#   converges within 60 s on 134 of 200 trials (the flipped basin), against the 99 % asked; with
+#   it (ekf15_gsf, iekf15_gsf) on 200 of 200, which invariant.yaml checks.
 name: targets
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:
@@ -68,3 +71,9 @@ checks:
     estimator: iekf15
     anees_inside_min: 0.90
     anees_groups: [heading]
+  - name: unknown_heading_ekf15
+    scenario: ../unknown_heading.yaml
+    trials: 200
+    seed: 16
+    estimator: ekf15_full
+    heading_converged: {within_s: 60, min_fraction: 0.99}
