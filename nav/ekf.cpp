@@ -90,6 +90,8 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     return Status::kBadInput;
   }
   using L = StateLayout<N>;
+  // The second-order term is written for the standard attitude error (filter_config.hpp).
+  if (cfg.second_order_tilt && cfg.model == ErrorModel::kInvariant) return Status::kBadInput;
   if constexpr (L::kHasGpsError)
     if (!positive(cfg.gps_pos_error.tau) || !nonNegative(cfg.gps_pos_error.sigma)) return Status::kBadInput;
   if constexpr (L::kHasScale)
@@ -189,6 +191,20 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
+  if (cfg_.second_order_tilt) {
+    // filter_config.hpp: the mean of the specific force's second-order error, taken off.
+    const Eigen::Matrix3d P_ee = P_.template block<3, 3>(state::kAtt.index, state::kAtt.index);
+    const Eigen::Vector3d f_l = mech_.lastSpecificForceL();
+    Eigen::Vector3d mean = 0.5 * (P_ee * f_l - P_ee.trace() * f_l);
+    if constexpr (L::kHasBias) {
+      const Eigen::Matrix3d C =
+          P_.template block<3, 3>(state::kAtt.index, L::kAccelBias.index) * mech_.state().q_lb.toRotationMatrix().transpose();
+      mean += Eigen::Vector3d(C(1, 2) - C(2, 1), C(2, 0) - C(0, 2), C(0, 1) - C(1, 0));
+    }
+    NavState s = mech_.state();
+    s.v_l -= mean * imu.dt;
+    mech_.correct(s);
+  }
   pushHistory(c.dvel_b / imu.dt);
   pending_dt_ += imu.dt;
   pending_dvel_l_ += mech_.lastSpecificForceL() * imu.dt;

@@ -115,6 +115,22 @@ struct FilterConfig {
   // horizontal accelerometer-bias sigmas, the size of the error levelling leaves in R_lb f_b.
   double heading_coupling_min_accel = 0.0;
   YawBankConfig yaw_bank;
+  // The second-order term of the specific force in l (the velocity part of a truncated
+  // second-order filter's mean correction, Gelb 1974 sec. 6.1; the harness's ekf*_so estimators).
+  // With the attitude error eps (R_lb_hat = exp([eps x]) R_lb) and the accelerometer-bias residual
+  // db (true minus estimate, db_l = R_lb db), the computed specific force R_lb_hat (f_b + db) is off
+  // by [eps x] f_l + db_l (first order, in F) plus
+  //   [eps x]^2 f_l / 2 + eps x db_l,
+  // whose mean E = ((P_ee - tr(P_ee) I) f_l) / 2 + (the axial vector of P_e,db_l's antisymmetric
+  // part) the first-order filter does not carry. Level, the first part is -g (P_EE + P_NN) / 2 up:
+  // a tilt error alone leaks gravity and the vertical velocity drifts low (MPU-6050 gyro wander,
+  // about 1 deg of tilt in a 60 s outage: -0.064 m/s; README). A tilt that levelling balanced with
+  // the accelerometer bias (db_l = (-g eps_N, g eps_E)) gives the second part +g |eps|^2 with the
+  // same P, so the two cancel to +g |eps|^2 / 2: the sign depends on what the tilt error is made
+  // of, which only P's cross-covariance tells. With this on, the nominal velocity loses E dt at
+  // every sample. The spread about the mean is not added to Q. Standard error models only
+  // (initialise() refuses it with ErrorModel::kInvariant).
+  bool second_order_tilt = false;
   // Covariance propagation interval in IMU samples: 1 propagates at every sample; n > 1 integrates
   // the mechanization at every sample but propagates P over n samples at once with the averaged
   // specific force (P is always brought up to date before a measurement update).

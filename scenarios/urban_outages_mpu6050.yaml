@@ -12,7 +12,9 @@
 # Timing (from the scenario start; the drive is 60 s alignment + 600 s): outages on a straight
 # at 12 m/s (10 s), across a corner with its slow-down (30 s), and across the rise, a corner and the
 # re-acceleration (60 s), each after at least 60 s of GPS to reconverge.
-# Work: 33 000 IMU epochs x 6 estimators x 200 trials = 40 M estimator-epochs (~25 s on 2 cores).
+# Estimators: ekf15_so is ekf15_full with the second-order tilt term of the vertical channel
+# (nav/filter_config.hpp), the mitigation of that gravity leak.
+# Work: 33 000 IMU epochs x 7 estimators x 200 trials = 46 M estimator-epochs (~30 s on 2 cores).
 name: urban_outages_mpu6050
 description: >-
   urban_outages with the MPU-6050 profile's 0.16 deg/s gyro bias (Gauss-Markov, 1 h), every error
@@ -94,5 +96,5 @@ gps:
 trials: 200
 seed: 3
 filter:
-  estimators: [ekf15_full, iekf15, ekf15_paper, ekf9_paper, ins_only, gps_only]
+  estimators: [ekf15_full, iekf15, ekf15_so, ekf15_paper, ekf9_paper, ins_only, gps_only]
   azimuth: gps   # from the GPS velocity once above alignment_speed_mps

@@ -101,6 +101,7 @@ nav::AlignmentSettings alignmentSettingsOf(const Scenario& sc) {
 void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg) {
   if (estimator.starts_with("iekf")) cfg.model = nav::ErrorModel::kInvariant;
   if (hasYawBank(estimator)) cfg.yaw_bank.models = 8;  // 45 deg sectors: nav/filter_config.hpp
+  if (estimator.ends_with("_so")) cfg.second_order_tilt = true;
   if (estimator.ends_with("_oc"))
     cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
 }

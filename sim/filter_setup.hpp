@@ -36,7 +36,8 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
 // The options an estimator's name adds to the configuration filterConfigOf gives: the iekf*
 // estimators the invariant error model (nav/invariant_error.hpp), the ekf*_oc estimators (ekf15_oc) get the observability-constrained heading (nav/filter_config.hpp), its
 // threshold three times the root-sum-square of the horizontal accelerometer-bias sigmas of cfg,
-// and the *_gsf estimators the heading-hypothesis bank with 8 hypotheses (nav/yaw_bank.hpp).
+// the *_gsf estimators the heading-hypothesis bank with 8 hypotheses (nav/yaw_bank.hpp), and the
+// *_so estimators the second-order tilt term of the vertical channel (nav/filter_config.hpp).
 // Other names leave cfg as it is.
 void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg);
 // Whether applyEstimatorOptions gives the estimator a yaw bank (the *_gsf estimators).

@@ -459,6 +459,7 @@ std::string standardEstimator(const std::string& name_in) {
   // The option suffixes (_oc, _gsf: applyEstimatorOptions) keep the layout and noise.
   std::string name = name_in;
   if (name.ends_with("_gsf")) name.resize(name.size() - 4);
+  if (name.ends_with("_so")) name.resize(name.size() - 3);
   if (name == "ekf15" || name == "ekf15_oc" || name == "iekf15") return "ekf15_full";
   if (name == "iekf9") return "ekf9_full";
   if (name.starts_with("iekf")) return name.substr(1);
@@ -485,7 +486,7 @@ nav::ErrorModel estimatorModel(const std::string& name) {
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
                                                 "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
-                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf"};
+                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so"};
   return names;
 }
 

@@ -42,7 +42,8 @@ const std::vector<std::string>& estimatorNames();
 // The standard estimator whose layout and noise an estimator shares: iekf<layout> is the invariant
 // EKF on ekf<layout>'s (iekf15 -> ekf15_full, iekf9 -> ekf9_full, iekf33 -> ekf33), ekf15_oc is
 // ekf15_full with the observability-constrained heading, *_gsf the estimator with the yaw bank
-// (ekf15_gsf -> ekf15_full, iekf15_gsf -> ekf15_full). Other names are their own.
+// (ekf15_gsf -> ekf15_full, iekf15_gsf -> ekf15_full), *_so with the second-order tilt term
+// (ekf15_so -> ekf15_full). Other names are their own.
 std::string standardEstimator(const std::string& name);
 // The state layout (nav/error_state.hpp) of a GNSS-aided filter estimator by name: 9, 15, 18, 21,
 // 24, 27 or 33; 0 for ins_only, gps_only and unknown names (no filter a replay can run).
