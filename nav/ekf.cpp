@@ -119,7 +119,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     const double tilt_var = 0.5 * (P0(state::kAtt.index, state::kAtt.index) + P0(state::kAtt.index + 1, state::kAtt.index + 1));
     yaw_bank_.stop();
     if (cfg.yaw_bank.models > 0) {
-      yaw_bank_.start(cfg, s0, gyro_drift0_b, accel_bias0_b, P_vel_en, tilt_var);
+      yaw_bank_.start(cfg, s0, P_vel_en, tilt_var);
       if (!yaw_bank_.running()) return Status::kBadInput;
     }
   }
@@ -173,7 +173,6 @@ template <int N>
 Status Ekf<N>::predict(const ImuIncrement& imu) {
   if (!initialised_) return Status::kNotInitialised;
   if (!(imu.dt > 0.0) || !imu.dtheta_b.allFinite() || !imu.dvel_b.allFinite()) return Status::kBadInput;
-  if (yaw_bank_.running()) yaw_bank_.predict(imu);
   ImuIncrement c = imu;
   c.dtheta_b -= gyro_drift_b_ * imu.dt;
   c.dvel_b -= accel_bias_b_ * imu.dt;
@@ -191,6 +190,17 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
+  if (yaw_bank_.running()) {
+    // The bank takes the filter's compensated increment and its bias sigmas (yaw_bank.hpp); a
+    // layout without sensor states has none to learn: the configured Gauss-Markov sigmas.
+    Eigen::Vector3d var_g = cfg_.imu.gyro_drift.sigma.cwiseProduct(cfg_.imu.gyro_drift.sigma);
+    Eigen::Vector3d var_a = cfg_.imu.accel_bias.sigma.cwiseProduct(cfg_.imu.accel_bias.sigma);
+    if constexpr (L::kHasBias) {
+      var_g = P_.diagonal().template segment<3>(L::kGyroDrift.index);
+      var_a = P_.diagonal().template segment<3>(L::kAccelBias.index);
+    }
+    yaw_bank_.predict(c, var_g, var_a);
+  }
   if (cfg_.second_order_tilt) {
     // filter_config.hpp: the mean of the specific force's second-order error, taken off.
     const Eigen::Matrix3d P_ee = P_.template block<3, 3>(state::kAtt.index, state::kAtt.index);

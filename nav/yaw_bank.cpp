@@ -26,8 +26,7 @@ Eigen::Vector2d rotateHeading(double beta, const Eigen::Vector2d& u) {
 
 }  // namespace
 
-void YawBank::start(const FilterConfig& c, const NavState& s0, const Eigen::Vector3d& gyro_drift_b,
-                    const Eigen::Vector3d& accel_bias_b, const Eigen::Matrix2d& P_vel_en, double tilt_var) {
+void YawBank::start(const FilterConfig& c, const NavState& s0, const Eigen::Matrix2d& P_vel_en, double tilt_var) {
   state_ = State::kOff;
   const YawBankConfig& b = c.yaw_bank;
   if (b.models < 2 || b.models > kMaxModels || !(b.converged_sigma > 0.0) || !(b.max_duration > 0.0) ||
@@ -38,17 +37,13 @@ void YawBank::start(const FilterConfig& c, const NavState& s0, const Eigen::Vect
   converged_var_ = b.converged_sigma * b.converged_sigma;
   max_duration_ = b.max_duration;
   shared_.reset(s0);
-  gyro_drift_b_ = gyro_drift_b;
-  accel_bias_b_ = accel_bias_b;
   lever_arm_b_ = c.lever_arm_b;
   omega_ib_b_.setZero();
   const ImuNoiseModel& m = c.imu;
   tilt_var0_ = std::max(0.0, tilt_var);
   arw_h2_ = 0.5 * (m.gyro_arw(0) * m.gyro_arw(0) + m.gyro_arw(1) * m.gyro_arw(1));
-  bg_h2_ = 0.5 * (m.gyro_drift.sigma(0) * m.gyro_drift.sigma(0) + m.gyro_drift.sigma(1) * m.gyro_drift.sigma(1));
+  arw_z2_ = m.gyro_arw(2) * m.gyro_arw(2);
   q_vel_white_ = 0.5 * (m.accel_vrw(0) * m.accel_vrw(0) + m.accel_vrw(1) * m.accel_vrw(1));
-  q_vel_accel_ = 0.5 * (m.accel_bias.sigma(0) * m.accel_bias.sigma(0) + m.accel_bias.sigma(1) * m.accel_bias.sigma(1));
-  q_beta_ = m.gyro_arw(2) * m.gyro_arw(2) + m.gyro_drift.sigma(2) * m.gyro_drift.sigma(2) * kFixIntervalS;
   t0_ = s0.t;
   t_end_ = s0.t;
   fixes_ = 0;
@@ -63,12 +58,9 @@ void YawBank::start(const FilterConfig& c, const NavState& s0, const Eigen::Vect
   state_ = State::kRunning;
 }
 
-void YawBank::predict(const ImuIncrement& raw) {
-  if (state_ != State::kRunning || !(raw.dt > 0.0)) return;
-  ImuIncrement c = raw;
-  c.dtheta_b -= gyro_drift_b_ * raw.dt;
-  c.dvel_b -= accel_bias_b_ * raw.dt;
-  omega_ib_b_ = c.dtheta_b / raw.dt;
+void YawBank::predict(const ImuIncrement& c, const Eigen::Vector3d& gyro_bias_var_b, const Eigen::Vector3d& accel_bias_var_b) {
+  if (state_ != State::kRunning || !(c.dt > 0.0)) return;
+  omega_ib_b_ = c.dtheta_b / c.dt;
   shared_.update(c);
   const double t = shared_.state().t - t0_;
   if (t > max_duration_) {
@@ -76,11 +68,13 @@ void YawBank::predict(const ImuIncrement& raw) {
     t_end_ = shared_.state().t;
     return;
   }
-  const Eigen::Vector2d u = (shared_.lastSpecificForceL() * raw.dt).head<2>();
+  const Eigen::Vector2d u = (shared_.lastSpecificForceL() * c.dt).head<2>();
   const double g = earth::normalGravity(shared_.state().lat, shared_.state().h).g;
-  const double tilt_var = tilt_var0_ + arw_h2_ * t + bg_h2_ * t * t;
-  const double q_vel = (q_vel_white_ + (g * g * tilt_var + q_vel_accel_) * kFixIntervalS) * raw.dt;
-  const double q_beta = q_beta_ * raw.dt;
+  const double bg_h2 = 0.5 * (gyro_bias_var_b(0) + gyro_bias_var_b(1));
+  const double ba_h2 = 0.5 * (accel_bias_var_b(0) + accel_bias_var_b(1));
+  const double tilt_var = tilt_var0_ + arw_h2_ * t + bg_h2 * t * t;
+  const double q_vel = (q_vel_white_ + (g * g * tilt_var + ba_h2) * kFixIntervalS) * c.dt;
+  const double q_beta = (arw_z2_ + gyro_bias_var_b(2) * kFixIntervalS) * c.dt;
   for (int k = 0; k < models_; ++k) {
     const Eigen::Vector2d uk = rotateHeading(x_[k](2), u);
     x_[k].head<2>() += uk;

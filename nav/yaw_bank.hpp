@@ -11,9 +11,9 @@
 // horizontal velocity and a heading offset beta_k from one shared attitude R_lb_s, so that
 // hypothesis k's attitude is Rz(-beta_k) R_lb_s (Rz about l's up axis; heading clockwise from
 // north, so its heading is psi_s + beta_k). The shared attitude is a strapdown solution started at
-// the filter's levelled start and driven by the IMU increments compensated with the start's sensor
-// estimates; its tilt is free-inertial over the bank's life (minutes), which the process noise
-// carries. Tilt does not depend on heading, so one attitude serves every hypothesis. Per IMU sample
+// the filter's levelled start and driven by the IMU increments compensated with the filter's
+// current sensor estimates (as PX4 feeds its yaw estimator); its tilt is free-inertial over the
+// bank's life (minutes), which the process noise carries. Tilt does not depend on heading, so one attitude serves every hypothesis. Per IMU sample
 // the horizontal velocity increment of the shared solution, u = (R_lb_s dv_b)_h, rotated into
 // hypothesis k, u_k = Rz(-beta_k) u, is added to its velocity:
 //   v_k += u_k,   F = [[1, 0, u_k,N], [0, 1, -u_k,E], [0, 0, 1]]   (d(Rz(-beta) u)/d beta = (u_N, -u_E)).
@@ -25,10 +25,12 @@
 //
 // Process noise, per unit time, the documented rule (FilterConfig::yaw_bank):
 //   velocity: VRW^2 + (g^2 sigma_tilt(t)^2 + sigma_ba,h^2) tau, with
-//             sigma_tilt(t)^2 = sigma_tilt,0^2 + ARW_h^2 t + (sigma_bg,h t)^2 the free-inertial tilt's
+//             sigma_tilt(t)^2 = sigma_tilt,0^2 + ARW_h^2 t + sigma_bg,h^2 t^2 the free-inertial tilt's
 //             growth, and tau = 1 s: a constant acceleration error over the 1 s between velocity
 //             fixes builds the velocity error (g sigma_tilt) tau, whose variance this matches;
-//   beta:     ARW_z^2 + sigma_bg,z^2 tau, the shared heading's drift between fixes the same way.
+//   beta:     ARW_z^2 + sigma_bg,z^2 tau, the shared heading's drift between fixes the same way;
+// the sensor-bias sigmas are the filter's current ones (its P), so an uncalibrated gyro whose
+// bias the filter has not yet learnt makes the hypotheses spread instead of resolve falsely.
 // Horizontal Coriolis and transport rate are left out of the velocity (2 omega_ie v: 1e-3 m/s^2 at
 // 10 m/s, 1 mm/s per fix interval against the receiver's 0.1 m/s).
 //
@@ -54,14 +56,15 @@ class YawBank {
 
   // Starts the bank at the filter's start s0 (its attitude gives the shared tilt and the first
   // hypothesis' heading; the others are spread evenly around the circle, each with the sector's
-  // half width as its sigma) with the start's sensor estimates, the start velocity's E, N
-  // covariance and the start tilt's variance [rad^2]. c.models outside [2, kMaxModels]: off.
-  void start(const FilterConfig& c, const NavState& s0, const Eigen::Vector3d& gyro_drift_b,
-             const Eigen::Vector3d& accel_bias_b, const Eigen::Matrix2d& P_vel_en, double tilt_var);
+  // half width as its sigma) with the start velocity's E, N covariance and the start tilt's
+  // variance [rad^2]. c.models outside [2, kMaxModels]: off.
+  void start(const FilterConfig& c, const NavState& s0, const Eigen::Matrix2d& P_vel_en, double tilt_var);
   void stop() { state_ = State::kOff; }
 
-  // One IMU sample of raw increments.
-  void predict(const ImuIncrement& raw);
+  // One IMU sample, compensated with the filter's sensor estimates, and the variances of the
+  // filter's gyro- and accelerometer-bias residuals per body axis [rad^2/s^2, m^2/s^4].
+  void predict(const ImuIncrement& compensated, const Eigen::Vector3d& gyro_bias_var_b,
+               const Eigen::Vector3d& accel_bias_var_b);
 
   // One GPS velocity fix: the antenna's E, N velocity and its covariance, referred to the current
   // IMU epoch by the caller, and the filter's current position and velocity (the shared solution
@@ -92,9 +95,9 @@ class YawBank {
   int min_fixes_ = 0;
   double converged_var_ = 0.0, max_duration_ = 0.0;
   Strapdown shared_;
-  Vec3 gyro_drift_b_ = Vec3::Zero(), accel_bias_b_ = Vec3::Zero(), lever_arm_b_ = Vec3::Zero();
+  Vec3 lever_arm_b_ = Vec3::Zero();
   Vec3 omega_ib_b_ = Vec3::Zero();
-  double tilt_var0_ = 0.0, arw_h2_ = 0.0, bg_h2_ = 0.0, q_vel_white_ = 0.0, q_vel_accel_ = 0.0, q_beta_ = 0.0;
+  double tilt_var0_ = 0.0, arw_h2_ = 0.0, arw_z2_ = 0.0, q_vel_white_ = 0.0;
   double t0_ = 0.0, t_end_ = 0.0;
   int fixes_ = 0;
   std::array<Vec3, kMaxModels> x_{};       // [v_E m/s, v_N m/s, beta rad]

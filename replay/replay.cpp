@@ -660,6 +660,13 @@ ReplayResult Engine<N>::run() {
     res_.outage_summary = outage_stats_->summary(*epoch_stats_);
   }
   res_.covariance = ekf_.covarianceHealth();
+  res_.yaw_bank = ekf_.config().yaw_bank.models > 0;
+  if (res_.yaw_bank) {
+    res_.yaw_bank_resolved = ekf_.yawBank().state() == nav::YawBank::State::kResolved;
+    res_.yaw_bank_t = ekf_.yawBank().state() == nav::YawBank::State::kRunning ? analysis::kNaN : ekf_.yawBank().resolvedTime();
+    res_.yaw_bank_reset = ekf_.yawBankReset();
+    res_.yaw_bank_disagreement = ekf_.yawBankDisagreement();
+  }
   res_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res_.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return std::move(res_);

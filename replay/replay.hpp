@@ -83,6 +83,11 @@ struct ReplayResult {
   std::size_t nonfinite_rows = 0;
   std::size_t nonfinite_reference_epochs = 0;
   nav::CovarianceHealth covariance;  // what the filter's covariance guard repaired
+  // The yaw bank of a *_gsf estimator (nav/yaw_bank.hpp): whether it ran, whether it resolved and
+  // when [s, the logs' time], whether its handover reset the heading, and the filter's heading
+  // minus the bank's when it resolved [rad]; NaN where it does not apply.
+  bool yaw_bank = false, yaw_bank_resolved = false, yaw_bank_reset = false;
+  double yaw_bank_t = analysis::kNaN, yaw_bank_disagreement = analysis::kNaN;
   nav::FilterConfig filter;          // the configuration the filter ran with (keys + the noise rule)
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]

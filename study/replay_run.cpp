@@ -72,6 +72,12 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                                    " reference epochs had a non-finite error; they are absent from the error statistics",
                                cfg.filter.estimators.front(), static_cast<std::int64_t>(r.nonfinite_reference_epochs)});
 
+  if (r.yaw_bank && !r.yaw_bank_resolved)
+    result.warnings.push_back({"yaw_bank_unresolved",
+                               std::isnan(r.yaw_bank_t) ? "the yaw bank never resolved: the heading is the filter's own"
+                                                        : "the yaw bank gave up at its maximum duration: the heading is the filter's own",
+                               cfg.filter.estimators.front(), 1});
+
   nlohmann::json j;
   j["name"] = cfg.name;
   j["config"] = fileJson(config_file.string());
@@ -118,6 +124,9 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
   for (const auto& e : r.issues.first())
     problems["first"].push_back({{"file", e.file}, {"line", e.line}, {"kind", e.kind}, {"message", e.message}});
   j["log_problems"] = problems;
+  if (r.yaw_bank)
+    j["yaw_bank"] = {{"resolved", r.yaw_bank_resolved}, {"t_s", jsonNumber(r.yaw_bank_t)},
+                     {"heading_reset", r.yaw_bank_reset}, {"disagreement_deg", jsonNumber(r.yaw_bank_disagreement * 180.0 / std::numbers::pi)}};
   j["run"] = {{"wall_s", r.wall_s},
               {"cpu_s", r.cpu_s},
               {"imu_epochs_per_s", r.epochsPerSecond()},
@@ -165,6 +174,15 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                 r.t_first, r.t_start, r.t_start - r.t_first);
   s << line;
   s << r.issues.summary() << "\n";
+  if (r.yaw_bank) {
+    if (r.yaw_bank_resolved)
+      std::snprintf(line, sizeof line, "yaw bank: resolved at t = %.3f s (%.1f s after the start); the filter's heading %s (it was %.1f deg off the bank's)\n",
+                    r.yaw_bank_t, r.yaw_bank_t - r.t_start, r.yaw_bank_reset ? "was reset to it" : "was kept",
+                    r.yaw_bank_disagreement * 180.0 / std::numbers::pi);
+    else
+      std::snprintf(line, sizeof line, "yaw bank: never resolved; the heading is the filter's own\n");
+    s << line;
+  }
   if (r.has_reference) {
     const auto pr = [&](const char* what, const replay::ErrorStats& st) {
       if (st.count == 0) return;

@@ -6,7 +6,8 @@
 // 1 mm horizontally and vertically at every IMU epoch the trial has (solution.csv at every epoch,
 // output.interval_s 0), velocity within 1 mm/s and attitude within 0.001 deg. Scenarios: a GPS
 // outage with modelled errors; no outage with a given azimuth, ekf9_paper and covariance decimation
-// 5; and every MPU-6050 error the i2Nav format has no field for, with latency, lever arm and outliers.
+// 5; every MPU-6050 error the i2Nav format has no field for, with latency, lever arm and outliers;
+// and an unknown start heading with the yaw bank (its reset rebuilt by the replay) and ekf15_so.
 //
 // The RTKLIB path differs from the i2Nav one only in the rounding of gnss.pos's fixed decimals
 // (quanta q: lat/lon 1e-9 deg, h 1e-4 m, velocity 1e-5 m/s; sigmas 1e-4 m and 1e-5 m/s; the time's
@@ -265,7 +266,10 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                                            Case{"given_azimuth_no_outage", 1, "ekf9_paper", 3},
                                            Case{"full_errors_latency", 2, "ekf15_paper", 0},
                                            Case{"full_errors_latency", 2, "ekf24", 0},
-                                           Case{"full_errors_latency", 2, "ekf33", 0}),
+                                           Case{"full_errors_latency", 2, "ekf33", 0},
+                                           Case{"unknown_azimuth", 3, "iekf15_gsf", 0},
+                                           Case{"unknown_azimuth", 3, "ekf15_gsf", 0},
+                                           Case{"unknown_azimuth", 3, "ekf15_so", 0}),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 
 TEST(Export, GivenSensorErrorsTheI2navFormatCannotCarry_WhenExported_ThenTheIncrementsAndFixesReadBackAsTheTrialsOwn) {
