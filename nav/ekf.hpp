@@ -212,6 +212,7 @@ class Ekf {
   //     and that may be why the filter lost lock) are raised to at least their initial values
   //     (P0's diagonal), their correlations among themselves kept: adding a non-negative diagonal
   //     keeps P positive definite.
+  //   - P goes through the guard, and the record of the run of rejected fixes is cleared.
   void resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double t);
   // Records a rejected fix for the velocity of a later position-only reset.
   void rememberRejected(const GpsMeasurementModel& m, double t);

@@ -238,9 +238,6 @@ void Ekf<N>::updateYawBank(const GpsFix& fix) {
     if (history_.at(fix.t, kFixTimeTolerance, at) == HistoryLookup::kOk) {
       const GpsMeasurementModel m = gpsMeasurementModel(cfg_, at.state, at.omega_ib_b, fix);
       resetToFix(m, fix, mech_.state().t);
-      guard_.check(P_, mech_.state().t);
-      rejected_since_ = std::numeric_limits<double>::quiet_NaN();
-      prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
     }
   }
 }
@@ -353,10 +350,7 @@ GpsUpdateReport Ekf<N>::updateGpsFilter(const GpsFix& fix) {
   if (std::isnan(rejected_since_)) rejected_since_ = t;
   if (cfg_.gps_reset_after > 0.0 && t - rejected_since_ >= cfg_.gps_reset_after) {
     resetToFix(m, fix, t);
-    guard_.check(P_, t);
     rep.status = Status::kResetToFix;
-    rejected_since_ = std::numeric_limits<double>::quiet_NaN();
-    prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
   } else {
     rememberRejected(m, t);
   }
@@ -436,6 +430,10 @@ void Ekf<N>::resetToFix(const GpsMeasurementModel& m, const GpsFix& fix, double 
   }
   P_.template topLeftCorner<6, 6>() = Ppv;
   if (invariant()) mapNavigationBlock(invariantFromStandard(mech_.state()), P_);
+  guard_.check(P_, t);
+  // The run of rejected fixes is over: the filter now agrees with this one.
+  rejected_since_ = std::numeric_limits<double>::quiet_NaN();
+  prev_rejected_t_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 #define NAV_GPS_INSTANTIATE(N)                                                  \

@@ -75,7 +75,6 @@ class YawBank {
   bool running() const { return state_ == State::kRunning; }
   int models() const { return models_; }
   int fixes() const { return fixes_; }
-  double startTime() const { return t0_; }
   double resolvedTime() const { return t_end_; }  // [s]: when it was resolved or gave up
   // Composite heading, clockwise from north [rad, 0..2 pi), and its variance [rad^2].
   double heading() const;

@@ -276,8 +276,11 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                 {"end_lon_deg", mcr.truth_end.lon * kRadToDeg},
                 {"end_h_m", mcr.truth_end.h},
                 {"duration_s", truth.duration()}};
-  std::vector<HeadingSettle> settle;
-  for (const mc::EstimatorResult& er : mcr.estimators) settle.push_back(headingSettle(er.heading_settle_s));
+  std::vector<HeadingSettle> settle, bank_resolved;
+  for (const mc::EstimatorResult& er : mcr.estimators) {
+    settle.push_back(headingSettle(er.heading_settle_s));
+    bank_resolved.push_back(headingSettle(er.yaw_bank_resolved_s));
+  }
   nlohmann::json est = nlohmann::json::array();
   for (std::size_t i = 0; i < specs.size(); ++i) {
     nlohmann::json e = {{"name", names[i]}, {"states", specs[i].states()}};
@@ -293,7 +296,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
       e["heading_settle"] = headingSettleJson(settle[i]);
     }
     if (er.trials_yaw_bank > 0) {
-      const HeadingSettle yb = headingSettle(er.yaw_bank_resolved_s);
+      const HeadingSettle& yb = bank_resolved[i];
       e["yaw_bank"] = {{"trials", er.trials_yaw_bank}, {"trials_resolved", er.trials_yaw_bank_resolved},
                        {"trials_never", er.trials_yaw_bank - er.trials_yaw_bank_resolved},
                        {"trials_heading_reset", er.trials_yaw_bank_reset},
@@ -376,7 +379,7 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
       s << line;
     }
     if (er.trials_yaw_bank > 0) {
-      const HeadingSettle yb = headingSettle(er.yaw_bank_resolved_s);
+      const HeadingSettle& yb = bank_resolved[i];
       std::snprintf(line, sizeof line,
                     "    yaw bank: resolved in %lld of %lld trials (P50 %.1f s, largest %.1f s after the start), the filter's heading reset in %lld\n",
                     static_cast<long long>(er.trials_yaw_bank_resolved), static_cast<long long>(er.trials_yaw_bank), yb.p50_s,
