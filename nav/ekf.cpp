@@ -254,6 +254,25 @@ void Ekf<N>::propagatePending(Matrix& P) const {
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
   Matrix F, Qc;
   layoutModel<N>(cfg_.model, s, f_l, pending_dtheta_b_ / pending_dt_, pending_dvel_b_ / pending_dt_, cfg_, F, Qc);
+  if (cfg_.heading_coupling_min_accel > 0.0) {
+    // The observability-constrained heading (filter_config.hpp): no heading column where the
+    // horizontal specific force is within three sigma of what this interval's errors put in it:
+    // the configured accelerometer-bias part, the white noise averaged over the interval
+    // (VRW / sqrt(dt)) and, in l, the tilt's g sigma_tilt, which grows without bound in an outage.
+    // The invariant filter's f is the body-frame measurement, which no tilt error enters.
+    const Eigen::Vector3d f = invariant() ? Eigen::Vector3d(pending_dvel_b_ / pending_dt_) : f_l;
+    const Eigen::Vector3d& vrw = cfg_.imu.accel_vrw;
+    double min_accel2 = cfg_.heading_coupling_min_accel * cfg_.heading_coupling_min_accel +
+                        9.0 * (vrw(0) * vrw(0) + vrw(1) * vrw(1)) / pending_dt_;
+    if (!invariant()) {
+      const double g = earth::normalGravity(s.lat, s.h).g;
+      min_accel2 += 9.0 * g * g * (P(state::kAtt.index, state::kAtt.index) + P(state::kAtt.index + 1, state::kAtt.index + 1));
+    }
+    if (f.template head<2>().squaredNorm() < min_accel2) {
+      F(state::kVel.index + 0, state::kAtt.index + 2) = 0.0;
+      F(state::kVel.index + 1, state::kAtt.index + 2) = 0.0;
+    }
+  }
   // Phi P Phi^T + Qd, block by block: third-order in the navigation states, exact in the Gauss-Markov ones.
   propagateCovariance<N>(F, Qc, pending_dt_, P, &gm_cache_);
 }

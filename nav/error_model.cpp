@@ -146,15 +146,6 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
   Qc.setZero();
   F.template topLeftCorner<kCore, kCore>() = F15.template topLeftCorner<kCore, kCore>();
   Qc.template topLeftCorner<kCore, kCore>() = Q15.template topLeftCorner<kCore, kCore>();
-  // The observability-constrained heading (filter_config.hpp): no heading column where the
-  // horizontal specific force is below what the filter's own tilt and bias errors put in it.
-  if (cfg.heading_coupling_min_accel > 0.0) {
-    const Eigen::Vector3d& f = invariant ? f_ib_b : f_l;
-    if (f.head<2>().norm() < cfg.heading_coupling_min_accel) {
-      F(V + 0, A + 2) = 0.0;
-      F(V + 1, A + 2) = 0.0;
-    }
-  }
   const auto gaussMarkov = [&](const StateBlock& b, const GaussMarkov3& gm, double q_scale) {
     for (int i = 0; i < 3; ++i) {
       F(b.index + i, b.index + i) = -1.0 / gm.tau(i);

@@ -111,8 +111,14 @@ struct FilterConfig {
   // and accelerometer-bias estimate errors, which GPS noise keeps at ~1e-2 m/s^2, and through the
   // heading column of -[f_l x] in F they make heading look observable where it is not (measured:
   // README, highway_1h). With this set, that column is used only where the horizontal specific force
-  // exceeds it; the harness's ekf*_oc estimators set it to three times the root-sum-square of the
-  // horizontal accelerometer-bias sigmas, the size of the error levelling leaves in R_lb f_b.
+  // exceeds three sigma of the error of R_lb f_b over the covariance interval dt (Ekf::propagatePending):
+  //   min_accel^2 = heading_coupling_min_accel^2 + 9 (g^2 (P_EE + P_NN) + (VRW_x^2 + VRW_y^2) / dt),
+  // this value being the accelerometer-bias part; the harness's ekf*_oc estimators set it to three
+  // times the root-sum-square of the horizontal accelerometer-bias sigmas, the size of the error
+  // levelling leaves in R_lb f_b. The tilt part is the filter's own tilt sigma: it is small with
+  // GPS and grows without bound in an outage, where the bias part alone let a tilted R_lb f_b
+  // switch the column on (tests/nav/test_heading_coupling.cpp). The invariant filter compares the
+  // body-frame measurement, which no tilt error enters, with the first two parts.
   double heading_coupling_min_accel = 0.0;
   YawBankConfig yaw_bank;
   // The second-order term of the specific force in l (the velocity part of a truncated
