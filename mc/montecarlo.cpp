@@ -378,6 +378,7 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
           const double z = out.row.estimators[i].max_heading_z;
           EstimatorResult& er = res.estimators[i];
           er.heading_settle_s.push_back(out.row.estimators[i].heading_settle_s);
+          er.heading_z.push_back(z);
           if (out.row.estimators[i].yaw_bank) {
             ++er.trials_yaw_bank;
             er.yaw_bank_resolved_s.push_back(out.row.estimators[i].yaw_bank_resolved_s);

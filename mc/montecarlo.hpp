@@ -99,8 +99,10 @@ struct EstimatorResult {
   // many of those exceed 5 (a heading error beyond 5 sigma), and how many are NaN.
   double max_heading_z = analysis::kNaN;
   std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
-  // TrialEstimatorRow::heading_settle_s of every started trial, in trial order (NaN and +inf kept).
+  // TrialEstimatorRow::heading_settle_s and max_heading_z of every started trial, in trial order
+  // (NaN and +inf kept).
   std::vector<double> heading_settle_s{};
+  std::vector<double> heading_z{};
   // Yaw bank (trials that started, estimators with one): trials, resolved, heading reset, and the
   // resolution times (+inf: never) in trial order.
   std::int64_t trials_yaw_bank = 0, trials_yaw_bank_resolved = 0, trials_yaw_bank_reset = 0;

@@ -179,6 +179,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
     h->finish();
     c.heading_converged = a;
   }
+  c.heading_z_max = m.number("heading_z_max", Range::positive());
   if (auto list = m.list("outage_p95")) {
     for (const auto& it : *list) {
       MapReader o(it.node, file, it.path, it.line);
@@ -206,7 +207,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
   }
   m.finish();
   if (!c.anees_inside_min && !c.anis_inside_min && c.outage_p95.empty() && !c.rms_h_max_m && !c.baseline &&
-      !c.heading_converged &&
+      !c.heading_converged && !c.heading_z_max &&
       !c.rms_sigma_tolerance &&
       !c.trial_mean_nees && !c.trial_mean_nis)
     sim::yamlio::fail(file, c.line, item.path, "a check needs at least one assertion");
@@ -539,6 +540,17 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
           "fraction", n > 0 && frac >= c.heading_converged->min_fraction,
           std::to_string(in) + " of " + std::to_string(n) + " trials within " + fmtG(mc::kHeadingSettleDeg) + " deg for " +
               fmtG(mc::kHeadingSettleHoldS) + " s" + (nan > 0 ? ", " + std::to_string(nan) + " NaN (not converged)" : ""));
+    }
+    if (c.heading_z_max) {
+      std::int64_t beyond = 0, nan = 0;
+      for (const double z : er.heading_z) {
+        if (std::isnan(z)) ++nan;
+        else if (z > *c.heading_z_max) ++beyond;
+      }
+      const auto n = static_cast<std::int64_t>(er.heading_z.size());
+      add("largest heading |error| / sigma <=", er.max_heading_z, *c.heading_z_max, "ratio", n > 0 && nan == 0 && beyond == 0,
+          std::to_string(beyond) + " of " + std::to_string(n) + " trials beyond " + fmtG(*c.heading_z_max) + " sigma" +
+              (nan > 0 ? ", " + std::to_string(nan) + " NaN (failing)" : ""));
     }
 
     // The per-trial metrics a baseline holds.

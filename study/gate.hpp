@@ -24,6 +24,9 @@
 //     converged (mc::TrialEstimatorRow::heading_settle_s: within 3 deg for 10 s) no later than
 //     within_s after the start, at least min_fraction (a requirement's own figure, for example the
 //     99 % of issue 15; a NaN settle time counts as not converged and is named in the detail);
+//   heading_z_max: Z: no started trial's largest |heading error| / sigma
+//     (mc::TrialEstimatorRow::max_heading_z) above Z (issue 15 asks 5); a trial whose heading z is
+//     NaN (a non-finite heading or sigma) fails it and is counted in the detail;
 //   baseline: no significant worsening against a committed baseline (results/baselines/*.json), by
 //     a one-sided paired t test (boost::math::students_t) on the per-trial differences current minus
 //     baseline, paired by trial index on the same seed, against a practical margin:
@@ -95,6 +98,7 @@ struct GateCheck {
     double within_s = 0.0, min_fraction = 0.0;
   };
   std::optional<HeadingConverged> heading_converged;
+  std::optional<double> heading_z_max;
   std::optional<BaselineAssertion> baseline;
   int line = 0;
 };

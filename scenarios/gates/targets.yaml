@@ -16,8 +16,12 @@
 #   issue 15).
 # - highway_1h_heading: highway_1h.yaml (issue 15), an hour of 850 s straights: the heading NEES
 #   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
-#   5 sigma, for ekf15_oc and iekf15. ekf15_oc holds it on the first straight (100 %) but not
-#   after the first curve, where it must re-acquire a heading 26 deg RMS off (24.5 % overall).
+#   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose heading-column threshold takes its own tilt
+#   sigma (nav/filter_config.hpp), has no trial beyond 5 sigma (largest 4.49) and a trial-mean
+#   heading NEES of 1.11 +- 0.06, but its heading NEES is inside on 81.6 % of epochs: it climbs to
+#   1.21-1.24 against an upper bound of 1.205 over the straights after each curve (seeds 1, 2, 3:
+#   77.0, 97.7, 92.3 %; seed 3 has one trial that diverges at the first curve, entered 3.2 sigma
+#   off). iekf15 5.6 %: the invariant filter's own false heading information (README).
 # - unknown_heading_ekf15: unknown_heading.yaml (issue 15). ekf15_full without the yaw bank
 #   converges within 60 s on 134 of 200 trials (the flipped basin), against the 99 % asked; with
 #   it (ekf15_gsf, iekf15_gsf) on 200 of 200, which invariant.yaml checks.
@@ -64,6 +68,7 @@ checks:
     estimator: ekf15_oc
     anees_inside_min: 0.90
     anees_groups: [heading]
+    heading_z_max: 5
   - name: highway_1h_heading_iekf
     scenario: ../highway_1h.yaml
     trials: 200
@@ -71,6 +76,7 @@ checks:
     estimator: iekf15
     anees_inside_min: 0.90
     anees_groups: [heading]
+    heading_z_max: 5
   - name: unknown_heading_ekf15
     scenario: ../unknown_heading.yaml
     trials: 200

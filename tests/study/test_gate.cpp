@@ -222,3 +222,31 @@ TEST(GateCanFail, GivenTheCorrectFilterThenTheGatesPassAndGivenAProcessNoiseFaul
   opt.update_baseline = true;
   EXPECT_THROW(study::runGates(spec, opt, d / "bad2"), std::runtime_error);
 }
+
+// Given the matched ekf15_full on urban_outages (heading given, largest heading z about 4 over
+// 200 trials; over 30 about 3.5), when a check asks that no trial's heading error exceed 5 sigma
+// and that every heading converge within 60 s, then both pass; asked for 1 sigma (which a
+// Gaussian error exceeds in 32 % of epochs) and for convergence within a tenth of a second, both
+// fail, and the details count the trials.
+TEST(GateHeading, GivenHeadingZAndConvergenceChecks_ThenEachPassesOnAConsistentFilterAndCanFail) {
+  const fs::path d = freshDir("heading");
+  const auto gates = [&](const std::string& name, double z, double within_s) {
+    return writeFile(d / (name + ".yaml"), "name: " + name + "\nchecks:\n  - name: urban\n    scenario: " + urban() +
+                                                "\n    trials: 30\n    estimator: ekf15_full\n    heading_z_max: " + std::to_string(z) +
+                                                "\n    heading_converged: {within_s: " + std::to_string(within_s) +
+                                                ", min_fraction: 1}\n");
+  };
+  study::GateOptions opt;
+  opt.threads = 2;
+  const study::GateOutput ok = study::runGates(study::loadGates(gates("ok", 5.0, 60.0)), opt, d / "ok");
+  EXPECT_TRUE(ok.passed) << ok.table;
+  const study::AssertionResult* z = find(ok, "largest heading |error| / sigma <=");
+  ASSERT_NE(z, nullptr);
+  EXPECT_TRUE(z->pass);
+  EXPECT_GT(z->figure, 1.0);
+  EXPECT_NE(z->detail.find("0 of 30 trials beyond 5 sigma"), std::string::npos) << z->detail;
+  const study::GateOutput tight = study::runGates(study::loadGates(gates("tight", 1.0, 0.1)), opt, d / "tight");
+  EXPECT_FALSE(tight.passed);
+  EXPECT_FALSE(find(tight, "largest heading |error| / sigma <=")->pass) << tight.table;
+  EXPECT_FALSE(find(tight, "heading converged within 0.1 s >=")->pass) << tight.table;
+}
