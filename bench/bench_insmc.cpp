@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nav/nav.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/gps_model.hpp"
 #include "sim/imu_model.hpp"
 #include "sim/imu_profiles.hpp"
@@ -205,10 +206,11 @@ BENCHMARK(BM_Ekf15UpdateGps);
 // (1 Hz at 50 Hz), with every optional block's sigma set, so that all of its arithmetic runs. The
 // truth's own increments and fixes at the truth (no sensor synthesis). Items = IMU epochs.
 template <int N>
-void layoutEpochs(benchmark::State& state, nav::ErrorModel model) {
+void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_constrained = false) {
   const Urban& u = urban();
   nav::FilterConfig cfg = matchedConfig(u.sc, 10);
   cfg.model = model;
+  if (heading_constrained) sim::applyEstimatorOptions("ekf15_oc", cfg);
   cfg.gps_pos_error.sigma = {1.96, 1.96, 3.9};
   cfg.imu.gyro_scale.sigma.setConstant(2e-3);
   cfg.imu.accel_scale.sigma.setConstant(1e-3);
@@ -241,8 +243,13 @@ template <int N>
 void BM_InvariantEpoch(benchmark::State& state) {
   layoutEpochs<N>(state, nav::ErrorModel::kInvariant);
 }
+// ekf15_oc: the observability-constrained heading's threshold at every covariance propagation.
+void BM_HeadingConstrainedEpoch(benchmark::State& state) {
+  layoutEpochs<15>(state, nav::ErrorModel::kFull, true);
+}
 BENCHMARK(BM_InvariantEpoch<15>);
 BENCHMARK(BM_InvariantEpoch<33>);
+BENCHMARK(BM_HeadingConstrainedEpoch);
 BENCHMARK(BM_LayoutEpoch<9>);
 BENCHMARK(BM_LayoutEpoch<15>);
 BENCHMARK(BM_LayoutEpoch<18>);
