@@ -14,6 +14,11 @@
 #   epochs (n = 25 effective epochs, as above) and ANIS as well. Heading and attitude pass near
 #   that share's edge (84-87 % against 84 %): the heading NEES is 0.55-0.8 (pessimistic) for the
 #   20 s after the handover, and 0.75 at the final stop (every estimator, a given azimuth too).
+# - highway_1h_ekf15_oc: highway_1h (an hour of 850 s straights, heading unobservable on them):
+#   what ekf15_oc holds there since its heading-column threshold takes its own tilt sigma, no
+#   trial's heading error beyond 5 sigma (largest 4.49) and the trial-mean heading NEES within
+#   0.05 of 1 by the t test (1.11 +- 0.06; the bound and its statistics are ci.yaml's). Issue 15's
+#   per-epoch figure (90 % of epochs inside) is not met and stays in targets.yaml.
 name: invariant
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:
@@ -77,3 +82,10 @@ checks:
     anees_effective_epochs: 25
     anees_groups: [heading, position, velocity, attitude]
     anis_inside_min: binomial
+  - name: highway_1h_ekf15_oc
+    scenario: ../highway_1h.yaml
+    trials: 200
+    seed: 15
+    estimator: ekf15_oc
+    heading_z_max: 5
+    trial_mean_nees: {windows: [all], groups: [heading], tolerance: 0.05}
