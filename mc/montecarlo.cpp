@@ -16,6 +16,20 @@
 
 namespace mc {
 
+HeadingZTally tallyHeadingZ(const std::vector<double>& heading_z, double bound) {
+  HeadingZTally t;
+  for (const double z : heading_z) {
+    if (std::isnan(z)) {
+      ++t.nan;
+      continue;
+    }
+    ++t.trials;
+    t.max = std::isnan(t.max) ? z : std::max(t.max, z);
+    if (z > bound) ++t.beyond;
+  }
+  return t;
+}
+
 std::vector<analysis::OutageSpan> outageSpans(const sim::Scenario& sc) {
   std::vector<analysis::OutageSpan> out;
   for (const sim::OutageWindow& w : sc.gps.outages) out.push_back({w.start, w.duration});
@@ -375,22 +389,14 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].fix_time_rejections += out.row.estimators[i].fix_time_rejections;
         // Every filter has an attitude (9 states or more); gps_only has none.
         if (out.row.started && specs[i].states() >= nav::state::kNav) {
-          const double z = out.row.estimators[i].max_heading_z;
           EstimatorResult& er = res.estimators[i];
           er.heading_settle_s.push_back(out.row.estimators[i].heading_settle_s);
-          er.heading_z.push_back(z);
+          er.heading_z.push_back(out.row.estimators[i].max_heading_z);
           if (out.row.estimators[i].yaw_bank) {
             ++er.trials_yaw_bank;
             er.yaw_bank_resolved_s.push_back(out.row.estimators[i].yaw_bank_resolved_s);
             if (std::isfinite(out.row.estimators[i].yaw_bank_resolved_s)) ++er.trials_yaw_bank_resolved;
             if (out.row.estimators[i].yaw_bank_reset) ++er.trials_yaw_bank_reset;
-          }
-          if (std::isnan(z)) {
-            ++er.trials_heading_nan;
-          } else {
-            ++er.trials_heading;
-            er.max_heading_z = std::isnan(er.max_heading_z) ? z : std::max(er.max_heading_z, z);
-            if (z > 5.0) ++er.trials_heading_beyond_5;
           }
         }
       }

@@ -95,12 +95,8 @@ struct EstimatorResult {
   std::int64_t covariance_repairs = 0;  // summed over the trials
   std::int64_t trials_with_repairs = 0;
   std::int64_t fix_time_rejections = 0;  // summed over the trials
-  // TrialEstimatorRow::max_heading_z over the trials: the largest, how many trials have one, how
-  // many of those exceed 5 (a heading error beyond 5 sigma), and how many are NaN.
-  double max_heading_z = analysis::kNaN;
-  std::int64_t trials_heading = 0, trials_heading_beyond_5 = 0, trials_heading_nan = 0;
   // TrialEstimatorRow::heading_settle_s and max_heading_z of every started trial, in trial order
-  // (NaN and +inf kept).
+  // (NaN and +inf kept; tallyHeadingZ counts the latter).
   std::vector<double> heading_settle_s{};
   std::vector<double> heading_z{};
   // Yaw bank (trials that started, estimators with one): trials, resolved, heading reset, and the
@@ -124,6 +120,15 @@ struct MonteCarloResult {
   double cpu_s = 0.0;          // thread time summed over trials [s]
   nav::NavState truth_start, truth_end;
 };
+
+// The trials' largest |heading error| / sigma (EstimatorResult::heading_z) against a bound: how
+// many trials have a finite one, how many of those exceed the bound, how many are NaN, and the
+// largest (NaN when none is finite).
+struct HeadingZTally {
+  std::int64_t trials = 0, beyond = 0, nan = 0;
+  double max = analysis::kNaN;
+};
+HeadingZTally tallyHeadingZ(const std::vector<double>& heading_z, double bound);
 
 // The scenario's GPS outages as analysis spans (the windows of the outage and trial-mean statistics).
 std::vector<analysis::OutageSpan> outageSpans(const sim::Scenario& sc);

@@ -542,15 +542,11 @@ GateOutput runGates(const GateSpec& spec, const GateOptions& opt, const fs::path
               fmtG(mc::kHeadingSettleHoldS) + " s" + (nan > 0 ? ", " + std::to_string(nan) + " NaN (not converged)" : ""));
     }
     if (c.heading_z_max) {
-      std::int64_t beyond = 0, nan = 0;
-      for (const double z : er.heading_z) {
-        if (std::isnan(z)) ++nan;
-        else if (z > *c.heading_z_max) ++beyond;
-      }
+      const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, *c.heading_z_max);
       const auto n = static_cast<std::int64_t>(er.heading_z.size());
-      add("largest heading |error| / sigma <=", er.max_heading_z, *c.heading_z_max, "ratio", n > 0 && nan == 0 && beyond == 0,
-          std::to_string(beyond) + " of " + std::to_string(n) + " trials beyond " + fmtG(*c.heading_z_max) + " sigma" +
-              (nan > 0 ? ", " + std::to_string(nan) + " NaN (failing)" : ""));
+      add("largest heading |error| / sigma <=", hz.max, *c.heading_z_max, "ratio", n > 0 && hz.nan == 0 && hz.beyond == 0,
+          std::to_string(hz.beyond) + " of " + std::to_string(n) + " trials beyond " + fmtG(*c.heading_z_max) + " sigma" +
+              (hz.nan > 0 ? ", " + std::to_string(hz.nan) + " NaN (failing)" : ""));
     }
 
     // The per-trial metrics a baseline holds.

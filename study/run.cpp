@@ -289,10 +289,8 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     e["trial_mean_consistency"] = trialMeanJson(tsum[i]);
     const mc::EstimatorResult& er = mcr.estimators[i];
     if (specs[i].states() >= nav::state::kNav) {
-      e["heading_z"] = {{"max", jsonNumber(er.max_heading_z)},
-                        {"trials", er.trials_heading},
-                        {"trials_beyond_5", er.trials_heading_beyond_5},
-                        {"trials_nan", er.trials_heading_nan}};
+      const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
+      e["heading_z"] = {{"max", jsonNumber(hz.max)}, {"trials", hz.trials}, {"trials_beyond_5", hz.beyond}, {"trials_nan", hz.nan}};
       e["heading_settle"] = headingSettleJson(settle[i]);
     }
     if (er.trials_yaw_bank > 0) {
@@ -358,10 +356,10 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     s << outageReport(names[i], esum[i], osum[i], tsum[i]);
     const mc::EstimatorResult& er = mcr.estimators[i];
     if (specs[i].states() >= nav::state::kNav) {
-      std::snprintf(line, sizeof line, "    heading |error|/sigma: largest %.2f over %lld trials, %lld beyond 5 sigma%s\n",
-                    er.max_heading_z, static_cast<long long>(er.trials_heading),
-                    static_cast<long long>(er.trials_heading_beyond_5),
-                    er.trials_heading_nan > 0 ? (", " + std::to_string(er.trials_heading_nan) + " trials NaN").c_str() : "");
+      const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
+      std::snprintf(line, sizeof line, "    heading |error|/sigma: largest %.2f over %lld trials, %lld beyond 5 sigma%s\n", hz.max,
+                    static_cast<long long>(hz.trials), static_cast<long long>(hz.beyond),
+                    hz.nan > 0 ? (", " + std::to_string(hz.nan) + " trials NaN").c_str() : "");
       s << line;
       const HeadingSettle& hs = settle[i];
       // A quantile among the trials that never converged is "never", not a number.
