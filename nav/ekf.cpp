@@ -252,15 +252,16 @@ template <int N>
 void Ekf<N>::propagatePending(Matrix& P) const {
   const NavState& s = mech_.state();
   const Eigen::Vector3d f_l = pending_dvel_l_ / pending_dt_;
+  const Eigen::Vector3d f_b = pending_dvel_b_ / pending_dt_;
   Matrix F, Qc;
-  layoutModel<N>(cfg_.model, s, f_l, pending_dtheta_b_ / pending_dt_, pending_dvel_b_ / pending_dt_, cfg_, F, Qc);
+  layoutModel<N>(cfg_.model, s, f_l, pending_dtheta_b_ / pending_dt_, f_b, cfg_, F, Qc);
   if (cfg_.heading_coupling_min_accel > 0.0) {
     // The observability-constrained heading (filter_config.hpp): no heading column where the
     // horizontal specific force is within three sigma of what this interval's errors put in it:
     // the configured accelerometer-bias part, the white noise averaged over the interval
     // (VRW / sqrt(dt)) and, in l, the tilt's g sigma_tilt, which grows without bound in an outage.
     // The invariant filter's f is the body-frame measurement, which no tilt error enters.
-    const Eigen::Vector3d f = invariant() ? Eigen::Vector3d(pending_dvel_b_ / pending_dt_) : f_l;
+    const Eigen::Vector3d& f = invariant() ? f_b : f_l;
     const Eigen::Vector3d& vrw = cfg_.imu.accel_vrw;
     double min_accel2 = cfg_.heading_coupling_min_accel * cfg_.heading_coupling_min_accel +
                         9.0 * (vrw(0) * vrw(0) + vrw(1) * vrw(1)) / pending_dt_;
