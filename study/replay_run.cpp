@@ -179,8 +179,11 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
       std::snprintf(line, sizeof line, "yaw bank: resolved at t = %.3f s (%.1f s after the start); the filter's heading %s (it was %.1f deg off the bank's)\n",
                     r.yaw_bank_t, r.yaw_bank_t - r.t_start, r.yaw_bank_reset ? "was reset to it" : "was kept",
                     r.yaw_bank_disagreement * 180.0 / std::numbers::pi);
-    else
+    else if (std::isnan(r.yaw_bank_t))
       std::snprintf(line, sizeof line, "yaw bank: never resolved; the heading is the filter's own\n");
+    else
+      std::snprintf(line, sizeof line, "yaw bank: gave up at its maximum duration (t = %.3f s); the heading is the filter's own\n",
+                    r.yaw_bank_t);
     s << line;
   }
   if (r.has_reference) {
