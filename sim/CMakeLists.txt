@@ -4,6 +4,7 @@ add_library(sim STATIC
   imu_profiles.cpp
   truth.cpp
   truth_profile.cpp
+  vehicle_motion.cpp
   imu_model.cpp
   effective_error.cpp
   filter_setup.cpp

@@ -46,6 +46,10 @@ enum class NoiseSource : std::uint32_t {
   GpsWhiteVelocity = 14,
   GpsGaussMarkov = 15,
   GpsOutlier = 16,
+  // The vehicle's random sideslip and road roughness (one realisation per scenario, drawn with
+  // trial index kScenarioTrial: the truth is shared by every trial).
+  VehicleSlip = 17,
+  VehicleRoughness = 18,
   // The filter's initial-error draws (the harness perturbs the filter's initial state).
   FilterInitialPosition = 32,
   FilterInitialVelocity = 33,
@@ -58,6 +62,9 @@ enum class NoiseSource : std::uint32_t {
   HarnessReserved2 = 50,
   HarnessReserved3 = 51,
 };
+
+// The trial index of the draws that belong to the scenario rather than to one trial.
+inline constexpr std::uint32_t kScenarioTrial = 0xFFFFFFFFu;
 
 class RandomStream {
  public:

@@ -98,6 +98,15 @@ struct GpsConfig {
 };
 
 // Filter settings of the experiment; turned into nav::FilterConfig by the harness.
+// The non-holonomic constraint of the *_nhc estimators (nav/nhc.hpp). Unset values follow from
+// the scenario's vehicle: block by the rule of sim::filterConfigOf.
+struct NhcSettings {
+  double rate_hz = 10.0;  // updates per second (a divisor of the IMU rate)
+  std::optional<double> sigma_lateral, sigma_vertical;  // white-equivalent 1-sigma [m/s]
+  std::optional<Eigen::Vector3d> mounting_rpy;  // the filter's R_vb (roll, pitch, yaw) [rad]; unset: identity
+  Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // IMU to the constrained point (rear axle), body [m]
+};
+
 struct FilterSettings {
   std::vector<std::string> estimators = {"ins_only", "gps_only", "ekf15_full"};
   // Process noise the filter assumes; defaults copy the IMU truth parameters (a matched filter).
@@ -142,6 +151,35 @@ struct FilterSettings {
   // specific force (0.2 s at 50 Hz). tests/mc/test_decimation.cpp shows RMS errors and ANEES stay
   // within 1 % of propagating at every sample.
   int covariance_decimation = 10;
+  NhcSettings nhc;
+};
+
+// How the car itself departs from a rolling wheel's constraints, and how the IMU sits in it
+// (issue 16). The truth's vehicle frame v is right-forward-up like the body frame; without these
+// keys the car neither slips nor bounces and the IMU's body axes (after imu.mounting_rpy) are v.
+//   - Sideslip: the vehicle-frame lateral velocity is -slip_per_lateral_accel s a_lat (the rear
+//     axle slides towards the outside of a turn, slip angle proportional to the lateral
+//     acceleration a_lat = s A', the cornering compliance of a car) plus slip_noise_sigma of
+//     random lateral velocity, correlated over slip_noise_tau.
+//   - Road roughness: a vertical vehicle-frame velocity of roughness_sigma, correlated over
+//     roughness_tau.
+//   Both random parts are scaled by s^2 / (s^2 + (2 m/s)^2), so a stopped car stands still, and are
+//   sums of sinusoids (smooth, so CVODE integrates them): the truth is one drive shared by every
+//   trial, so these are one realisation per scenario, drawn from the scenario's seed.
+//   - Mounting error: the IMU's body frame (its axes after the known imu.mounting_rpy) is turned
+//     against the vehicle by this roll, pitch, yaw (mountingRotation's convention: R_vb), which
+//     nothing in the harness tells the filter; the truth of the filter's attitude is the IMU's.
+struct VehicleConfig {
+  double slip_per_lateral_accel = 0.0;  // slip angle per lateral acceleration [rad per m/s^2]
+  double slip_noise_sigma = 0.0;        // [m/s]
+  double slip_noise_tau = 1.0;          // [s]
+  double roughness_sigma = 0.0;         // [m/s]
+  double roughness_tau = 0.2;           // [s]
+  Eigen::Vector3d mounting_error_rpy = Eigen::Vector3d::Zero();  // [rad]
+  bool any() const {
+    return slip_per_lateral_accel != 0.0 || slip_noise_sigma != 0.0 || roughness_sigma != 0.0 ||
+           !mounting_error_rpy.isZero(0.0);
+  }
 };
 
 struct Scenario {
@@ -151,6 +189,7 @@ struct Scenario {
   StartPoint start;
   double alignment_duration = 60.0;  // initial stationary period [s]
   std::vector<Segment> segments;
+  VehicleConfig vehicle;
   ImuConfig imu;
   GpsConfig gps;
   int trials = 100;

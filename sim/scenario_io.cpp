@@ -460,6 +460,7 @@ std::string standardEstimator(const std::string& name_in) {
   std::string name = name_in;
   if (name.ends_with("_gsf")) name.resize(name.size() - 4);
   if (name.ends_with("_so")) name.resize(name.size() - 3);
+  if (name.ends_with("_nhc")) name.resize(name.size() - 4);
   if (name == "ekf15" || name == "ekf15_oc" || name == "iekf15") return "ekf15_full";
   if (name == "iekf9") return "ekf9_full";
   if (name.starts_with("iekf")) return name.substr(1);
@@ -486,7 +487,8 @@ nav::ErrorModel estimatorModel(const std::string& name) {
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
                                                 "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
-                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so"};
+                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so",
+                                                "ekf15_nhc", "ekf33_nhc"};
   return names;
 }
 
@@ -640,8 +642,41 @@ GpsConfig readGpsConfig(MapReader& m, double drive_duration) {
   return g;
 }
 
+// vehicle: the car's own departures from the rolling-wheel constraints (sim/scenario.hpp). The
+// bounds are what a road car can do: a cornering compliance up to 10 deg of slip per g, random
+// lateral and vertical velocities up to 1 m/s, a mounting error within +-10 deg per axis (beyond
+// that an installation is not "misaligned" but mounted another way: imu.mounting_rpy_deg).
+VehicleConfig readVehicleConfig(MapReader& m) {
+  VehicleConfig v;
+  setIf(v.slip_per_lateral_accel, m.number("slip_deg_per_g", Range::closed(0.0, 10.0), kDeg / kStandardGravity));
+  setIf(v.slip_noise_sigma, m.number("slip_noise_mps", Range::closed(0.0, 1.0)));
+  setIf(v.slip_noise_tau, m.number("slip_noise_tau_s", Range::closed(0.05, 100.0)));
+  setIf(v.roughness_sigma, m.number("roughness_mps", Range::closed(0.0, 1.0)));
+  setIf(v.roughness_tau, m.number("roughness_tau_s", Range::closed(0.05, 100.0)));
+  setIf(v.mounting_error_rpy, m.vector3("mounting_error_deg", Range::closed(-10.0, 10.0), kDeg, false));
+  return v;
+}
+
+namespace {
+
+NhcSettings readNhcSettings(MapReader& m) {
+  NhcSettings n;
+  setIf(n.rate_hz, m.number("rate_hz", {0.0, 1000.0, true, false}));
+  n.sigma_lateral = m.number("sigma_lateral_mps", Range::open(0.0, 10.0));
+  n.sigma_vertical = m.number("sigma_vertical_mps", Range::open(0.0, 10.0));
+  n.mounting_rpy = m.vector3("mounting_rpy_deg", Range::closed(-180.0, 180.0), kDeg, false);
+  setIf(n.lever_arm_b, m.vector3("lever_arm_m", Range::closed(-10.0, 10.0), 1.0, false));
+  return n;
+}
+
+}  // namespace
+
 FilterSettings readFilterSettings(MapReader& m) {
   FilterSettings f;
+  if (auto nhc = m.map("nhc")) {
+    f.nhc = readNhcSettings(*nhc);
+    nhc->finish();
+  }
   if (auto items = m.list("estimators")) {
     if (items->empty()) m.fail("estimators", "needs at least one estimator (one of: " + joined(estimatorNames()) + ")");
     f.estimators.clear();
@@ -927,6 +962,10 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
   if (!imu) imu.emplace(YAML::Node(), pseudo_path, "imu", 1);
   sc.imu = readImuConfig(*imu);
   imu->finish();
+  if (auto vehicle = m.map("vehicle")) {
+    sc.vehicle = readVehicleConfig(*vehicle);
+    vehicle->finish();
+  }
 
   const DrivePlan plan = planDrive(sc);
 

@@ -151,6 +151,9 @@ void readImuErrorOverrides(yamlio::MapReader& map, const std::string& profile, I
 // gps: every GpsConfig key. Outages must end by drive_duration [s] (not checked if <= 0).
 GpsConfig readGpsConfig(yamlio::MapReader& gps, double drive_duration);
 
+// vehicle: every VehicleConfig key.
+VehicleConfig readVehicleConfig(yamlio::MapReader& vehicle);
+
 // filter: every FilterSettings key.
 FilterSettings readFilterSettings(yamlio::MapReader& filter);
 

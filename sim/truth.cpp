@@ -21,6 +21,7 @@
 #include "nav/earth.hpp"
 #include "nav/mechanization.hpp"
 #include "sim/truth.hpp"
+#include "sim/imu_model.hpp"
 #include "sim/truth_profile.hpp"
 
 namespace sim {
@@ -203,6 +204,12 @@ Trajectory generateTruth(const Scenario& scenario) {
   std::vector<TruthSample> samples;
   samples.reserve(static_cast<std::size_t>(K) + 1);
 
+  // CVODE integrates the vehicle; a sample holds the IMU body frame b, turned against the vehicle
+  // by the scenario's mounting error (R_vb constant, so the increments rotate exactly).
+  const Eigen::Matrix3d R_vb = mountingRotation(scenario.vehicle.mounting_error_rpy);
+  const Eigen::Matrix3d R_bv = R_vb.transpose();
+  const Eigen::Quaterniond q_vb(R_vb);
+  const bool turned = !scenario.vehicle.mounting_error_rpy.isZero(0.0);
   auto record = [&](double t_now, double t_prev) {
     TruthSample s;
     s.state = stateFrom(model, t_now, y);
@@ -213,6 +220,13 @@ Trajectory generateTruth(const Scenario& scenario) {
     s.imu.dt = t_now - t_prev;
     s.imu.dtheta_b = Eigen::Vector3d(y[kTheta], y[kTheta + 1], y[kTheta + 2]);
     s.imu.dvel_b = Eigen::Vector3d(y[kVel], y[kVel + 1], y[kVel + 2]);
+    if (turned) {
+      s.state.q_lb = (s.state.q_lb * q_vb).normalized();
+      s.omega_ib_b = R_bv * s.omega_ib_b;
+      s.f_ib_b = R_bv * s.f_ib_b;
+      s.imu.dtheta_b = R_bv * s.imu.dtheta_b;
+      s.imu.dvel_b = R_bv * s.imu.dvel_b;
+    }
     samples.push_back(s);
   };
   record(0.0, 0.0);
@@ -250,7 +264,7 @@ Trajectory generateTruth(const Scenario& scenario) {
     }
     record(tk, static_cast<double>(k - 1) / rate);
   }
-  return Trajectory(dt, std::move(samples));
+  return Trajectory(dt, std::move(samples), R_vb);
 }
 
 }  // namespace sim

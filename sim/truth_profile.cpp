@@ -44,9 +44,12 @@ double appendPulse(RampChannel& ch, double area, double peak, double ramp_time) 
 
 }  // namespace
 
+// The vehicle's axes in l for R_lv = Rz(-A) Rx(p): forward u, right r, up n, and their partial
+// derivatives in A and p (r does not depend on p).
 Eigen::Vector3d Kinematics::velocityL() const {
   const double sa = std::sin(azimuth), ca = std::cos(azimuth), sp = std::sin(pitch), cp = std::cos(pitch);
-  return speed * Eigen::Vector3d(sa * cp, ca * cp, sp);
+  const Eigen::Vector3d u(sa * cp, ca * cp, sp), r(ca, -sa, 0.0), n(-sa * sp, -ca * sp, cp);
+  return speed * u + lateral * r + vertical * n;
 }
 
 Eigen::Vector3d Kinematics::accelerationL() const {
@@ -54,7 +57,10 @@ Eigen::Vector3d Kinematics::accelerationL() const {
   const Eigen::Vector3d u(sa * cp, ca * cp, sp);
   const Eigen::Vector3d du_dA(ca * cp, -sa * cp, 0.0);
   const Eigen::Vector3d du_dp(-sa * sp, -ca * sp, cp);
-  return accel * u + speed * (azimuth_rate * du_dA + pitch_rate * du_dp);
+  const Eigen::Vector3d r(ca, -sa, 0.0), dr_dA(-sa, -ca, 0.0);
+  const Eigen::Vector3d n(-sa * sp, -ca * sp, cp), dn_dA(-ca * sp, sa * sp, 0.0), dn_dp(-sa * cp, -ca * cp, -sp);
+  return accel * u + speed * (azimuth_rate * du_dA + pitch_rate * du_dp) + lateral_rate * r +
+         lateral * azimuth_rate * dr_dA + vertical_rate * n + vertical * (azimuth_rate * dn_dA + pitch_rate * dn_dp);
 }
 
 Eigen::Vector3d Kinematics::omegaLbB() const {
@@ -90,7 +96,7 @@ RampChannel::Value RampChannel::at(double t) const {
   return {p.r0 + dr * S, dr * dS, p.base + p.r0 * dt + dr * intS};
 }
 
-MotionProfile::MotionProfile(const Scenario& sc) {
+MotionProfile::MotionProfile(const Scenario& sc) : slip_per_lateral_accel_(sc.vehicle.slip_per_lateral_accel) {
   const std::string where = sc.source_path.empty() ? "scenario '" + sc.name + "'" : sc.source_path;
   auto failKey = [&](const std::string& key, const std::string& msg) {
     throw std::runtime_error(where + ": " + key + ": " + msg);
@@ -204,6 +210,11 @@ Kinematics MotionProfile::at(double t) const {
   k.azimuth_rate = w.value;
   k.pitch = p.value;
   k.pitch_rate = p.rate;
+  // The cornering slip (sim/scenario.hpp): slip angle -K a_lat with a_lat = s A', so
+  // v_lat = -K s^2 A'. The random slip and roughness differ per trial (sim/vehicle_motion.hpp).
+  const double K = slip_per_lateral_accel_;
+  k.lateral = -K * k.speed * k.speed * w.value;
+  k.lateral_rate = -K * (2.0 * k.speed * k.accel * w.value + k.speed * k.speed * w.rate);
   return k;
 }
 

@@ -1,7 +1,10 @@
 // Commanded car motion of a scenario (private to the truth generator; tests read it too).
 //
-// Models a car with no sideslip and zero roll: speed s along the body forward axis, azimuth A
-// (clockwise from local north) and pitch p (road grade angle), so v_l = s [sinA cosp, cosA cosp, sinp].
+// Models a car with zero roll: speed s along the vehicle's forward axis, azimuth A (clockwise from
+// local north) and pitch p (road grade angle), so without slip v_l = s [sinA cosp, cosA cosp, sinp].
+// The scenario's cornering slip adds a lateral velocity in the vehicle frame (sim/scenario.hpp),
+// v_l = R_lv [v_lat, s, v_up] (v_up here zero; the random slip and roughness of each trial come on
+// top, sim/vehicle_motion.hpp); it does not turn the vehicle, whose attitude stays (A, p, 0).
 // The scenario's segments become three command channels: longitudinal acceleration a(t) = s',
 // azimuth rate A'(t) and pitch p(t). Every change of a command is a raised-cosine transition over
 // the segment's jerk_time, so the commands are C1 and the jerk (a', A'', p'') stays bounded.
@@ -24,6 +27,10 @@ struct Kinematics {
   double azimuth_rate = 0.0;  // A' [rad/s]
   double pitch = 0.0;         // p [rad]
   double pitch_rate = 0.0;    // p' [rad/s]
+  double lateral = 0.0;       // v_lat, vehicle-frame right [m/s]
+  double lateral_rate = 0.0;  // v_lat' [m/s^2]
+  double vertical = 0.0;      // v_up, vehicle-frame up [m/s]
+  double vertical_rate = 0.0; // v_up' [m/s^2]
 
   Eigen::Vector3d velocityL() const;      // v_l [m/s]
   Eigen::Vector3d accelerationL() const;  // dv_l/dt [m/s^2] (the l-frame derivative, Earth terms excluded)
@@ -79,6 +86,7 @@ class MotionProfile {
 
  private:
   RampChannel accel_, azimuth_rate_, pitch_;
+  double slip_per_lateral_accel_ = 0.0;  // VehicleConfig::slip_per_lateral_accel [rad per m/s^2]
   double speed0_ = 0.0, azimuth0_ = 0.0;
   double t_end_ = 0.0;
   std::vector<double> breakpoints_;

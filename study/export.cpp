@@ -20,6 +20,7 @@
 #include "sim/imu_profiles.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
+#include "sim/vehicle_motion.hpp"
 #include "study/files.hpp"
 #include "study/result_dir.hpp"
 #include "study/run.hpp"
@@ -433,7 +434,12 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
   }
   const mc::EstimatorSpec spec = *std::find_if(all.begin(), all.end(), [&](const auto& s) { return s.name == estimator; });
 
-  const sim::Trajectory truth = sim::generateTruth(sc);
+  // The trial's own truth: the shared drive plus its random slip and roughness, if any
+  // (sim/vehicle_motion.hpp), which runTrial adds to the shared one in the same way.
+  const sim::Trajectory shared_truth = sim::generateTruth(sc);
+  const sim::Trajectory truth = sim::hasRandomVehicleMotion(sc.vehicle)
+                                    ? sim::vehicleTruthOfTrial(shared_truth, sc.vehicle, sc.seed, cfg.trial)
+                                    : shared_truth;
   if (truth.size() < 2) throw std::runtime_error(sc.source_path + ": the drive has no IMU epoch");
   if (cfg.gps_week < 0) throw std::runtime_error("--gps-week must be >= 0");
   // i2Nav files count seconds of week: a drive across the week's end would run backwards.
@@ -465,7 +471,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     peak_force = std::max(peak_force, inc.dvel_b.cwiseAbs().maxCoeff() / inc.dt);
   };
   opt.on_fix = [&](const sim::GpsMeasurement& gm, double t_applied) { fixes.push_back({gm.fix, t_applied}); };
-  const mc::TrialRun run = mc::runTrial(sc, truth, {spec}, cfg.trial, opt, [](const mc::TrialEpoch&) {});
+  const mc::TrialRun run = mc::runTrial(sc, shared_truth, {spec}, cfg.trial, opt, [](const mc::TrialEpoch&) {});
   if (!run.started)
     throw std::runtime_error(sc.source_path + ": trial " + std::to_string(cfg.trial) +
                              ": the filters never started: " + run.not_started_reason + "; nothing exported");

@@ -1,0 +1,70 @@
+#include "sim/vehicle_motion.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "nav/earth.hpp"
+
+namespace sim {
+
+SmoothNoise::SmoothNoise(double tau, std::uint64_t seed, std::uint32_t trial, NoiseSource source) {
+  const double a_max = std::atan(10.0);  // the Lorentzian's CDF at 10 / tau
+  for (int i = 0; i < kTerms; ++i) {
+    const double u = RandomStream::uniformAt(seed, trial, source, 2 * static_cast<std::uint64_t>(i));
+    const double v = RandomStream::uniformAt(seed, trial, source, 2 * static_cast<std::uint64_t>(i) + 1);
+    omega_[i] = std::tan(u * a_max) / tau;  // inverse CDF of the truncated Lorentzian [rad/s]
+    phase_[i] = 2.0 * std::numbers::pi * v;
+  }
+}
+
+double SmoothNoise::at(double t) const {
+  double x = 0.0;
+  for (int i = 0; i < kTerms; ++i) x += std::cos(omega_[i] * t + phase_[i]);
+  return x * std::sqrt(2.0 / kTerms);  // each cosine has variance 1/2
+}
+
+bool hasRandomVehicleMotion(const VehicleConfig& v) { return v.slip_noise_sigma > 0.0 || v.roughness_sigma > 0.0; }
+
+Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial) {
+  const bool slip = v.slip_noise_sigma > 0.0, rough = v.roughness_sigma > 0.0;
+  const SmoothNoise x_lat(slip ? v.slip_noise_tau : 1.0, seed, trial, NoiseSource::VehicleSlip);
+  const SmoothNoise x_up(rough ? v.roughness_tau : 1.0, seed, trial, NoiseSource::VehicleRoughness);
+  const Eigen::Matrix3d& R_vb = shared.R_vb();
+  const Eigen::Matrix3d R_bv = R_vb.transpose();
+  constexpr double kS0 = 2.0;  // [m/s]
+  std::vector<TruthSample> out = shared.samples();
+  const auto dvVehicle = [&](std::size_t k) {
+    const double s = shared.velocityVehicle(k).y();
+    const double fade = s * s / (s * s + kS0 * kS0);
+    const double t = shared[k].state.t;
+    return Eigen::Vector3d(slip ? v.slip_noise_sigma * fade * x_lat.at(t) : 0.0, 0.0,
+                           rough ? v.roughness_sigma * fade * x_up.at(t) : 0.0);
+  };
+  const auto toL = [&](std::size_t k, const Eigen::Vector3d& dv_v) {
+    return (shared[k].state.q_lb * (R_bv * dv_v)).eval();
+  };
+  Eigen::Vector3d dv_prev_v = dvVehicle(0), dv_prev_l = toL(0, dv_prev_v);
+  Eigen::Vector3d dr_enu = Eigen::Vector3d::Zero();
+  out[0].state.v_l += dv_prev_l;
+  for (std::size_t k = 1; k < out.size(); ++k) {
+    TruthSample& s = out[k];
+    const double dt = s.imu.dt;
+    const Eigen::Vector3d dv_v = dvVehicle(k), dv_l = toL(k, dv_v);
+    dr_enu += 0.5 * (dv_prev_l + dv_l) * dt;
+    const nav::earth::Radii r = nav::earth::radii(s.state.lat);
+    const Eigen::Vector3d mpu = nav::earth::metresPerPositionUnit(s.state.lat, s.state.h, r);  // N, E, U
+    s.state.lat += dr_enu.y() / mpu(0);
+    s.state.lon += dr_enu.x() / mpu(1);
+    s.state.h += dr_enu.z();
+    s.state.v_l += dv_l;
+    const Eigen::Vector3d omega_v = dt > 0.0 ? (R_vb * s.imu.dtheta_b / dt).eval() : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d ddv_v = dv_v - dv_prev_v + omega_v.cross(0.5 * (dv_prev_v + dv_v)) * dt;
+    s.imu.dvel_b += R_bv * ddv_v;
+    if (dt > 0.0) s.f_ib_b += R_bv * ddv_v / dt;
+    dv_prev_v = dv_v;
+    dv_prev_l = dv_l;
+  }
+  return Trajectory(shared.dt(), std::move(out), R_vb);
+}
+
+}  // namespace sim

@@ -1,0 +1,49 @@
+// The random part of a car's departure from the rolling-wheel constraints, per trial: a lateral
+// velocity (random sideslip) and a vertical velocity (road roughness) in the vehicle frame, added
+// to the scenario's shared truth (sim/scenario.hpp, VehicleConfig).
+//
+// Why per trial: the truth trajectory is integrated once and shared, so anything in it is one
+// realisation seen by every trial. A random slip that every trial shares makes the constraint's
+// error at a given epoch the same in all of them, and no across-trial statistic (NIS, NEES per
+// epoch) can then test a filter that models it as noise. Here each trial draws its own, from
+// streams keyed by (seed, trial, VehicleSlip / VehicleRoughness).
+//
+// Model: dv_v(t) = fade(s) [slip_noise_sigma x_lat(t), 0, roughness_sigma x_up(t)], x a smooth
+// stationary signal of unit variance whose autocorrelation approximates exp(-|dt| / tau) (a sum of
+// cosines with frequencies drawn from the Gauss-Markov process's Lorentzian spectrum, truncated at
+// 10 / tau: 94 % of its variance, a bounded derivative), fade(s) = s^2 / (s^2 + (2 m/s)^2) with the
+// shared truth's forward speed s, so a stopped car stands still.
+// The perturbed truth: v_l += R_lv dv_v, position += its trapezoidal integral, and each velocity
+// increment += R_bv (dv_v(t_k) - dv_v(t_k-1) + omega_ib_v x dv_v dt) (the rotating vehicle frame,
+// midpoint values); attitude and angle increments are unchanged (slip does not turn the car). The
+// Coriolis and transport-rate terms of dv and the gravity change of a few centimetres of height
+// are left out: below 1e-5 m/s^2 for these sizes (1 ug, against the MPU-6050's 400 ug/sqrt(Hz)).
+// Frames: b = the IMU's body frame of the samples, v = vehicle (R_vb: Trajectory::R_vb()), l = ENU.
+#pragma once
+
+#include <cstdint>
+
+#include "sim/random.hpp"
+#include "sim/scenario.hpp"
+#include "sim/truth.hpp"
+
+namespace sim {
+
+// Unit-variance smooth noise as described above; deterministic in (seed, trial, source).
+class SmoothNoise {
+ public:
+  static constexpr int kTerms = 48;
+  SmoothNoise(double tau, std::uint64_t seed, std::uint32_t trial, NoiseSource source);
+  double at(double t) const;
+
+ private:
+  double omega_[kTerms] = {}, phase_[kTerms] = {};
+};
+
+// Whether the vehicle block has a random part (a trial then runs on its own perturbed copy).
+bool hasRandomVehicleMotion(const VehicleConfig& v);
+
+// The shared truth with trial `trial`'s random slip and roughness.
+Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial);
+
+}  // namespace sim
