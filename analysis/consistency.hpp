@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,128 bytes; 3600 epochs = 7.7 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,160 bytes; 3600 epochs = 7.8 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -175,6 +175,8 @@ struct EpochRecord {
   // NIS of the GPS update at this epoch, if one was attempted (dof 6 or 3). Include gated-out
   // innovations too: leaving them out would bias the ANIS low.
   ChiSquareValue nis{};
+  // NIS of the non-holonomic constraint's last update before this epoch (nav/nhc.hpp; dof 2).
+  ChiSquareValue nhc_nis{};
 
   double horizontalError() const;  // hypot(E, N) [m]
   double verticalError() const { return pos_err_enu_m[2]; }
@@ -224,6 +226,7 @@ struct EpochSums {
   std::array<MomentSums, kChannels> sigma{};
   std::array<ChiSquareSums, kNeesGroups> nees{};
   ChiSquareSums nis{};
+  ChiSquareSums nhc_nis{};
 };
 
 // Enforces the add() order contract: trials in increasing index, each trial's records contiguous
@@ -269,6 +272,7 @@ struct EpochSummary {
   std::array<ChannelStats, kChannels> channels{};
   std::array<ChiSquareStats, kNeesGroups> nees{};
   ChiSquareStats nis{};
+  ChiSquareStats nhc_nis{};
   // An epoch is "in outage" only if every record there says so, "GPS available" only if none
   // does; epochs with mixed flags (randomised outages) count in neither subset.
   bool inOutage() const { return records > 0 && records_in_outage == records; }
@@ -292,6 +296,7 @@ struct EpochStatisticsSummary {
   std::vector<EpochSummary> epochs;  // index 0 .. last epoch seen
   std::array<InsideFractions, kNeesGroups> anees{};
   InsideFractions anis{};
+  InsideFractions anis_nhc{};  // of the non-holonomic constraint's NIS (epochs with its updates)
 };
 
 class EpochStatistics {

@@ -82,6 +82,7 @@ analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial) {
         value(analysis::nees(ep.error.segment<3>(3), ep.P.block<3, 3>(3, 3)), 3);
   }
   if (ep.has_nis) r.nis = {ep.gps.nis, ep.gps.dim};
+  if (ep.nhc_dof > 0) r.nhc_nis = {ep.nhc_nis, ep.nhc_dof};
   return r;
 }
 

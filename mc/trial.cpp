@@ -13,6 +13,7 @@
 #include "sim/imu_model.hpp"
 #include "sim/random.hpp"
 #include "sim/scenario_io.hpp"
+#include "sim/vehicle_motion.hpp"
 
 namespace mc {
 
@@ -90,6 +91,9 @@ class Filter {
   virtual void fill(TrialEpoch& ep, const SensorTruth& truth) const = 0;
   virtual std::uint64_t repairs() const = 0;
   virtual YawBankOutcome yawBank(double start_t) const = 0;
+  // The non-holonomic constraint's last update since the last call (nav/nhc.hpp): its NIS and dof
+  // (2; 0 without one; a gated-out one counts, as for the GPS NIS), then cleared.
+  virtual void takeNhc(double& nis_sum, int& dof) = 0;
 };
 
 template <int N>
@@ -102,7 +106,24 @@ class LayoutFilter final : public Filter {
         nav::Status::kOk)
       throw std::runtime_error(source + ": the filter rejected its configuration");
   }
-  void predict(const nav::ImuIncrement& inc) override { ekf_.predict(inc); }
+  void predict(const nav::ImuIncrement& inc) override {
+    ekf_.predict(inc);
+    const nav::NhcConfig& c = ekf_.config().nhc;
+    if (c.on && ++nhc_count_ >= c.every_samples) {
+      nhc_count_ = 0;
+      const nav::NhcUpdateReport r = nav::updateNhc(ekf_, c);
+      if (r.status == nav::Status::kOk || r.status == nav::Status::kRejectedByGate) {
+        nhc_nis_ = r.nis;
+        nhc_dof_ = 2;
+      }
+    }
+  }
+  void takeNhc(double& nis_sum, int& dof) override {
+    nis_sum = nhc_nis_;
+    dof = nhc_dof_;
+    nhc_nis_ = 0.0;
+    nhc_dof_ = 0;
+  }
   nav::GpsUpdateReport update(const nav::GpsFix& fix) override { return ekf_.updateGps(fix); }
   std::uint64_t repairs() const override { return ekf_.covarianceHealth().repairs(); }
   YawBankOutcome yawBank(double start_t) const override {
@@ -141,6 +162,9 @@ class LayoutFilter final : public Filter {
 
  private:
   nav::Ekf<N> ekf_;
+  int nhc_count_ = 0;
+  double nhc_nis_ = 0.0;
+  int nhc_dof_ = 0;
 };
 
 // One running estimator.
@@ -156,8 +180,13 @@ struct Runner {
 
 }  // namespace
 
-TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const std::vector<EstimatorSpec>& estimators,
+TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, const std::vector<EstimatorSpec>& estimators,
                   std::uint32_t trial, const TrialOptions& opt, const std::function<void(const TrialEpoch&)>& sink) {
+  // A car with random slip or roughness moves a little differently in every trial
+  // (sim/vehicle_motion.hpp): the trial's own copy of the truth, for its sensors and its errors.
+  sim::Trajectory own_truth;
+  if (sim::hasRandomVehicleMotion(sc.vehicle)) own_truth = sim::vehicleTruthOfTrial(shared_truth, sc.vehicle, sc.seed, trial);
+  const sim::Trajectory& truth = sim::hasRandomVehicleMotion(sc.vehicle) ? own_truth : shared_truth;
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   const Eigen::Matrix3d R_bs = imu.R_bs();
@@ -347,6 +376,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& truth, const s
         ep.P.block<3, 3>(3, 3) = f.vel_std_enu.cwiseProduct(f.vel_std_enu).asDiagonal();
       } else {
         rn.filter->fill(ep, sensor_truth);
+        rn.filter->takeNhc(ep.nhc_nis, ep.nhc_dof);
       }
       const nav::NavState& E = ep.estimate;
       ep.error(0) = E.lat - T.lat;

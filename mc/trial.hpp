@@ -81,6 +81,12 @@ struct TrialEpoch {
   int states = 0;      // the layout size (9, 15, 18, 21, 24), 6 (gps_only: position and velocity) or 0
   bool has_nis = false;  // a GPS update was attempted since the previous epoch of this estimator
   nav::GpsUpdateReport gps;  // the last such update
+  // The non-holonomic constraint's last update since the previous epoch (the *_nhc estimators): its
+  // NIS and dof (2; gated-out ones included; 0 without one). One per epoch, not the sum of the ten
+  // a second: consecutive updates share the car's correlated slip, so their sum is not chi-square
+  // in the summed dof, while one update per trial and epoch is, across independent trials.
+  double nhc_nis = 0.0;
+  int nhc_dof = 0;
 };
 
 struct TrialOptions {

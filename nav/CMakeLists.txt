@@ -4,6 +4,7 @@ set(NAV_SOURCES
   error_model.cpp
   ekf.cpp
   gps_update.cpp
+  nhc.cpp
   alignment.cpp
   covariance_health.cpp
   invariant_error.cpp

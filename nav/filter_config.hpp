@@ -62,6 +62,29 @@ struct YawBankConfig {
   double max_duration = 600.0;                       // [s] after the start it gives up (reported)
 };
 
+// The non-holonomic constraint (nhc.hpp: its frames and model). Its noise is a car's departure
+// from the constraint: a lateral velocity of sigma_lateral plus the cornering slip
+// slip_per_lateral_accel s a_lat (with the filter's own forward speed s and lateral acceleration
+// a_lat = s omega_z), and a vertical velocity of sigma_vertical, each correlated over its tau.
+// Updates every_samples apart (interval dt_u) then carry correlated errors; the update weights them
+// as white noise of equal low-frequency power, R_u = sigma^2 max(1, 2 tau / dt_u) (a first-order
+// Gauss-Markov process has PSD 2 sigma^2 tau at zero frequency, white samples dt_u apart R_u dt_u),
+// so that ten updates a second carry no more information than the car's motion allows. The gate
+// and the reported NIS use the marginal sigma^2, the innovation's own variance: a consistent filter
+// gives E[NIS] = 2 at any update rate.
+struct NhcConfig {
+  bool on = false;              // the harness's *_nhc estimators turn it on
+  int every_samples = 5;        // IMU samples between updates (>= 1)
+  double sigma_lateral = 0.1;   // 1-sigma lateral velocity of the constrained point [m/s]
+  double sigma_vertical = 0.1;  // [m/s]
+  double tau_lateral = 0.0;     // their correlation times [s] (0: white)
+  double tau_vertical = 0.0;
+  double slip_per_lateral_accel = 0.0;  // slip angle per lateral acceleration [rad per m/s^2]
+  Eigen::Matrix3d R_vb = Eigen::Matrix3d::Identity();      // body to vehicle
+  Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();   // IMU to the constrained point, body [m]
+  double gate_chi2 = 18.4207;   // 0.9999 quantile of chi-square with 2 dof
+};
+
 struct FilterConfig {
   ErrorModel model = ErrorModel::kFull;
   ImuNoiseModel imu;
@@ -121,6 +144,8 @@ struct FilterConfig {
   // body-frame measurement, which no tilt error enters, with the first two parts.
   double heading_coupling_min_accel = 0.0;
   YawBankConfig yaw_bank;
+  // The non-holonomic constraint (nhc.hpp) the harness's *_nhc estimators apply; off by default.
+  NhcConfig nhc;
   // The second-order term of the specific force in l (the velocity part of a truncated
   // second-order filter's mean correction, Gelb 1974 sec. 6.1; the harness's ekf*_so estimators).
   // With the attitude error eps (R_lb_hat = exp([eps x]) R_lb) and the accelerometer-bias residual

@@ -26,6 +26,7 @@
 //   covariance_health.hpp  the covariance guard: checks, repairs and their counters
 //   ekf.hpp            Ekf<15> (ekf15) and Ekf<9> (ekf9): predict, feedback, Joseph update
 //   gps_update.hpp     the GPS position and velocity measurement with lever arm and chi-square gate
+//   nhc.hpp            the land vehicle's non-holonomic constraint (zero lateral and vertical velocity)
 //   alignment.hpp      coarse levelling and azimuth from GPS velocity
 #pragma once
 
@@ -41,4 +42,5 @@
 #include "nav/invariant_error.hpp"
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
+#include "nav/nhc.hpp"
 #include "nav/yaw_bank.hpp"

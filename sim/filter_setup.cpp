@@ -79,6 +79,24 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
     }
   }
   c.p0.accel_bias = f.p0_accel_bias.value_or(c.imu.accel_bias.sigma);
+  // The non-holonomic constraint (on for the *_nhc estimators, applyEstimatorOptions).
+  const NhcSettings& n = f.nhc;
+  c.nhc.every_samples = std::max(1, static_cast<int>(std::lround(sc.imu.rate_hz / n.rate_hz)));
+  // The noise is the truth's own vehicle model (sim/scenario.hpp): the random lateral and vertical
+  // velocities with their correlation times, and the cornering compliance (whose slip holds through
+  // a turn; it takes the lateral tau). The random parts fade out at walking speed in the truth; the
+  // filter keeps them, a conservative R when slow. A truth without slip or roughness still needs
+  // an R: the filter's velocity resolution, the same floor as a GPS velocity's (gps_min_vel_sigma).
+  const VehicleConfig& car = sc.vehicle;
+  const double floor = c.gps_min_vel_sigma;
+  c.nhc.sigma_lateral = n.sigma_lateral.value_or(std::max(floor, car.slip_noise_sigma));
+  c.nhc.sigma_vertical = n.sigma_vertical.value_or(std::max(floor, car.roughness_sigma));
+  c.nhc.tau_lateral = car.slip_noise_sigma > 0.0 || car.slip_per_lateral_accel > 0.0 ? car.slip_noise_tau : 0.0;
+  c.nhc.tau_vertical = car.roughness_sigma > 0.0 ? car.roughness_tau : 0.0;
+  c.nhc.slip_per_lateral_accel = car.slip_per_lateral_accel;
+  if (n.mounting_rpy) c.nhc.R_vb = mountingRotation(*n.mounting_rpy);
+  c.nhc.lever_arm_b = n.lever_arm_b;
+  c.nhc.gate_chi2 = bm::quantile(bm::chi_squared(2.0), f.gate_probability);
   if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
   if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;
   if (f.p0_att) c.p0.att_enu = *f.p0_att;
@@ -102,6 +120,7 @@ void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg)
   if (estimator.starts_with("iekf")) cfg.model = nav::ErrorModel::kInvariant;
   if (hasYawBank(estimator)) cfg.yaw_bank.models = 8;  // 45 deg sectors: nav/filter_config.hpp
   if (estimator.ends_with("_so")) cfg.second_order_tilt = true;
+  if (estimator.ends_with("_nhc")) cfg.nhc.on = true;
   if (estimator.ends_with("_oc"))
     cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
 }

@@ -62,6 +62,11 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
                 name.c_str(), frac(st.all).c_str(), frac(st.in_outage).c_str(), frac(st.gps_available).c_str(),
                 frac(es.anis.all).c_str(), frac(es.anis.in_outage).c_str(), frac(es.anis.gps_available).c_str());
   s << line;
+  if (es.anis_nhc.all.epochs > 0) {
+    std::snprintf(line, sizeof line, "    NHC ANIS inside: all %s outage %s GPS %s\n", frac(es.anis_nhc.all).c_str(),
+                  frac(es.anis_nhc.in_outage).c_str(), frac(es.anis_nhc.gps_available).c_str());
+    s << line;
+  }
   // The trial-mean NEES of each block over the whole run (analysis/trial_consistency.hpp): mean of
   // each trial's time average, +- its standard error, and t against the dof.
   if (!tm.empty()) {

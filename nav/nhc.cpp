@@ -1,0 +1,132 @@
+#include "nav/nhc.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "nav/attitude.hpp"
+#include "nav/earth.hpp"
+#include "nav/invariant_error.hpp"
+
+namespace nav {
+
+template <int N>
+void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d& omega_ib_b,
+                    const Eigen::Vector3d& f_ib_b, Eigen::Vector2d& predicted, Eigen::Matrix<double, 2, N>& H) {
+  using L = StateLayout<N>;
+  const earth::Radii r = earth::radii(s.lat);
+  const Eigen::Matrix3d R_bl = s.q_lb.toRotationMatrix().transpose();
+  const Eigen::Vector3d w_il = earth::omegaIeL(s.lat) + earth::omegaElL(s.lat, s.h, r, s.v_l);
+  const Eigen::Vector3d omega_lb_b = omega_ib_b - R_bl * w_il;
+  const Eigen::Vector3d& l_b = c.lever_arm_b;
+  const Eigen::Vector3d v_v = c.R_vb * (R_bl * s.v_l + omega_lb_b.cross(l_b));
+  predicted = {v_v.x(), v_v.z()};
+
+  // The two rows of R_vb the measurement keeps.
+  Eigen::Matrix<double, 2, 3> E;
+  E.row(0) = c.R_vb.row(0);
+  E.row(1) = c.R_vb.row(2);
+  H.setZero();
+  H.template block<2, 3>(0, state::kVel.index) = E * R_bl;
+  H.template block<2, 3>(0, state::kAtt.index) = E * (R_bl * skew(s.v_l) + skew(l_b) * R_bl * skew(w_il));
+  // d(v_v) / d(rate error): a rate error dw adds dw x l_b = -[l_b x] dw.
+  const Eigen::Matrix<double, 2, 3> J_v_w = -E * skew(l_b);
+  if constexpr (L::kHasBias) H.template block<2, 3>(0, L::kGyroDrift.index) = J_v_w;
+  if constexpr (L::kHasScale) H.template block<2, 3>(0, L::kGyroScale.index) = J_v_w * omega_ib_b.asDiagonal();
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) H.template block<2, 1>(0, L::kGyroGSens.index + 3 * i + j) = J_v_w.col(i) * f_ib_b(j);
+}
+
+template <int N>
+NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
+  NhcUpdateReport rep;
+  if (!ekf.initialised()) return rep;
+  if (!(c.sigma_lateral > 0.0) || !(c.sigma_vertical > 0.0) || !std::isfinite(c.sigma_lateral) ||
+      !std::isfinite(c.sigma_vertical) || !std::isfinite(c.slip_per_lateral_accel) ||
+      !(c.tau_lateral >= 0.0) || !(c.tau_vertical >= 0.0) || !std::isfinite(c.tau_lateral + c.tau_vertical) || !c.R_vb.allFinite() ||
+      !c.lever_arm_b.allFinite()) {
+    rep.status = Status::kBadInput;
+    return rep;
+  }
+  const auto& h = ekf.history();
+  if (h.size() < 2 || c.every_samples < 1) {
+    rep.status = Status::kBadInput;
+    return rep;
+  }
+  ekf.flushCovariance();
+  const NavState& s = ekf.state();
+  const Eigen::Vector3d f_ib_b = h.size() > 0 ? h.fromNewest(0).f_ib_b : Eigen::Vector3d::Zero();
+  Eigen::Vector2d nu;
+  Eigen::Matrix<double, 2, N> H;
+  nhcMeasurement<N>(c, s, ekf.lastOmegaIbB(), f_ib_b, nu, H);
+  if (ekf.invariant()) {
+    const Eigen::Matrix<double, 2, 9> H_std = H.template leftCols<9>();
+    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(s);
+  }
+  // The marginal noise (the lateral part grows with the slip of a cornering car) for the gate and
+  // the NIS; the update's white-equivalent R (filter_config.hpp).
+  const Eigen::Vector3d v_v = c.R_vb * (s.q_lb.conjugate() * s.v_l);
+  const double a_lat = v_v.y() * ekf.lastOmegaIbB().z();
+  const double slip = c.slip_per_lateral_accel * v_v.y() * a_lat;
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  R(0, 0) = c.sigma_lateral * c.sigma_lateral + slip * slip;
+  R(1, 1) = c.sigma_vertical * c.sigma_vertical;
+  const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
+  Eigen::Matrix2d R_u = R;
+  R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
+  R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
+  rep.innovation = nu;
+  const auto& P = ekf.covariance();
+  Eigen::Matrix<double, N, 2> PHt;
+  PHt.noalias() = P * H.transpose();
+  Eigen::Matrix2d HPHt;
+  HPHt.noalias() = H * PHt;
+  rep.S = HPHt + R;
+  Eigen::LLT<Eigen::Matrix2d> llt(rep.S);
+  if (llt.info() != Eigen::Success) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  rep.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(rep.nis)) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  if (rep.nis > c.gate_chi2) {
+    rep.status = Status::kRejectedByGate;
+    return rep;
+  }
+  llt.compute(HPHt + R_u);
+  if (llt.info() != Eigen::Success) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  const Eigen::Matrix<double, N, 2> K = llt.solve(PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  if (!dx.allFinite() || !K.allFinite()) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  ekf.josephUpdate(K, H, R_u);
+  ekf.feedback(dx);
+  rep.accepted = true;
+  rep.status = Status::kOk;
+  return rep;
+}
+
+#define NAV_NHC_INSTANTIATE(N)                                                                                    \
+  template void nhcMeasurement<N>(const NhcConfig&, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&, \
+                                  Eigen::Vector2d&, Eigen::Matrix<double, 2, N>&);                               \
+  template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&);
+NAV_NHC_INSTANTIATE(9)
+NAV_NHC_INSTANTIATE(15)
+NAV_NHC_INSTANTIATE(18)
+NAV_NHC_INSTANTIATE(21)
+NAV_NHC_INSTANTIATE(24)
+NAV_NHC_INSTANTIATE(27)
+NAV_NHC_INSTANTIATE(33)
+#undef NAV_NHC_INSTANTIATE
+
+}  // namespace nav
