@@ -28,7 +28,13 @@ void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d
   E.row(0) = c.R_vb.row(0);
   E.row(1) = c.R_vb.row(2);
   H.setZero();
-  H.template block<2, 3>(0, state::kVel.index) = E * R_bl;
+  // The transport rate depends on the velocity (d omega_el_l / d v_l = W_v, as in gps_update.cpp):
+  // omega_lb_b x l_b changes by [l_b x] R_bl W_v dv, 1e-7 of the direct term for a metre of lever.
+  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();
+  W_v(0, 1) = -1.0 / (r.M + s.h);
+  W_v(1, 0) = 1.0 / (r.N + s.h);
+  W_v(2, 0) = std::tan(s.lat) / (r.N + s.h);
+  H.template block<2, 3>(0, state::kVel.index) = E * (R_bl + skew(l_b) * R_bl * W_v);
   H.template block<2, 3>(0, state::kAtt.index) = E * (R_bl * skew(s.v_l) + skew(l_b) * R_bl * skew(w_il));
   // d(v_v) / d(rate error): a rate error dw adds dw x l_b = -[l_b x] dw.
   const Eigen::Matrix<double, 2, 3> J_v_w = -E * skew(l_b);

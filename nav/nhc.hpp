@@ -12,7 +12,7 @@
 // Innovation (predicted minus measured, as the GPS update) dz = [v_v.x, v_v.z] = H dx + noise,
 // dx in nav/error_state.hpp conventions (R_lb_computed = exp([eps x]) R_lb_true, residual sensor
 // errors true minus estimate):
-//   H_dv  = R_vb R_lb^T
+//   H_dv  = R_vb (R_lb^T + [l_b x] R_lb^T W_v)   (W_v = d omega_el_l / d v_l, the transport rate)
 //   H_eps = R_vb (R_lb^T [v_l x] + [l_b x] R_lb^T [omega_il_l x])
 //   H_dw  = -R_vb [l_b x]                (a residual drift dw adds dw to omega_ib_b)
 //   H_sg  = -R_vb [l_b x] diag(omega_ib_b), H_G(ij) = -R_vb [l_b x] e_i f_j  (21/24/33, 27/33 states)

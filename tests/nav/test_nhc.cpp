@@ -1,0 +1,92 @@
+// The non-holonomic constraint's measurement (nav/nhc.hpp): its H is the derivative of its
+// predicted lateral and vertical vehicle-frame velocity with respect to each error state, in the
+// conventions of nav/error_state.hpp, checked against central differences of the prediction on a
+// turning, climbing, tilted state with a lever arm and a mounting rotation, for the layout that has
+// every block (33 states).
+#include <gtest/gtest.h>
+
+#include "nav/attitude.hpp"
+#include "nav/earth.hpp"
+#include "nav/nhc.hpp"
+
+namespace {
+
+struct Point {
+  nav::NavState s;
+  Eigen::Vector3d omega_ib_b, f_ib_b;
+};
+
+Eigen::Vector2d predict(const nav::NhcConfig& c, const Point& p) {
+  Eigen::Vector2d z;
+  Eigen::Matrix<double, 2, 33> H;
+  nav::nhcMeasurement<33>(c, p.s, p.omega_ib_b, p.f_ib_b, z, H);
+  return z;
+}
+
+// The computed state moved by +d along error state i (the error is computed minus true for the
+// navigation states, so moving the computed state by d is dx_i = d; the sensor states are residuals
+// true minus estimate, which change the compensated rate as documented in error_state.hpp).
+Point moved(const Point& p0, int i, double d) {
+  using L = nav::StateLayout<33>;
+  Point p = p0;
+  if (i < 3) {
+    (i == 0 ? p.s.lat : i == 1 ? p.s.lon : p.s.h) += d;
+  } else if (i < 6) {
+    p.s.v_l(i - 3) += d;
+  } else if (i < 9) {
+    p.s.q_lb = (nav::quatFromRotationVector(d * Eigen::Vector3d::Unit(i - 6)) * p.s.q_lb).normalized();
+  } else if (i >= L::kGyroDrift.index && i < L::kGyroDrift.end()) {
+    p.omega_ib_b(i - L::kGyroDrift.index) += d;
+  } else if (i >= L::kGyroScale.index && i < L::kGyroScale.end()) {
+    const int a = i - L::kGyroScale.index;
+    p.omega_ib_b(a) += d * p0.omega_ib_b(a);
+  } else if (i >= L::kGyroGSens.index && i < L::kGyroGSens.end()) {
+    const int k = i - L::kGyroGSens.index;
+    p.omega_ib_b(k / 3) += d * p0.f_ib_b(k % 3);
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST(Nhc, GivenATurningTiltedStateWithLeverArmAndMounting_ThenHIsTheNumericalDerivativeOfThePrediction) {
+  // Given
+  Point p;
+  p.s.lat = 0.52;
+  p.s.lon = 0.55;
+  p.s.h = 120.0;
+  p.s.v_l = Eigen::Vector3d(8.0, 10.0, 0.6);
+  p.s.q_lb = nav::quatLbFromEuler({0.05, -0.03, 0.7});
+  p.omega_ib_b = Eigen::Vector3d(0.02, -0.01, 0.3);
+  p.f_ib_b = Eigen::Vector3d(0.5, 1.2, 9.9);
+  nav::NhcConfig c;
+  c.R_vb = nav::rotationLbFromEuler({0.02, 0.01, 0.04});
+  c.lever_arm_b = Eigen::Vector3d(0.3, -1.2, 0.4);
+  // When
+  Eigen::Vector2d z;
+  Eigen::Matrix<double, 2, 33> H;
+  nav::nhcMeasurement<33>(c, p.s, p.omega_ib_b, p.f_ib_b, z, H);
+  // Then
+  const Eigen::Vector3d mpu = nav::earth::metresPerPositionUnit(p.s.lat, p.s.h, nav::earth::radii(p.s.lat));
+  for (int i = 0; i < 33; ++i) {
+    // Steps of 1e-6 of each state's natural size; position in radians of a metre.
+    const double d = i < 2 ? 1e-3 / mpu(i) : 1e-6;
+    const Eigen::Vector2d num = (predict(c, moved(p, i, d)) - predict(c, moved(p, i, -d))) / (2.0 * d);
+    for (int r = 0; r < 2; ++r) {
+      if (i < 3) {
+        // Position enters only through the Earth and transport rates: H leaves it out, and the
+        // derivative is below 1e-9 m/s per metre.
+        EXPECT_EQ(H(r, i), 0.0);
+        EXPECT_LT(std::abs(num(r)) / (i < 2 ? mpu(i) : 1.0), 1e-9) << "row " << r << " state " << i;
+      } else {
+        EXPECT_NEAR(H(r, i), num(r), 1e-7 * (1.0 + std::abs(num(r)))) << "row " << r << " state " << i;
+      }
+    }
+  }
+  // The columns that matter are not trivially zero.
+  using L = nav::StateLayout<33>;
+  const double att_norm = H.block<2, 3>(0, nav::state::kAtt.index).norm();
+  const double gsens_norm = H.block<2, 9>(0, L::kGyroGSens.index).norm();
+  EXPECT_GT(att_norm, 5.0);
+  EXPECT_GT(gsens_norm, 1.0);
+}
