@@ -43,9 +43,21 @@ Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v,
   const auto toL = [&](std::size_t k, const Eigen::Vector3d& dv_v) {
     return (shared[k].state.q_lb * (R_bv * dv_v)).eval();
   };
+  // The l-frame terms of the velocity equation that depend on the state, -(2 omega_ie + omega_el) x v
+  // + g, for the perturbed state minus the shared one, resolved in b: what the perturbed specific
+  // force must add besides the rate of change of the perturbation.
+  const auto earthTerms = [](const nav::NavState& st) {
+    const nav::earth::Radii r = nav::earth::radii(st.lat);
+    const Eigen::Vector3d w = 2.0 * nav::earth::omegaIeL(st.lat) + nav::earth::omegaElL(st.lat, st.h, r, st.v_l);
+    return (w.cross(st.v_l) + Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(st.lat, st.h).g)).eval();
+  };
+  const auto extra_b = [&](std::size_t k, const nav::NavState& perturbed) {
+    return (shared[k].state.q_lb.conjugate() * (earthTerms(perturbed) - earthTerms(shared[k].state))).eval();
+  };
   Eigen::Vector3d dv_prev_v = dvVehicle(0), dv_prev_l = toL(0, dv_prev_v);
   Eigen::Vector3d dr_enu = Eigen::Vector3d::Zero();
   out[0].state.v_l += dv_prev_l;
+  Eigen::Vector3d extra_prev_b = extra_b(0, out[0].state);
   for (std::size_t k = 1; k < out.size(); ++k) {
     TruthSample& s = out[k];
     const double dt = s.imu.dt;
@@ -57,10 +69,18 @@ Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v,
     s.state.lon += dr_enu.x() / mpu(1);
     s.state.h += dr_enu.z();
     s.state.v_l += dv_l;
-    const Eigen::Vector3d omega_v = dt > 0.0 ? (R_vb * s.imu.dtheta_b / dt).eval() : Eigen::Vector3d::Zero();
+    // The vehicle's rate with respect to l (the frame dv_v is resolved in turns with it): the
+    // interval's mean inertial rate minus the l frame's own, Earth rate and transport rate.
+    const nav::NavState& sh = shared[k].state;
+    const Eigen::Vector3d w_il = nav::earth::omegaIeL(sh.lat) + nav::earth::omegaElL(sh.lat, sh.h, r, sh.v_l);
+    const Eigen::Vector3d omega_v =
+        dt > 0.0 ? (R_vb * (s.imu.dtheta_b / dt - sh.q_lb.conjugate() * w_il)).eval() : Eigen::Vector3d::Zero();
     const Eigen::Vector3d ddv_v = dv_v - dv_prev_v + omega_v.cross(0.5 * (dv_prev_v + dv_v)) * dt;
-    s.imu.dvel_b += R_bv * ddv_v;
-    if (dt > 0.0) s.f_ib_b += R_bv * ddv_v / dt;
+    const Eigen::Vector3d extra_now_b = extra_b(k, s.state);
+    const Eigen::Vector3d ddv_b = R_bv * ddv_v + 0.5 * (extra_prev_b + extra_now_b) * dt;
+    s.imu.dvel_b += ddv_b;
+    if (dt > 0.0) s.f_ib_b += ddv_b / dt;
+    extra_prev_b = extra_now_b;
     dv_prev_v = dv_v;
     dv_prev_l = dv_l;
   }

@@ -15,9 +15,11 @@
 // shared truth's forward speed s, so a stopped car stands still.
 // The perturbed truth: v_l += R_lv dv_v, position += its trapezoidal integral, and each velocity
 // increment += R_bv (dv_v(t_k) - dv_v(t_k-1) + omega_ib_v x dv_v dt) (the rotating vehicle frame,
-// midpoint values); attitude and angle increments are unchanged (slip does not turn the car). The
-// Coriolis and transport-rate terms of dv and the gravity change of a few centimetres of height
-// are left out: below 1e-5 m/s^2 for these sizes (1 ug, against the MPU-6050's 400 ug/sqrt(Hz)).
+// midpoint values) plus the change of the Coriolis, transport-rate and gravity terms between the
+// perturbed and the shared state (trapezoidal); attitude and angle increments are unchanged (slip
+// does not turn the car). The mechanization on the perturbed increments reproduces the perturbed
+// truth within the closure gate of the shared one (tests/sim/test_truth.cpp); without the Coriolis
+// term, 7e-6 m/s^2 of random sign, it drifted 0.13-0.43 m over a 16 minute drive.
 // Frames: b = the IMU's body frame of the samples, v = vehicle (R_vb: Trajectory::R_vb()), l = ENU.
 #pragma once
 

@@ -18,6 +18,7 @@
 #include "nav/mechanization.hpp"
 #include "sim/truth.hpp"
 #include "sim/truth_profile.hpp"
+#include "sim/vehicle_motion.hpp"
 
 namespace {
 
@@ -383,6 +384,87 @@ TEST_F(TruthDrive, GivenTheDriveWhenStrapdownIsFedExactIncrementsThenItReproduce
   EXPECT_LT(e.horiz, 0.05);
   EXPECT_LT(e.vel, 0.005);
   EXPECT_LT(e.att, 0.01 * kDeg);
+}
+
+// --- A car that slips, bounces and carries its IMU misaligned (sim/scenario.hpp, VehicleConfig) --
+
+TEST(TruthVehicle, GivenCorneringSlipAndAMountingError_ThenTheCarSlidesOutOfTurnsAndTheIncrementsStillCloseOnTheTruth) {
+  // Given the closure drive in a car with 3 deg of slip per g whose IMU is turned 1, 2, 3 deg.
+  sim::Scenario sc = closureDrive();
+  sc.vehicle.slip_per_lateral_accel = 3.0 * kDeg / 9.80665;
+  sc.vehicle.mounting_error_rpy = Eigen::Vector3d(1.0, 2.0, 3.0) * kDeg;
+  // When its truth is integrated.
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const sim::detail::MotionProfile profile(sc);
+  // Then the vehicle-frame velocity is the commanded speed forward and -K s^2 A' sideways (to
+  // 1e-6 m/s), nothing vertical, and the IMU's attitude is the car's turned by R_vb.
+  double largest_slip = 0.0;
+  for (std::size_t k = 0; k < truth.size(); k += 25) {
+    const sim::detail::Kinematics kin = profile.at(truth[k].state.t);
+    const Eigen::Vector3d v_v = truth.velocityVehicle(k);
+    const double slip = -sc.vehicle.slip_per_lateral_accel * kin.speed * kin.speed * kin.azimuth_rate;
+    largest_slip = std::max(largest_slip, std::abs(slip));
+    EXPECT_NEAR(v_v.x(), slip, 1e-6) << "t = " << truth[k].state.t;
+    EXPECT_NEAR(v_v.y(), kin.speed, 1e-6);
+    EXPECT_NEAR(v_v.z(), 0.0, 1e-6);
+  }
+  EXPECT_GT(largest_slip, 0.05);  // the drive's tightest turns slide by centimetres a second
+  // And the mechanization on its increments reproduces it within the closure gate.
+  const ClosureErrors e = runClosure(truth);
+  EXPECT_LT(e.horiz, 0.05);
+  EXPECT_LT(e.vel, 0.005);
+  EXPECT_LT(e.att, 0.01 * kDeg);
+}
+
+TEST(TruthVehicle, GivenRandomSlipAndRoughness_ThenEachTrialHasItsOwnAndItsIncrementsCloseOnItsTruth) {
+  // Given the closure drive with 0.05 m/s of random slip (1 s) and of roughness (0.2 s).
+  sim::Scenario sc = closureDrive();
+  sc.vehicle.slip_noise_sigma = 0.05;
+  sc.vehicle.slip_noise_tau = 1.0;
+  sc.vehicle.roughness_sigma = 0.05;
+  sc.vehicle.roughness_tau = 0.2;
+  const sim::Trajectory shared = sim::generateTruth(sc);
+  // When trials 0 to 9 are drawn (and trial 3 twice).
+  double sum_lat = 0.0, sum_up = 0.0;
+  long n = 0;
+  std::vector<sim::Trajectory> trials;
+  for (std::uint32_t k = 0; k < 10; ++k) trials.push_back(sim::vehicleTruthOfTrial(shared, sc.vehicle, 7, k));
+  const sim::Trajectory again = sim::vehicleTruthOfTrial(shared, sc.vehicle, 7, 3);
+  // Then each trial's increments mechanize to its own truth within a tenth of what the MPU-6050's
+  // white accelerometer noise alone (VRW 400 ug/sqrt(Hz) = 3.9e-3 m/s/sqrt(s)) does over the drive
+  // (T, about 1000 s): velocity 0.1 VRW sqrt(T) = 12 mm/s, position 0.1 VRW T^1.5 / sqrt(3) = 7 m. The
+  // perturbation is not exact to the shared truth's 1e-6 m/s: measured 0.7-1.1 mm/s and 0.14-0.44 m
+  // (3 mm/s and 0.9 m with tau 10 s), a second-order term not found (README, NHC); without its
+  // rotating-frame term the velocity is 0.1-0.17 m/s off, so the test sees that term.
+  constexpr double kVrw = 400e-6 * 9.80665;
+  for (const sim::Trajectory& tr : trials) {
+    const ClosureErrors e = runClosure(tr);
+    const double kT = tr.duration();
+    EXPECT_LT(e.vel, 0.1 * kVrw * std::sqrt(kT));
+    EXPECT_LT(e.horiz, 0.1 * kVrw * std::pow(kT, 1.5) / std::sqrt(3.0));
+    EXPECT_LT(e.att, 0.01 * kDeg);
+    for (std::size_t k = 0; k < tr.size(); k += 5) {
+      const Eigen::Vector3d v_v = tr.velocityVehicle(k);
+      if (v_v.y() < 10.0) continue;  // where the fade-in s^2 / (s^2 + 4) is within 4 % of 1
+      sum_lat += v_v.x() * v_v.x();
+      sum_up += v_v.z() * v_v.z();
+      ++n;
+    }
+  }
+  // And the lateral and vertical velocities have the configured sigma: over 10 trials of about
+  // 400 s above 10 m/s, some 4000 correlation times of the slip, the pooled variance's relative
+  // standard error is about sqrt(2 / 4000) = 2 %; 10 % covers it with the fade and the spectrum's
+  // truncation (6 % of a Gauss-Markov process's variance lies above 10 / tau, which the model moves
+  // into the kept band: its variance is exactly sigma^2).
+  ASSERT_GT(n, 10000);
+  EXPECT_NEAR(std::sqrt(sum_lat / static_cast<double>(n)), 0.05, 0.005);
+  EXPECT_NEAR(std::sqrt(sum_up / static_cast<double>(n)), 0.05, 0.005);
+  // And trials differ, while the same trial is the same bytes.
+  EXPECT_NE(trials[3][5000].state.v_l, trials[4][5000].state.v_l);
+  for (std::size_t k = 0; k < again.size(); k += 1000) {
+    EXPECT_EQ(again[k].state.v_l, trials[3][k].state.v_l);
+    EXPECT_EQ(again[k].imu.dvel_b, trials[3][k].imu.dvel_b);
+  }
 }
 
 // --- Validation -------------------------------------------------------------------------------
