@@ -206,7 +206,7 @@ BENCHMARK(BM_Ekf15UpdateGps);
 // (1 Hz at 50 Hz), with every optional block's sigma set, so that all of its arithmetic runs. The
 // truth's own increments and fixes at the truth (no sensor synthesis). Items = IMU epochs.
 template <int N>
-void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_constrained = false) {
+void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_constrained = false, bool nhc = false) {
   const Urban& u = urban();
   nav::FilterConfig cfg = matchedConfig(u.sc, 10);
   cfg.model = model;
@@ -226,6 +226,7 @@ void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_c
     }
     ekf.predict(u.ideal[k]);
     ++k;
+    if (nhc && k % cfg.nhc.every_samples == 0) benchmark::DoNotOptimize(nav::updateNhc(ekf, cfg.nhc));
     if (k % 50 == 0) {
       benchmark::DoNotOptimize(ekf.updateGps(fixAtTruth(u.truth[k].state)));
     }
@@ -249,7 +250,12 @@ void BM_HeadingConstrainedEpoch(benchmark::State& state) {
 }
 BENCHMARK(BM_InvariantEpoch<15>);
 BENCHMARK(BM_InvariantEpoch<33>);
+// ekf15_nhc: the non-holonomic constraint every 5 IMU epochs (10 Hz) on top (nav/nhc.hpp).
+void BM_NhcEpoch(benchmark::State& state) {
+  layoutEpochs<15>(state, nav::ErrorModel::kFull, false, true);
+}
 BENCHMARK(BM_HeadingConstrainedEpoch);
+BENCHMARK(BM_NhcEpoch);
 BENCHMARK(BM_LayoutEpoch<9>);
 BENCHMARK(BM_LayoutEpoch<15>);
 BENCHMARK(BM_LayoutEpoch<18>);
