@@ -166,6 +166,11 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       const auto& nh = rec.nees[analysis::index(analysis::NeesGroup::kHeading)];
       if (nh.present() && !std::isnan(max_hz[i]))
         max_hz[i] = std::isfinite(nh.value) ? std::max(max_hz[i], std::sqrt(nh.value)) : analysis::kNaN;
+      if (ep.stop_verdict >= 0) {
+        const bool stood = ep.truth.v_l.norm() < 1e-3;
+        if (stood) ++(ep.stop_verdict == 1 ? row.stop_detected : row.stop_missed);
+        else if (ep.stop_verdict == 1) ++row.stop_false;
+      }
       row.end_h_err_m = herr;
       row.end_v_err_m = rec.verticalError();
       row.end_estimate = ep.estimate;
@@ -388,6 +393,9 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].covariance_repairs += out.row.estimators[i].covariance_repairs;
         if (out.row.estimators[i].covariance_repairs > 0) ++res.estimators[i].trials_with_repairs;
         res.estimators[i].fix_time_rejections += out.row.estimators[i].fix_time_rejections;
+        res.estimators[i].stop_detected += out.row.estimators[i].stop_detected;
+        res.estimators[i].stop_missed += out.row.estimators[i].stop_missed;
+        res.estimators[i].stop_false += out.row.estimators[i].stop_false;
         // Every filter has an attitude (9 states or more); gps_only has none.
         if (out.row.started && specs[i].states() >= nav::state::kNav) {
           EstimatorResult& er = res.estimators[i];

@@ -94,6 +94,8 @@ class Filter {
   // The non-holonomic constraint's last update since the last call (nav/nhc.hpp): its NIS and dof
   // (2; 0 without one; a gated-out one counts, as for the GPS NIS), then cleared.
   virtual void takeNhc(double& nis_sum, int& dof) = 0;
+  // The stop detector's last verdict (nav/zupt.hpp): 1 stationary, 0 moving, -1 no detector.
+  virtual int stopVerdict() const = 0;
 };
 
 template <int N>
@@ -109,6 +111,11 @@ class LayoutFilter final : public Filter {
   void predict(const nav::ImuIncrement& inc) override {
     ekf_.predict(inc);
     const nav::NhcConfig& c = ekf_.config().nhc;
+    const nav::ZuptConfig& z = ekf_.config().zupt;
+    if (z.on && stops_.add(ekf_)) {
+      stop_verdict_ = stops_.stationary() ? 1 : 0;
+      if (stops_.stationary()) nav::updateZupt(ekf_, stops_);
+    }
     if (c.on && ++nhc_count_ >= c.every_samples) {
       nhc_count_ = 0;
       const nav::NhcUpdateReport r = nav::updateNhc(ekf_, c);
@@ -118,6 +125,7 @@ class LayoutFilter final : public Filter {
       }
     }
   }
+  int stopVerdict() const override { return stop_verdict_; }
   void takeNhc(double& nis_sum, int& dof) override {
     nis_sum = nhc_nis_;
     dof = nhc_dof_;
@@ -163,6 +171,8 @@ class LayoutFilter final : public Filter {
  private:
   nav::Ekf<N> ekf_;
   int nhc_count_ = 0;
+  nav::StopDetector stops_;
+  int stop_verdict_ = -1;
   double nhc_nis_ = 0.0;
   int nhc_dof_ = 0;
 };
@@ -377,6 +387,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
       } else {
         rn.filter->fill(ep, sensor_truth);
         rn.filter->takeNhc(ep.nhc_nis, ep.nhc_dof);
+        ep.stop_verdict = rn.filter->stopVerdict();
       }
       const nav::NavState& E = ep.estimate;
       ep.error(0) = E.lat - T.lat;

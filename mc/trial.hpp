@@ -87,6 +87,9 @@ struct TrialEpoch {
   // in the summed dof, while one update per trial and epoch is, across independent trials.
   double nhc_nis = 0.0;
   int nhc_dof = 0;
+  // The *_zupt estimators' stop detector (nav/zupt.hpp): the verdict of its last window, 1
+  // stationary, 0 moving; -1 without a detector.
+  int stop_verdict = -1;
 };
 
 struct TrialOptions {

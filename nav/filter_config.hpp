@@ -85,6 +85,16 @@ struct NhcConfig {
   double gate_chi2 = 18.4207;   // 0.9999 quantile of chi-square with 2 dof
 };
 
+// Zero-velocity and zero-angular-rate updates at stops (zupt.hpp: the detector and the updates).
+struct ZuptConfig {
+  bool on = false;             // the harness's *_zupt estimators turn it on
+  int window_samples = 25;     // the detector's window W (<= StopDetector::kMaxWindow); one verdict per window
+  double threshold = 0.0;      // the SHOE statistic's threshold (zupt.hpp); 0: the chi-square rule there
+  double false_alarm = 0.01;   // the rule's probability of calling a stationary window moving [-]
+  double max_speed = 1.0;      // no update when the filter's own speed exceeds this [m/s] (see zupt.hpp)
+  double sigma_velocity = 0.0; // ZUPT 1-sigma per axis [m/s]; 0: VRW sqrt(W dt), what the window's noise allows
+};
+
 struct FilterConfig {
   ErrorModel model = ErrorModel::kFull;
   ImuNoiseModel imu;
@@ -146,6 +156,8 @@ struct FilterConfig {
   YawBankConfig yaw_bank;
   // The non-holonomic constraint (nhc.hpp) the harness's *_nhc estimators apply; off by default.
   NhcConfig nhc;
+  // Zero-velocity and zero-rate updates at stops (zupt.hpp) of the *_zupt estimators; off by default.
+  ZuptConfig zupt;
   // The second-order term of the specific force in l (the velocity part of a truncated
   // second-order filter's mean correction, Gelb 1974 sec. 6.1; the harness's ekf*_so estimators).
   // With the attitude error eps (R_lb_hat = exp([eps x]) R_lb) and the accelerometer-bias residual

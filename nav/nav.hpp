@@ -27,6 +27,7 @@
 //   ekf.hpp            Ekf<15> (ekf15) and Ekf<9> (ekf9): predict, feedback, Joseph update
 //   gps_update.hpp     the GPS position and velocity measurement with lever arm and chi-square gate
 //   nhc.hpp            the land vehicle's non-holonomic constraint (zero lateral and vertical velocity)
+//   zupt.hpp           stops: the IMU-only stance detector, zero-velocity and zero-rate updates
 //   alignment.hpp      coarse levelling and azimuth from GPS velocity
 #pragma once
 
@@ -44,3 +45,4 @@
 #include "nav/nav_state.hpp"
 #include "nav/nhc.hpp"
 #include "nav/yaw_bank.hpp"
+#include "nav/zupt.hpp"

@@ -93,6 +93,6 @@ gps:
 trials: 200
 seed: 3
 filter:
-  estimators: [ekf15_full, ekf15_nhc, gps_only]
+  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, gps_only]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps   # from the GPS velocity once above alignment_speed_mps

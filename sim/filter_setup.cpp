@@ -97,6 +97,16 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   if (n.mounting_rpy) c.nhc.R_vb = mountingRotation(*n.mounting_rpy);
   c.nhc.lever_arm_b = n.lever_arm_b;
   c.nhc.gate_chi2 = bm::quantile(bm::chi_squared(2.0), f.gate_probability);
+  // Stops (nav/zupt.hpp): the window in samples, the SHOE threshold at the chi-square(6 W) / W
+  // quantile of a stationary window, and the ZUPT sigma VRW sqrt(W dt): the velocity the window's
+  // white accelerometer noise leaves unresolved.
+  const ZuptSettings& z = f.zupt;
+  c.zupt.window_samples = std::clamp(static_cast<int>(std::lround(z.window * sc.imu.rate_hz)), 2, 100);
+  const double W = c.zupt.window_samples;
+  c.zupt.false_alarm = z.false_alarm;
+  c.zupt.threshold = z.threshold.value_or(bm::quantile(bm::chi_squared(6.0 * W), 1.0 - z.false_alarm) / W);
+  c.zupt.max_speed = z.max_speed;
+  c.zupt.sigma_velocity = z.sigma_velocity.value_or(c.imu.accel_vrw.maxCoeff() * std::sqrt(W / sc.imu.rate_hz));
   if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
   if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;
   if (f.p0_att) c.p0.att_enu = *f.p0_att;
@@ -120,7 +130,8 @@ void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg)
   if (estimator.starts_with("iekf")) cfg.model = nav::ErrorModel::kInvariant;
   if (hasYawBank(estimator)) cfg.yaw_bank.models = 8;  // 45 deg sectors: nav/filter_config.hpp
   if (estimator.ends_with("_so")) cfg.second_order_tilt = true;
-  if (estimator.ends_with("_nhc")) cfg.nhc.on = true;
+  if (estimator.ends_with("_nhc") || estimator.ends_with("_nhc_zupt")) cfg.nhc.on = true;
+  if (estimator.ends_with("_zupt")) cfg.zupt.on = true;
   if (estimator.ends_with("_oc"))
     cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
 }

@@ -107,6 +107,16 @@ struct NhcSettings {
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // IMU to the constrained point (rear axle), body [m]
 };
 
+// The stop detector and updates of the *_zupt estimators (nav/zupt.hpp); unset values by the rule
+// of sim::filterConfigOf.
+struct ZuptSettings {
+  double window = 0.5;        // detector window [s]
+  double false_alarm = 0.01;  // probability of calling a stationary window moving [-]
+  std::optional<double> threshold;       // the SHOE threshold itself, in place of the rule
+  double max_speed = 1.0;     // no update above this filter speed [m/s]
+  std::optional<double> sigma_velocity;  // [m/s]
+};
+
 struct FilterSettings {
   std::vector<std::string> estimators = {"ins_only", "gps_only", "ekf15_full"};
   // Process noise the filter assumes; defaults copy the IMU truth parameters (a matched filter).
@@ -152,6 +162,7 @@ struct FilterSettings {
   // within 1 % of propagating at every sample.
   int covariance_decimation = 10;
   NhcSettings nhc;
+  ZuptSettings zupt;
 };
 
 // How the car itself departs from a rolling wheel's constraints, and how the IMU sits in it

@@ -460,6 +460,7 @@ std::string standardEstimator(const std::string& name_in) {
   std::string name = name_in;
   if (name.ends_with("_gsf")) name.resize(name.size() - 4);
   if (name.ends_with("_so")) name.resize(name.size() - 3);
+  if (name.ends_with("_zupt")) name.resize(name.size() - 5);
   if (name.ends_with("_nhc")) name.resize(name.size() - 4);
   if (name == "ekf15" || name == "ekf15_oc" || name == "iekf15") return "ekf15_full";
   if (name == "iekf9") return "ekf9_full";
@@ -488,7 +489,7 @@ const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
                                                 "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
                                                 "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so",
-                                                "ekf15_nhc", "ekf33_nhc"};
+                                                "ekf15_nhc", "ekf33_nhc", "ekf15_zupt", "ekf15_nhc_zupt"};
   return names;
 }
 
@@ -669,6 +670,16 @@ NhcSettings readNhcSettings(MapReader& m) {
   return n;
 }
 
+ZuptSettings readZuptSettings(MapReader& m) {
+  ZuptSettings z;
+  setIf(z.window, m.number("window_s", Range::closed(0.02, 2.0)));
+  setIf(z.false_alarm, m.number("false_alarm", Range::open(0.0, 0.5)));
+  z.threshold = m.number("threshold", Range::positive());
+  setIf(z.max_speed, m.number("max_speed_mps", Range::closed(0.0, 10.0)));
+  z.sigma_velocity = m.number("sigma_velocity_mps", Range::open(0.0, 1.0));
+  return z;
+}
+
 }  // namespace
 
 FilterSettings readFilterSettings(MapReader& m) {
@@ -676,6 +687,10 @@ FilterSettings readFilterSettings(MapReader& m) {
   if (auto nhc = m.map("nhc")) {
     f.nhc = readNhcSettings(*nhc);
     nhc->finish();
+  }
+  if (auto zupt = m.map("zupt")) {
+    f.zupt = readZuptSettings(*zupt);
+    zupt->finish();
   }
   if (auto items = m.list("estimators")) {
     if (items->empty()) m.fail("estimators", "needs at least one estimator (one of: " + joined(estimatorNames()) + ")");

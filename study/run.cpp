@@ -177,6 +177,12 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
                        " trials (not finite, negative, beyond its ceiling or not positive definite: "
                        "nav/covariance_health.hpp); those trials' consistency figures are not a filter's own",
                    name, e.covariance_repairs});
+    if (e.stop_false > 0)
+      w.push_back({"false_stop",
+                   name + ": the stop detector called " + std::to_string(e.stop_false) +
+                       " output epochs of a moving car stationary (nav/zupt.hpp; the update is refused above "
+                       "filter.zupt.max_speed_mps, not below it)",
+                   name, e.stop_false});
     if (e.fix_time_rejections > 0)
       w.push_back({"gps_fix_time_rejected",
                    name + ": " + std::to_string(e.fix_time_rejections) +
@@ -293,6 +299,9 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     e["outages"] = outageSummaryJson(osum[i]);
     e["trial_mean_consistency"] = trialMeanJson(tsum[i]);
     const mc::EstimatorResult& er = mcr.estimators[i];
+    if (er.stop_detected + er.stop_missed + er.stop_false > 0)
+      e["stop_detector"] = {{"at_rest_stationary", er.stop_detected}, {"at_rest_moving", er.stop_missed},
+                            {"moving_stationary", er.stop_false}};
     if (specs[i].states() >= nav::state::kNav) {
       const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
       e["heading_z"] = {{"max", jsonNumber(hz.max)}, {"trials", hz.trials}, {"trials_beyond_5", hz.beyond}, {"trials_nan", hz.nan}};
@@ -360,6 +369,13 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
   for (std::size_t i = 0; i < specs.size(); ++i) {
     s << outageReport(names[i], esum[i], osum[i], tsum[i]);
     const mc::EstimatorResult& er = mcr.estimators[i];
+    if (er.stop_detected + er.stop_missed + er.stop_false > 0) {
+      std::snprintf(line, sizeof line,
+                    "    stop detector: %lld of %lld epochs at rest called stationary, %lld moving epochs called stationary\n",
+                    static_cast<long long>(er.stop_detected), static_cast<long long>(er.stop_detected + er.stop_missed),
+                    static_cast<long long>(er.stop_false));
+      s << line;
+    }
     if (specs[i].states() >= nav::state::kNav) {
       const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
       std::snprintf(line, sizeof line, "    heading |error|/sigma: largest %.2f over %lld trials, %lld beyond 5 sigma%s\n", hz.max,

@@ -1,0 +1,144 @@
+#include "nav/zupt.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "nav/attitude.hpp"
+#include "nav/earth.hpp"
+#include "nav/invariant_error.hpp"
+
+namespace nav {
+
+template <int N>
+bool StopDetector::add(const Ekf<N>& ekf) {
+  const ZuptConfig& c = ekf.config().zupt;
+  const auto& h = ekf.history();
+  if (h.size() < 2 || c.window_samples < 2 || c.window_samples > kMaxWindow) return false;
+  const HistorySample& s = h.fromNewest(0);
+  if (n_ == 0) duration_ = 0.0;
+  f_[static_cast<std::size_t>(n_)] = s.f_ib_b;
+  w_[static_cast<std::size_t>(n_)] = s.omega_ib_b + ekf.gyroDrift();
+  duration_ += s.state.t - h.fromNewest(1).state.t;
+  if (++n_ < c.window_samples) return false;
+
+  const double W = n_;
+  const double dt = duration_ / W;
+  mean_f_.setZero();
+  mean_w_.setZero();
+  for (int k = 0; k < n_; ++k) {
+    mean_f_ += f_[static_cast<std::size_t>(k)];
+    mean_w_ += w_[static_cast<std::size_t>(k)];
+  }
+  mean_f_ /= W;
+  mean_w_ = mean_w_ / W - ekf.gyroDrift();
+  const NavState& st = ekf.state();
+  const double g = earth::normalGravity(st.lat, st.h).g;
+  const Eigen::Vector3d gu = mean_f_.norm() > 0.0 ? (g * mean_f_.normalized()).eval() : Eigen::Vector3d::Zero();
+  const ImuNoiseModel& m = ekf.config().imu;
+  double T = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    const Eigen::Vector3d df = f_[static_cast<std::size_t>(k)] - gu;
+    const Eigen::Vector3d w = w_[static_cast<std::size_t>(k)] - ekf.gyroDrift();
+    for (int i = 0; i < 3; ++i) {
+      const double var_f = m.accel_vrw(i) * m.accel_vrw(i) / dt;
+      const double var_w = m.gyro_arw(i) * m.gyro_arw(i) / dt + m.gyro_drift.sigma(i) * m.gyro_drift.sigma(i);
+      T += df(i) * df(i) / var_f + w(i) * w(i) / var_w;
+    }
+  }
+  statistic_ = T / W;
+  stationary_ = std::isfinite(statistic_) && statistic_ < c.threshold;
+  n_ = 0;
+  window_duration_ = duration_;
+  return true;
+}
+
+template <int N>
+ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
+  using L = StateLayout<N>;
+  ZuptUpdateReport rep;
+  if (!ekf.initialised()) return rep;
+  const FilterConfig& cfg = ekf.config();
+  const ZuptConfig& c = cfg.zupt;
+  const double T = win.duration();
+  if (!(T > 0.0) || !(c.sigma_velocity > 0.0) || !std::isfinite(c.sigma_velocity)) {
+    rep.status = Status::kBadInput;
+    return rep;
+  }
+  ekf.flushCovariance();
+  const NavState& s = ekf.state();
+  if (s.v_l.norm() > c.max_speed) {
+    rep.status = Status::kRejectedByGate;
+    return rep;
+  }
+  const Eigen::Matrix3d R_bl = s.q_lb.toRotationMatrix().transpose();
+  const Eigen::Vector3d w_ie = earth::omegaIeL(s.lat);
+  Eigen::Matrix<double, 6, 1> nu;
+  nu.head<3>() = s.v_l;
+  nu.tail<3>() = win.meanRate() - R_bl * w_ie;
+  Eigen::Matrix<double, 6, N> H = Eigen::Matrix<double, 6, N>::Zero();
+  H.template block<3, 3>(0, state::kVel.index).setIdentity();
+  // R_lb_computed^T w_ie = R_bl (I - [eps x]) w_ie: the predicted Earth rate moves by R_bl [w_ie x] eps,
+  // which enters the residual with a minus sign.
+  H.template block<3, 3>(3, state::kAtt.index) = -R_bl * skew(w_ie);
+  if constexpr (L::kHasBias) H.template block<3, 3>(3, L::kGyroDrift.index).setIdentity();
+  if constexpr (L::kHasScale) H.template block<3, 3>(3, L::kGyroScale.index) = win.meanRate().asDiagonal();
+  if constexpr (L::kHasGSens)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) H(3 + i, L::kGyroGSens.index + 3 * i + j) = win.meanForce()(j);
+  if (ekf.invariant()) {
+    const Eigen::Matrix<double, 6, 9> H_std = H.template leftCols<9>();
+    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(s);
+  }
+  Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    R(i, i) = c.sigma_velocity * c.sigma_velocity;
+    R(3 + i, 3 + i) = cfg.imu.gyro_arw(i) * cfg.imu.gyro_arw(i) / T;
+  }
+  const auto& P = ekf.covariance();
+  Eigen::Matrix<double, N, 6> PHt;
+  PHt.noalias() = P * H.transpose();
+  Eigen::Matrix<double, 6, 6> S;
+  S.noalias() = H * PHt;
+  S += R;
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(S);
+  if (llt.info() != Eigen::Success) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  rep.nis = nu.dot(llt.solve(nu));
+  if (!std::isfinite(rep.nis)) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  if (rep.nis > cfg.gate_chi2_pos_vel) {
+    rep.status = Status::kRejectedByGate;
+    return rep;
+  }
+  const Eigen::Matrix<double, N, 6> K = llt.solve(PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  if (!dx.allFinite() || !K.allFinite()) {
+    rep.status = Status::kNumericalError;
+    return rep;
+  }
+  ekf.josephUpdate(K, H, R);
+  ekf.feedback(dx);
+  rep.accepted = true;
+  rep.status = Status::kOk;
+  return rep;
+}
+
+#define NAV_ZUPT_INSTANTIATE(N)                                   \
+  template bool StopDetector::add<N>(const Ekf<N>&);              \
+  template ZuptUpdateReport updateZupt<N>(Ekf<N>&, const StopDetector&);
+NAV_ZUPT_INSTANTIATE(9)
+NAV_ZUPT_INSTANTIATE(15)
+NAV_ZUPT_INSTANTIATE(18)
+NAV_ZUPT_INSTANTIATE(21)
+NAV_ZUPT_INSTANTIATE(24)
+NAV_ZUPT_INSTANTIATE(27)
+NAV_ZUPT_INSTANTIATE(33)
+#undef NAV_ZUPT_INSTANTIATE
+
+}  // namespace nav

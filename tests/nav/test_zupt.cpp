@@ -1,0 +1,110 @@
+// Stops (nav/zupt.hpp). Given a filter at rest fed the ideal increments of a standing IMU plus the
+// MPU-6050's white noise, the SHOE detector calls at least 1 - false_alarm of its windows stationary
+// (minus three binomial standard errors; its rate sigma also carries the drift sigma, so it is
+// conservative); given the same with a 0.3 m/s^2, 4 Hz vertical vibration (a moving car on a rough
+// road), it calls none stationary. And given a filter at rest with a 0.3 m/s velocity error and a
+// 10 deg/h z-gyro drift error, the ZUPT and ZARU bring the velocity error under 2 cm/s within one
+// second (issue 16), and after a minute the drift error within three sigma of what the window means
+// can resolve, 3 ARW / sqrt(60 s) = 7 deg/h (one second resolves only 18 deg/h).
+#include <gtest/gtest.h>
+
+#include <boost/math/distributions/chi_squared.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "nav/earth.hpp"
+#include "nav/zupt.hpp"
+#include "tests/nav/mpu_filter.hpp"
+
+namespace {
+
+constexpr double kDt = 0.02;  // 50 Hz
+
+nav::FilterConfig zuptConfig() {
+  nav::FilterConfig cfg = testnav::mpuConfig();
+  cfg.zupt.on = true;
+  cfg.zupt.window_samples = 25;
+  const double W = cfg.zupt.window_samples;
+  cfg.zupt.threshold = boost::math::quantile(boost::math::chi_squared(6.0 * W), 1.0 - cfg.zupt.false_alarm) / W;
+  cfg.zupt.sigma_velocity = cfg.imu.accel_vrw.maxCoeff() * std::sqrt(W * kDt);
+  return cfg;
+}
+
+// A standing IMU's increment at time t: Earth rate and the reaction to gravity, white noise at the
+// configured densities, an optional vertical (body z) vibration.
+nav::ImuIncrement standing(const nav::NavState& s, const nav::FilterConfig& cfg, double t, std::mt19937_64& rng,
+                           double vibration, const Eigen::Vector3d& gyro_bias = Eigen::Vector3d::Zero()) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Matrix3d R_bl = s.q_lb.toRotationMatrix().transpose();
+  const Eigen::Vector3d w = R_bl * nav::earth::omegaIeL(s.lat) + gyro_bias;
+  Eigen::Vector3d f = R_bl * Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(s.lat, s.h).g);
+  f.z() += vibration * std::sin(2.0 * std::numbers::pi * 4.0 * t);
+  nav::ImuIncrement inc;
+  inc.t = t;
+  inc.dt = kDt;
+  for (int i = 0; i < 3; ++i) {
+    inc.dtheta_b(i) = (w(i) + cfg.imu.gyro_arw(i) / std::sqrt(kDt) * n(rng)) * kDt;
+    inc.dvel_b(i) = (f(i) + cfg.imu.accel_vrw(i) / std::sqrt(kDt) * n(rng)) * kDt;
+  }
+  return inc;
+}
+
+double stationaryFraction(double vibration) {
+  const nav::FilterConfig cfg = zuptConfig();
+  nav::Ekf15 ekf;
+  const nav::NavState s0 = testnav::restState();
+  EXPECT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  std::mt19937_64 rng(42);
+  nav::StopDetector det;
+  int windows = 0, still = 0;
+  for (int k = 1; k <= 25 * 2000; ++k) {
+    ekf.predict(standing(s0, cfg, k * kDt, rng, vibration));
+    if (det.add(ekf)) {
+      ++windows;
+      still += det.stationary() ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(windows, 2000);
+  return static_cast<double>(still) / windows;
+}
+
+}  // namespace
+
+TEST(StopDetector, GivenAStandingImu_ThenItsWindowsAreCalledStationary) {
+  const double p = zuptConfig().zupt.false_alarm;
+  EXPECT_GE(stationaryFraction(0.0), 1.0 - p - 3.0 * std::sqrt(p * (1.0 - p) / 2000.0));
+}
+
+TEST(StopDetector, GivenAVibratingImu_ThenNoWindowIsCalledStationary) {
+  EXPECT_EQ(stationaryFraction(0.3), 0.0);
+}
+
+TEST(Zupt, GivenAFilterAtRestWithVelocityAndDriftErrors_ThenTheVelocityIsRightWithinASecondAndTheDriftWithinAMinute) {
+  // Given: the filter believes 0.3 m/s east and no drift; the gyro has 10 deg/h on z.
+  const nav::FilterConfig cfg = zuptConfig();
+  nav::NavState s0 = testnav::restState();
+  nav::NavState start = s0;
+  start.v_l = Eigen::Vector3d(0.3, 0.0, 0.0);
+  nav::Ekf15 ekf;
+  nav::Ekf15::Matrix P0 = nav::initialCovariance<15>(cfg, start);
+  P0.block<3, 3>(3, 3) = 0.09 * Eigen::Matrix3d::Identity();
+  ASSERT_EQ(ekf.initialise(cfg, start, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
+  const Eigen::Vector3d bias(0.0, 0.0, 10.0 * testnav::kDeg / 3600.0);
+  std::mt19937_64 rng(7);
+  nav::StopDetector det;
+  int updates = 0;
+  // When: a minute of samples, each stationary window updating.
+  for (int k = 1; k <= 3000; ++k) {
+    ekf.predict(standing(s0, cfg, k * kDt, rng, 0.0, bias));
+    if (det.add(ekf) && det.stationary()) updates += nav::updateZupt(ekf, det).accepted ? 1 : 0;
+    // Then, one second in, the velocity error is under 2 cm/s.
+    if (k == 50) {
+      EXPECT_EQ(updates, 2);
+      EXPECT_LT(ekf.state().v_l.norm(), 0.02);
+    }
+  }
+  // And after the minute the drift is known to its noise.
+  EXPECT_GE(updates, 114);  // 120 windows, at most a few called moving at a 1 % false alarm
+  EXPECT_LT(std::abs(ekf.gyroDrift().z() - bias.z()), 3.0 * cfg.imu.gyro_arw.z() / std::sqrt(60.0));
+}
