@@ -9,6 +9,7 @@
 #include "nav/earth.hpp"
 #include "nav/ekf.hpp"
 #include "nav/error_state.hpp"
+#include "nav/innovation.hpp"
 #include "nav/invariant_error.hpp"
 
 namespace nav {
@@ -131,26 +132,13 @@ GpsUpdateReport applyGps(Ekf<N>& ekf, const GpsMeasurementModel& m, const Eigen:
   for (int i = 0; i < 3; ++i) rep.innovation_m(i) *= m.metres_per_unit(i);
 
   const auto& P = ekf.covariance();
-  Eigen::Matrix<double, N, M> PHt;
-  PHt.noalias() = P * H.transpose();
-  Eigen::Matrix<double, M, M> S;
-  S.noalias() = H * PHt;
-  S += R;
-  rep.S.template topLeftCorner<M, M>() = S;
-  Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
-  if (llt.info() != Eigen::Success) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  rep.nis = nu.dot(llt.solve(nu));
-  if (!std::isfinite(rep.nis)) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  if (rep.nis > gate) {
-    rep.status = Status::kRejectedByGate;
-    return rep;
-  }
+  Innovation<N, M> in;
+  rep.status = gateInnovation<N, M>(P, H, nu, R, gate, in);
+  rep.S.template topLeftCorner<M, M>() = in.S;
+  rep.nis = in.nis;
+  if (rep.status != Status::kOk) return rep;
+  Eigen::LLT<Eigen::Matrix<double, M, M>>& llt = in.llt;
+  const Eigen::Matrix<double, N, M>& PHt = in.PHt;
   // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
   Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
   Eigen::Matrix<double, N, 1> dx = K * nu;

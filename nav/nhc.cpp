@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
+#include "nav/innovation.hpp"
 #include "nav/invariant_error.hpp"
 
 namespace nav {
@@ -84,41 +83,14 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
   R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
   rep.innovation = nu;
-  const auto& P = ekf.covariance();
-  Eigen::Matrix<double, N, 2> PHt;
-  PHt.noalias() = P * H.transpose();
-  Eigen::Matrix2d HPHt;
-  HPHt.noalias() = H * PHt;
-  rep.S = HPHt + R;
-  Eigen::LLT<Eigen::Matrix2d> llt(rep.S);
-  if (llt.info() != Eigen::Success) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  rep.nis = nu.dot(llt.solve(nu));
-  if (!std::isfinite(rep.nis)) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  if (rep.nis > c.gate_chi2) {
-    rep.status = Status::kRejectedByGate;
-    return rep;
-  }
-  llt.compute(HPHt + R_u);
-  if (llt.info() != Eigen::Success) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  const Eigen::Matrix<double, N, 2> K = llt.solve(PHt.transpose()).transpose();
-  const Eigen::Matrix<double, N, 1> dx = K * nu;
-  if (!dx.allFinite() || !K.allFinite()) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  ekf.josephUpdate(K, H, R_u);
-  ekf.feedback(dx);
+  Innovation<N, 2> in;
+  rep.status = gateInnovation<N, 2>(ekf.covariance(), H, nu, R, c.gate_chi2, in);
+  rep.S = in.S;
+  rep.nis = in.nis;
+  if (rep.status != Status::kOk) return rep;
+  rep.status = applyInnovation<N, 2>(ekf, H, nu, R_u, in);
+  if (rep.status != Status::kOk) return rep;
   rep.accepted = true;
-  rep.status = Status::kOk;
   return rep;
 }
 

@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
+#include "nav/innovation.hpp"
 #include "nav/invariant_error.hpp"
 
 namespace nav {
@@ -96,36 +95,13 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
     R(i, i) = c.sigma_velocity * c.sigma_velocity;
     R(3 + i, 3 + i) = cfg.imu.gyro_arw(i) * cfg.imu.gyro_arw(i) / T;
   }
-  const auto& P = ekf.covariance();
-  Eigen::Matrix<double, N, 6> PHt;
-  PHt.noalias() = P * H.transpose();
-  Eigen::Matrix<double, 6, 6> S;
-  S.noalias() = H * PHt;
-  S += R;
-  Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(S);
-  if (llt.info() != Eigen::Success) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  rep.nis = nu.dot(llt.solve(nu));
-  if (!std::isfinite(rep.nis)) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  if (rep.nis > cfg.gate_chi2_pos_vel) {
-    rep.status = Status::kRejectedByGate;
-    return rep;
-  }
-  const Eigen::Matrix<double, N, 6> K = llt.solve(PHt.transpose()).transpose();
-  const Eigen::Matrix<double, N, 1> dx = K * nu;
-  if (!dx.allFinite() || !K.allFinite()) {
-    rep.status = Status::kNumericalError;
-    return rep;
-  }
-  ekf.josephUpdate(K, H, R);
-  ekf.feedback(dx);
+  Innovation<N, 6> in;
+  rep.status = gateInnovation<N, 6>(ekf.covariance(), H, nu, R, cfg.gate_chi2_pos_vel, in);
+  rep.nis = in.nis;
+  if (rep.status != Status::kOk) return rep;
+  rep.status = applyInnovation<N, 6>(ekf, H, nu, R, in);
+  if (rep.status != Status::kOk) return rep;
   rep.accepted = true;
-  rep.status = Status::kOk;
   return rep;
 }
 

@@ -1,0 +1,61 @@
+// The part every measurement update shares (GPS, non-holonomic constraint, stops): the innovation
+// covariance S = H P H^T + R, its Cholesky factor, the NIS nu^T S^-1 nu and the chi-square gate;
+// then, for an accepted innovation, the gain K = P H^T S^-1, the Joseph update of P and the
+// closed-loop feedback. An update may gate with one R (the innovation's own variance) and weight
+// with another (nhc.hpp's white-equivalent R of a correlated error). Flight code: fixed sizes.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "nav/ekf.hpp"
+
+namespace nav {
+
+template <int N, int M>
+struct Innovation {
+  Eigen::Matrix<double, N, M> PHt;
+  Eigen::Matrix<double, M, M> S;
+  Eigen::LLT<Eigen::Matrix<double, M, M>> llt;
+  double nis = 0.0;
+};
+
+// S, its factor and the NIS for P, H, nu and R. kNumericalError if S is not positive definite or
+// the NIS not finite, kRejectedByGate above `gate`, else kOk.
+template <int N, int M>
+Status gateInnovation(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, M, N>& H,
+                      const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& R, double gate,
+                      Innovation<N, M>& in) {
+  in.PHt.noalias() = P * H.transpose();
+  in.S.noalias() = H * in.PHt;
+  in.S += R;
+  in.llt.compute(in.S);
+  if (in.llt.info() != Eigen::Success) return Status::kNumericalError;
+  in.nis = nu.dot(in.llt.solve(nu));
+  if (!std::isfinite(in.nis)) return Status::kNumericalError;
+  return in.nis > gate ? Status::kRejectedByGate : Status::kOk;
+}
+
+// The update of a gated innovation with noise R_update (the R it was gated with, or another
+// weighting): K from H P H^T + R_update, the Joseph update and the feedback. kNumericalError
+// (nothing changed) if that matrix is not positive definite or the gain not finite.
+template <int N, int M>
+Status applyInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, 1>& nu,
+                       const Eigen::Matrix<double, M, M>& R_update, Innovation<N, M>& in) {
+  Eigen::Matrix<double, M, M> S_update;
+  S_update.noalias() = H * in.PHt;
+  S_update += R_update;
+  in.llt.compute(S_update);
+  if (in.llt.info() != Eigen::Success) return Status::kNumericalError;
+  // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
+  const Eigen::Matrix<double, N, M> K = in.llt.solve(in.PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  if (!dx.allFinite() || !K.allFinite()) return Status::kNumericalError;
+  ekf.josephUpdate(K, H, R_update);
+  ekf.feedback(dx);
+  return Status::kOk;
+}
+
+}  // namespace nav
