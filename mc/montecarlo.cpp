@@ -191,6 +191,10 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       out.row.estimators[i].covariance_repairs = static_cast<std::int64_t>(run.covariance_repairs[i]);
     for (std::size_t i = 0; i < specs.size() && i < run.fix_time_rejections.size(); ++i)
       out.row.estimators[i].fix_time_rejections = static_cast<std::int64_t>(run.fix_time_rejections[i]);
+    for (std::size_t i = 0; i < specs.size() && i < run.nhc_rejections.size(); ++i) {
+      out.row.estimators[i].nhc_rejections = static_cast<std::int64_t>(run.nhc_rejections[i]);
+      out.row.estimators[i].zupt_refusals = static_cast<std::int64_t>(run.zupt_refusals[i]);
+    }
     for (std::size_t i = 0; i < specs.size() && i < run.yaw_bank.size(); ++i) {
       TrialEstimatorRow& row = out.row.estimators[i];
       row.yaw_bank = run.yaw_bank[i].on;
@@ -267,6 +271,8 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put<std::int64_t>(e.nonfinite_epochs);
       w.put<std::int64_t>(e.covariance_repairs);
       w.put<std::int64_t>(e.fix_time_rejections);
+      for (const std::int64_t v : {e.stop_detected, e.stop_missed, e.stop_false, e.nhc_rejections, e.zupt_refusals})
+        w.put<std::int64_t>(v);
       w.put<std::uint8_t>(e.yaw_bank ? 1 : 0);
       w.put(e.yaw_bank_resolved_s);
       w.put<std::uint8_t>(e.yaw_bank_reset ? 1 : 0);
@@ -304,6 +310,8 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.nonfinite_epochs = r.get<std::int64_t>();
       e.covariance_repairs = r.get<std::int64_t>();
       e.fix_time_rejections = r.get<std::int64_t>();
+      for (std::int64_t* v : {&e.stop_detected, &e.stop_missed, &e.stop_false, &e.nhc_rejections, &e.zupt_refusals})
+        *v = r.get<std::int64_t>();
       e.yaw_bank = r.get<std::uint8_t>() != 0;
       e.yaw_bank_resolved_s = r.get<double>();
       e.yaw_bank_reset = r.get<std::uint8_t>() != 0;
@@ -396,6 +404,8 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].stop_detected += out.row.estimators[i].stop_detected;
         res.estimators[i].stop_missed += out.row.estimators[i].stop_missed;
         res.estimators[i].stop_false += out.row.estimators[i].stop_false;
+        res.estimators[i].nhc_rejections += out.row.estimators[i].nhc_rejections;
+        res.estimators[i].zupt_refusals += out.row.estimators[i].zupt_refusals;
         // Every filter has an attitude (9 states or more); gps_only has none.
         if (out.row.started && specs[i].states() >= nav::state::kNav) {
           EstimatorResult& er = res.estimators[i];

@@ -96,6 +96,9 @@ class Filter {
   virtual void takeNhc(double& nis_sum, int& dof) = 0;
   // The stop detector's last verdict (nav/zupt.hpp): 1 stationary, 0 moving, -1 no detector.
   virtual int stopVerdict() const = 0;
+  // Aid updates that did not apply (TrialRun::nhc_rejections, zupt_refusals).
+  virtual std::uint64_t nhcRejections() const = 0;
+  virtual std::uint64_t zuptRefusals() const = 0;
 };
 
 template <int N>
@@ -114,11 +117,12 @@ class LayoutFilter final : public Filter {
     const nav::ZuptConfig& z = ekf_.config().zupt;
     if (z.on && stops_.add(ekf_)) {
       stop_verdict_ = stops_.stationary() ? 1 : 0;
-      if (stops_.stationary()) nav::updateZupt(ekf_, stops_);
+      if (stops_.stationary() && nav::updateZupt(ekf_, stops_).status != nav::Status::kOk) ++zupt_refusals_;
     }
     if (c.on && ++nhc_count_ >= c.every_samples) {
       nhc_count_ = 0;
       const nav::NhcUpdateReport r = nav::updateNhc(ekf_, c);
+      if (r.status != nav::Status::kOk) ++nhc_rejections_;
       if (r.status == nav::Status::kOk || r.status == nav::Status::kRejectedByGate) {
         nhc_nis_ = r.nis;
         nhc_dof_ = 2;
@@ -126,6 +130,8 @@ class LayoutFilter final : public Filter {
     }
   }
   int stopVerdict() const override { return stop_verdict_; }
+  std::uint64_t nhcRejections() const override { return nhc_rejections_; }
+  std::uint64_t zuptRefusals() const override { return zupt_refusals_; }
   void takeNhc(double& nis_sum, int& dof) override {
     nis_sum = nhc_nis_;
     dof = nhc_dof_;
@@ -173,6 +179,7 @@ class LayoutFilter final : public Filter {
   int nhc_count_ = 0;
   nav::StopDetector stops_;
   int stop_verdict_ = -1;
+  std::uint64_t nhc_rejections_ = 0, zupt_refusals_ = 0;
   double nhc_nis_ = 0.0;
   int nhc_dof_ = 0;
 };
@@ -406,6 +413,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
   for (const Runner& rn : runners) {
     result.covariance_repairs.push_back(rn.filter ? rn.filter->repairs() : 0);
     result.fix_time_rejections.push_back(rn.fix_time_rejections);
+    result.nhc_rejections.push_back(rn.filter ? rn.filter->nhcRejections() : 0);
+    result.zupt_refusals.push_back(rn.filter ? rn.filter->zuptRefusals() : 0);
     result.yaw_bank.push_back(rn.filter ? rn.filter->yawBank(result.start_t) : YawBankOutcome{});
   }
   if (!started) {

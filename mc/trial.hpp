@@ -130,6 +130,10 @@ struct TrialRun {
   // Per estimator: fixes its filter refused for their time of validity (nav::Status::kFixTooOld,
   // kFixInFuture: a latency beyond the state history, or filter.gps_latency_s above the truth's).
   std::vector<std::uint64_t> fix_time_rejections;
+  // Per estimator: non-holonomic constraint updates its gate rejected, and stationary windows whose
+  // zero-velocity update was refused (the filter's speed above filter.zupt.max_speed_mps or the
+  // gate): aids that did not apply, counted so that none is silent.
+  std::vector<std::uint64_t> nhc_rejections, zupt_refusals;
   // Per estimator: what its yaw bank did (nav/yaw_bank.hpp; `on` false without one).
   std::vector<YawBankOutcome> yaw_bank;
   // What the filters were configured with, so a replay can be given the same values: the filter

@@ -177,6 +177,18 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
                        " trials (not finite, negative, beyond its ceiling or not positive definite: "
                        "nav/covariance_health.hpp); those trials' consistency figures are not a filter's own",
                    name, e.covariance_repairs});
+    if (e.nhc_rejections > 0)
+      w.push_back({"nhc_rejected",
+                   name + ": " + std::to_string(e.nhc_rejections) +
+                       " non-holonomic constraint updates were not applied (rejected by their chi-square gate, "
+                       "nav/nhc.hpp: a car sliding more than its model, or a wrong mounting)",
+                   name, e.nhc_rejections});
+    if (e.zupt_refusals > 0)
+      w.push_back({"zupt_refused",
+                   name + ": " + std::to_string(e.zupt_refusals) +
+                       " windows called stationary got no zero-velocity update (the filter's own speed above "
+                       "filter.zupt.max_speed_mps, or the update's chi-square gate: nav/zupt.hpp)",
+                   name, e.zupt_refusals});
     if (e.stop_false > 0)
       w.push_back({"false_stop",
                    name + ": the stop detector called " + std::to_string(e.stop_false) +
