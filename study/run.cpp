@@ -177,24 +177,19 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
                        " trials (not finite, negative, beyond its ceiling or not positive definite: "
                        "nav/covariance_health.hpp); those trials' consistency figures are not a filter's own",
                    name, e.covariance_repairs});
-    if (e.nhc_rejections > 0)
-      w.push_back({"nhc_rejected",
-                   name + ": " + std::to_string(e.nhc_rejections) +
-                       " non-holonomic constraint updates were not applied (rejected by their chi-square gate, "
-                       "nav/nhc.hpp: a car sliding more than its model, or a wrong mounting)",
-                   name, e.nhc_rejections});
-    if (e.zupt_refusals > 0)
-      w.push_back({"zupt_refused",
-                   name + ": " + std::to_string(e.zupt_refusals) +
-                       " windows called stationary got no zero-velocity update (the filter's own speed above "
-                       "filter.zupt.max_speed_mps, or the update's chi-square gate: nav/zupt.hpp)",
-                   name, e.zupt_refusals});
-    if (e.stop_false > 0)
-      w.push_back({"false_stop",
-                   name + ": the stop detector called " + std::to_string(e.stop_false) +
-                       " output epochs of a moving car stationary (nav/zupt.hpp; the update is refused above "
-                       "filter.zupt.max_speed_mps, not below it)",
-                   name, e.stop_false});
+    // The land-vehicle aids (nav/nhc.hpp, nav/zupt.hpp): what they declined, and false stops.
+    const auto counted = [&](const char* code, std::int64_t n, const std::string& what) {
+      if (n > 0) w.push_back({code, name + ": " + std::to_string(n) + " " + what, name, n});
+    };
+    counted("nhc_rejected", e.nhc_rejections,
+            "non-holonomic constraint updates were not applied (rejected by their chi-square gate, nav/nhc.hpp: a "
+            "car sliding more than its model, or a wrong mounting)");
+    counted("zupt_refused", e.zupt_refusals,
+            "windows called stationary got no zero-velocity update (the filter's own speed above "
+            "filter.zupt.max_speed_mps, or the update's chi-square gate: nav/zupt.hpp)");
+    counted("false_stop", e.stop_false,
+            "output epochs of a moving car were called stationary by the stop detector (nav/zupt.hpp; the update "
+            "is refused above filter.zupt.max_speed_mps, not below it)");
     if (e.fix_time_rejections > 0)
       w.push_back({"gps_fix_time_rejected",
                    name + ": " + std::to_string(e.fix_time_rejections) +
