@@ -115,6 +115,16 @@ inline Eigen::Vector3d omegaElL(const LatTrig& t, double h, const Radii& r, cons
   return {-v_l.y() / (r.M + h), v_l.x() * inv_Nh, v_l.x() * (t.s / t.c) * inv_Nh};
 }
 
+// d(omega_el_l) / d(v_l), the transport rate's velocity Jacobian, from M + h, N + h and tan(lat)
+// (the callers' own, so each keeps its arithmetic): rows E, N, U of omegaElL above.
+inline Eigen::Matrix3d omegaElVelocityJacobian(double Mh, double Nh, double tan_lat) {
+  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();
+  W_v(0, 1) = -1.0 / Mh;
+  W_v(1, 0) = 1.0 / Nh;
+  W_v(2, 0) = tan_lat / Nh;
+  return W_v;
+}
+
 // Converts a small local east/north/up displacement [m] into geodetic increments
 // [dlat rad, dlon rad, dh m] at the given position.
 // Metres per unit of the error state's position rows lat, lon, h: (M + h, (N + h) cos lat, 1).

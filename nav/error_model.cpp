@@ -36,10 +36,7 @@ Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d
   F.block<3, 3>(V, B) = R_lb;
   // Equation 3: misalignment from velocity errors (through the transport rate) and gyro drift.
   // W_v = d(omega_el_l)/d(v_l); the paper's block is -W_v.
-  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();
-  W_v(0, 1) = -1.0 / Mh;
-  W_v(1, 0) = 1.0 / Nh;
-  W_v(2, 0) = tn / Nh;
+  const Eigen::Matrix3d W_v = earth::omegaElVelocityJacobian(Mh, Nh, tn);
   F.block<3, 3>(A, V) = -W_v;
   F.block<3, 3>(A, G) = R_lb;
   // Equations 4-5: first-order Gauss-Markov sensor errors.

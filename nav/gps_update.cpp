@@ -42,10 +42,7 @@ GpsMeasurementModel gpsMeasurementModel(const FilterConfig& cfg, const NavState&
   m.H.block<3, 3>(0, state::kAtt.index) = Dinv * (-skew(l_l));
   // v_ant = v_l + R_lb (omega_ib_b x l_b) - omega_il_l x l_l: the second term depends on the
   // attitude through l_l and on the velocity through the transport rate.
-  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();  // d(omega_el_l)/d(v_l)
-  W_v(0, 1) = -1.0 / (r.M + s.h);
-  W_v(1, 0) = 1.0 / (r.N + s.h);
-  W_v(2, 0) = std::tan(s.lat) / (r.N + s.h);
+  const Eigen::Matrix3d W_v = earth::omegaElVelocityJacobian(r.M + s.h, r.N + s.h, std::tan(s.lat));
   m.H.block<3, 3>(3, state::kVel.index) = Eigen::Matrix3d::Identity() + skew(l_l) * W_v;
   m.H.block<3, 3>(3, state::kAtt.index) = -skew(R_lb * omega_ib_b.cross(l_b)) + skew(w_il) * skew(l_l);
   // A gyro drift residual dw changes the compensated rate by dw: d(v_ant) = R_lb (dw x l_b).
@@ -297,10 +294,7 @@ GpsUpdateReport Ekf<N>::updateGpsFilter(const GpsFix& fix) {
   layoutMeasurement<N>(cfg_, at.state, at.omega_ib_b, at.f_ib_b, gps_error_at_fix, fix, m, H);
   // The invariant filter: the same residual, its H in the invariant error at the fix (the chain
   // rule through standardFromInvariant; the update does not depend on the residual's coordinates).
-  if (invariant()) {
-    const Eigen::Matrix<double, 6, 9> H_std = H.template leftCols<9>();
-    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(at.state);
-  }
+  toFilterCoordinates<N, 6>(*this, at.state, H);
   if (delayed) referToNow(at.state.t, lag, H);
   // The invariant filter's position residual is nonlinear in the product of its attitude and
   // position errors (the fix is compared in rotated axes: r = -J(-xi_att) xi_pos, so

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "nav/ekf.hpp"
+#include "nav/invariant_error.hpp"
 
 namespace nav {
 
@@ -56,6 +57,25 @@ Status applyInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H, const 
   ekf.josephUpdate(K, H, R_update);
   ekf.feedback(dx);
   return Status::kOk;
+}
+
+// Both steps: gated with R_gate, applied with R_update. `in` holds S and the NIS either way.
+template <int N, int M>
+Status updateInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, 1>& nu,
+                        const Eigen::Matrix<double, M, M>& R_gate, const Eigen::Matrix<double, M, M>& R_update,
+                        double gate, Innovation<N, M>& in) {
+  const Status st = gateInnovation<N, M>(ekf.covariance(), H, nu, R_gate, gate, in);
+  return st == Status::kOk ? applyInnovation<N, M>(ekf, H, nu, R_update, in) : st;
+}
+
+// H written in the standard error coordinates (error_state.hpp) turned into the filter's own: the
+// invariant filter's navigation columns through standardFromInvariant at the state s the
+// measurement is compared at (the chain rule; a standard filter's H is left as it is).
+template <int N, int M>
+void toFilterCoordinates(const Ekf<N>& ekf, const NavState& s, Eigen::Matrix<double, M, N>& H) {
+  if (!ekf.invariant()) return;
+  const Eigen::Matrix<double, M, 9> H_std = H.template leftCols<9>();
+  H.template leftCols<9>().noalias() = H_std * standardFromInvariant(s);
 }
 
 }  // namespace nav

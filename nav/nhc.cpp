@@ -6,7 +6,6 @@
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
 #include "nav/innovation.hpp"
-#include "nav/invariant_error.hpp"
 
 namespace nav {
 
@@ -27,12 +26,9 @@ void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d
   E.row(0) = c.R_vb.row(0);
   E.row(1) = c.R_vb.row(2);
   H.setZero();
-  // The transport rate depends on the velocity (d omega_el_l / d v_l = W_v, as in gps_update.cpp):
-  // omega_lb_b x l_b changes by [l_b x] R_bl W_v dv, 1e-7 of the direct term for a metre of lever.
-  Eigen::Matrix3d W_v = Eigen::Matrix3d::Zero();
-  W_v(0, 1) = -1.0 / (r.M + s.h);
-  W_v(1, 0) = 1.0 / (r.N + s.h);
-  W_v(2, 0) = std::tan(s.lat) / (r.N + s.h);
+  // The transport rate depends on the velocity (W_v, as in gps_update.cpp): omega_lb_b x l_b
+  // changes by [l_b x] R_bl W_v dv, 1e-7 of the direct term for a metre of lever.
+  const Eigen::Matrix3d W_v = earth::omegaElVelocityJacobian(r.M + s.h, r.N + s.h, std::tan(s.lat));
   H.template block<2, 3>(0, state::kVel.index) = E * (R_bl + skew(l_b) * R_bl * W_v);
   H.template block<2, 3>(0, state::kAtt.index) = E * (R_bl * skew(s.v_l) + skew(l_b) * R_bl * skew(w_il));
   // d(v_v) / d(rate error): a rate error dw adds dw x l_b = -[l_b x] dw.
@@ -62,14 +58,11 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   }
   ekf.flushCovariance();
   const NavState& s = ekf.state();
-  const Eigen::Vector3d f_ib_b = h.size() > 0 ? h.fromNewest(0).f_ib_b : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d& f_ib_b = h.fromNewest(0).f_ib_b;
   Eigen::Vector2d nu;
   Eigen::Matrix<double, 2, N> H;
   nhcMeasurement<N>(c, s, ekf.lastOmegaIbB(), f_ib_b, nu, H);
-  if (ekf.invariant()) {
-    const Eigen::Matrix<double, 2, 9> H_std = H.template leftCols<9>();
-    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(s);
-  }
+  toFilterCoordinates<N, 2>(ekf, s, H);
   // The marginal noise (the lateral part grows with the slip of a cornering car) for the gate and
   // the NIS; the update's white-equivalent R (filter_config.hpp).
   const Eigen::Vector3d v_v = c.R_vb * (s.q_lb.conjugate() * s.v_l);
@@ -84,13 +77,10 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
   rep.innovation = nu;
   Innovation<N, 2> in;
-  rep.status = gateInnovation<N, 2>(ekf.covariance(), H, nu, R, c.gate_chi2, in);
+  rep.status = updateInnovation<N, 2>(ekf, H, nu, R, R_u, c.gate_chi2, in);
   rep.S = in.S;
   rep.nis = in.nis;
-  if (rep.status != Status::kOk) return rep;
-  rep.status = applyInnovation<N, 2>(ekf, H, nu, R_u, in);
-  if (rep.status != Status::kOk) return rep;
-  rep.accepted = true;
+  rep.accepted = rep.status == Status::kOk;
   return rep;
 }
 

@@ -6,7 +6,6 @@
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
 #include "nav/innovation.hpp"
-#include "nav/invariant_error.hpp"
 
 namespace nav {
 
@@ -86,22 +85,16 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H(3 + i, L::kGyroGSens.index + 3 * i + j) = win.meanForce()(j);
-  if (ekf.invariant()) {
-    const Eigen::Matrix<double, 6, 9> H_std = H.template leftCols<9>();
-    H.template leftCols<9>().noalias() = H_std * standardFromInvariant(s);
-  }
+  toFilterCoordinates<N, 6>(ekf, s, H);
   Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
   for (int i = 0; i < 3; ++i) {
     R(i, i) = c.sigma_velocity * c.sigma_velocity;
     R(3 + i, 3 + i) = cfg.imu.gyro_arw(i) * cfg.imu.gyro_arw(i) / T;
   }
   Innovation<N, 6> in;
-  rep.status = gateInnovation<N, 6>(ekf.covariance(), H, nu, R, cfg.gate_chi2_pos_vel, in);
+  rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R, cfg.gate_chi2_pos_vel, in);
   rep.nis = in.nis;
-  if (rep.status != Status::kOk) return rep;
-  rep.status = applyInnovation<N, 6>(ekf, H, nu, R, in);
-  if (rep.status != Status::kOk) return rep;
-  rep.accepted = true;
+  rep.accepted = rep.status == Status::kOk;
   return rep;
 }
 
