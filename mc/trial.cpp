@@ -93,7 +93,7 @@ class Filter {
   virtual YawBankOutcome yawBank(double start_t) const = 0;
   // The non-holonomic constraint's last update since the last call (nav/nhc.hpp): its NIS and dof
   // (2; 0 without one; a gated-out one counts, as for the GPS NIS), then cleared.
-  virtual void takeNhc(double& nis_sum, int& dof) = 0;
+  virtual void takeNhc(double& nis, int& dof) = 0;
   // The stop detector's last verdict (nav/zupt.hpp): 1 stationary, 0 moving, -1 no detector.
   virtual int stopVerdict() const = 0;
   // Aid updates that did not apply (TrialRun::nhc_rejections, zupt_refusals).
@@ -132,8 +132,8 @@ class LayoutFilter final : public Filter {
   int stopVerdict() const override { return stop_verdict_; }
   std::uint64_t nhcRejections() const override { return nhc_rejections_; }
   std::uint64_t zuptRefusals() const override { return zupt_refusals_; }
-  void takeNhc(double& nis_sum, int& dof) override {
-    nis_sum = nhc_nis_;
+  void takeNhc(double& nis, int& dof) override {
+    nis = nhc_nis_;
     dof = nhc_dof_;
     nhc_nis_ = 0.0;
     nhc_dof_ = 0;
@@ -201,9 +201,9 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
                   std::uint32_t trial, const TrialOptions& opt, const std::function<void(const TrialEpoch&)>& sink) {
   // A car with random slip or roughness moves a little differently in every trial
   // (sim/vehicle_motion.hpp): the trial's own copy of the truth, for its sensors and its errors.
-  sim::Trajectory own_truth;
-  if (sim::hasRandomVehicleMotion(sc.vehicle)) own_truth = sim::vehicleTruthOfTrial(shared_truth, sc.vehicle, sc.seed, trial);
-  const sim::Trajectory& truth = sim::hasRandomVehicleMotion(sc.vehicle) ? own_truth : shared_truth;
+  const bool own = sim::hasRandomVehicleMotion(sc.vehicle);
+  const sim::Trajectory own_truth = own ? sim::vehicleTruthOfTrial(shared_truth, sc.vehicle, sc.seed, trial) : sim::Trajectory();
+  const sim::Trajectory& truth = own ? own_truth : shared_truth;
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   const Eigen::Matrix3d R_bs = imu.R_bs();
