@@ -5,6 +5,7 @@
 
 #include <boost/math/distributions/chi_squared.hpp>
 
+#include "nav/zupt.hpp"
 #include "sim/imu_model.hpp"
 
 namespace sim {
@@ -101,7 +102,9 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   // quantile of a stationary window, and the ZUPT sigma VRW sqrt(W dt): the velocity the window's
   // white accelerometer noise leaves unresolved.
   const ZuptSettings& z = f.zupt;
-  c.zupt.window_samples = std::clamp(static_cast<int>(std::lround(z.window * sc.imu.rate_hz)), 2, 100);
+  // (The scenario loader refuses a window outside [2, kMaxWindow] samples; a replay's rate is known only here.)
+  c.zupt.window_samples =
+      std::clamp(static_cast<int>(std::lround(z.window * sc.imu.rate_hz)), 2, nav::StopDetector::kMaxWindow);
   const double W = c.zupt.window_samples;
   c.zupt.false_alarm = z.false_alarm;
   c.zupt.threshold = z.threshold.value_or(bm::quantile(bm::chi_squared(6.0 * W), 1.0 - z.false_alarm) / W);

@@ -37,6 +37,7 @@
 #include <sstream>
 
 #include "nav/error_state.hpp"
+#include "nav/zupt.hpp"
 #include "sim/imu_profiles.hpp"
 
 namespace sim {
@@ -999,6 +1000,16 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
   if (!filter) filter.emplace(YAML::Node(), pseudo_path, "filter", 1);
   sc.filter = readFilterSettings(*filter);
   filter->finish();
+  // The stop detector of the *_zupt estimators holds at most StopDetector::kMaxWindow samples and
+  // needs two.
+  const bool zupt = std::any_of(sc.filter.estimators.begin(), sc.filter.estimators.end(),
+                                [](const std::string& e) { return e.ends_with("_zupt"); });
+  const long zupt_window = std::lround(sc.filter.zupt.window * sc.imu.rate_hz);
+  if (zupt && (zupt_window < 2 || zupt_window > nav::StopDetector::kMaxWindow)) {
+    filter->fail("zupt", "window_s " + formatNumber(sc.filter.zupt.window) + " s is " + std::to_string(zupt_window) +
+                             " samples at imu.rate_hz " + formatNumber(sc.imu.rate_hz) + ": must be 2 to " +
+                             std::to_string(nav::StopDetector::kMaxWindow));
+  }
   if (sc.filter.output_rate_hz > sc.imu.rate_hz) {
     filter->fail("output_rate_hz", "must not exceed imu.rate_hz (" + formatNumber(sc.imu.rate_hz) + " Hz)");
   }
