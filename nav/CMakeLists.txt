@@ -5,6 +5,7 @@ set(NAV_SOURCES
   ekf.cpp
   gps_update.cpp
   nhc.cpp
+  odometer.cpp
   zupt.cpp
   alignment.cpp
   covariance_health.cpp

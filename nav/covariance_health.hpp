@@ -117,5 +117,6 @@ extern template class CovarianceGuard<state::kScale>;
 extern template class CovarianceGuard<state::kAll>;
 extern template class CovarianceGuard<state::kGpsGSens>;
 extern template class CovarianceGuard<state::kEvery>;
+extern template class CovarianceGuard<state::kOdo>;
 
 }  // namespace nav

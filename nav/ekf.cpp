@@ -61,6 +61,7 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
       for (int j = 0; j < 3; ++j)
         sd(L::kGyroGSens.index + 3 * i + j) = cfg.p0.gyro_g_sensitivity(i, j) > 0.0 ? cfg.p0.gyro_g_sensitivity(i, j)
                                                                                     : cfg.imu.gyro_g_sensitivity_sigma(i, j);
+  if constexpr (L::kHasOdoScale) sd(L::kOdoScale.index) = cfg.odometer.scale_sigma;
   return sd.cwiseProduct(sd).asDiagonal();
 }
 
@@ -102,6 +103,10 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     if (!(m.gyro_g_sensitivity_tau > 0.0) || !std::isfinite(m.gyro_g_sensitivity_tau) ||
         !m.gyro_g_sensitivity_sigma.allFinite() || (m.gyro_g_sensitivity_sigma.array() < 0.0).any())
       return Status::kBadInput;
+  if constexpr (L::kHasOdoScale)
+    if (!(cfg.odometer.scale_sigma >= 0.0) || !std::isfinite(cfg.odometer.scale_sigma) || !(cfg.odometer.scale_tau > 0.0) ||
+        !std::isfinite(cfg.odometer.scale_tau))
+      return Status::kBadInput;
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
@@ -128,6 +133,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   gyro_scale_b_.setZero();
   accel_scale_b_.setZero();
   gyro_g_sens_b_.setZero();
+  odo_scale_ = 0.0;
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_dtheta_b_.setZero();
@@ -157,6 +163,10 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
         double& s = sensor_sigma(L::kGyroGSens.index + 3 * i + j);
         s = std::max({s, cfg.imu.gyro_g_sensitivity_sigma(i, j), cfg.p0.gyro_g_sensitivity(i, j)});
       }
+  if constexpr (L::kHasOdoScale) {
+    double& s = sensor_sigma(L::kOdoScale.index);
+    s = std::max(s, cfg.odometer.scale_sigma);
+  }
   Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
   // The invariant position error is in metres (body axes); velocity and attitude keep their units.
   if (invariant())
@@ -361,6 +371,7 @@ void Ekf<N>::correct(const Vector& dx) {
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
+  if constexpr (L::kHasOdoScale) odo_scale_ += dx(L::kOdoScale.index);
 }
 
 template <int N>
@@ -390,7 +401,9 @@ void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Mat
   template void Ekf<N>::josephUpdate<3>(const Eigen::Matrix<double, N, 3>&, const Eigen::Matrix<double, 3, N>&, \
                                         const Eigen::Matrix<double, 3, 3>&);                                   \
   template void Ekf<N>::josephUpdate<2>(const Eigen::Matrix<double, N, 2>&, const Eigen::Matrix<double, 2, N>&, \
-                                        const Eigen::Matrix<double, 2, 2>&);
+                                        const Eigen::Matrix<double, 2, 2>&);                                   \
+  template void Ekf<N>::josephUpdate<1>(const Eigen::Matrix<double, N, 1>&, const Eigen::Matrix<double, 1, N>&, \
+                                        const Eigen::Matrix<double, 1, 1>&);
 NAV_EKF_INSTANTIATE(9)
 NAV_EKF_INSTANTIATE(15)
 NAV_EKF_INSTANTIATE(18)
@@ -398,6 +411,7 @@ NAV_EKF_INSTANTIATE(21)
 NAV_EKF_INSTANTIATE(24)
 NAV_EKF_INSTANTIATE(27)
 NAV_EKF_INSTANTIATE(33)
+NAV_EKF_INSTANTIATE(16)
 #undef NAV_EKF_INSTANTIATE
 
 }  // namespace nav

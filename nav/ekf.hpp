@@ -8,8 +8,8 @@
 // Ekf<15> is the paper's full filter (`ekf15`); Ekf<9> is its real-time variant (`ekf9`), which does
 // not estimate the sensor errors: its drift and bias stay at the values given at initialisation.
 // Ekf<18>, Ekf<21>, Ekf<24>, Ekf<27>, Ekf<33> add the optional blocks of error_state.hpp (GPS
-// Gauss-Markov position error, gyro and accelerometer scale factors, gyro g-sensitivity): N names
-// the layout (StateLayout<N>).
+// Gauss-Markov position error, gyro and accelerometer scale factors, gyro g-sensitivity), Ekf<16>
+// the wheel odometer's scale factor: N names the layout (StateLayout<N>).
 //
 // Per IMU sample: predict() compensates the raw increments with the sensor estimates, runs the
 // strapdown mechanization and propagates P (every sample, or every covariance_decimation samples).
@@ -130,6 +130,8 @@ class Ekf {
   const Eigen::Vector3d& accelScale() const { return accel_scale_b_; }
   // Gyro g-sensitivity estimate, body axes [rad/s per m/s^2] (zero in layouts without it).
   const Eigen::Matrix3d& gyroGSensitivity() const { return gyro_g_sens_b_; }
+  // Wheel-odometer scale factor estimate k [-] (zero in layouts without it; odometer.hpp).
+  double odometerScale() const { return odo_scale_; }
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
@@ -227,6 +229,7 @@ class Ekf {
   Eigen::Vector3d gyro_scale_b_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_scale_b_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d gyro_g_sens_b_ = Eigen::Matrix3d::Zero();
+  double odo_scale_ = 0.0;
   // Covariance propagation pending since the last flush: time, and the compensated increments
   // in l (specific force) and b (rate and specific force, for the scale-factor blocks).
   double pending_dt_ = 0.0;
@@ -263,6 +266,7 @@ using Ekf21 = Ekf<state::kScale>;
 using Ekf24 = Ekf<state::kAll>;
 using Ekf27 = Ekf<state::kGpsGSens>;
 using Ekf33 = Ekf<state::kEvery>;
+using Ekf16 = Ekf<state::kOdo>;
 
 extern template class Ekf<state::kFull>;
 extern template class Ekf<state::kNav>;
@@ -271,6 +275,7 @@ extern template class Ekf<state::kScale>;
 extern template class Ekf<state::kAll>;
 extern template class Ekf<state::kGpsGSens>;
 extern template class Ekf<state::kEvery>;
+extern template class Ekf<state::kOdo>;
 
 // P0 (N x N) from the configured 1-sigma values at the position of s0.
 template <int N>

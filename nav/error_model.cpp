@@ -168,6 +168,12 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
         F.template block<3, 1>(A, k) = R_lb.col(i) * f_ib_b(j);
       }
   }
+  if constexpr (L::kHasOdoScale) {
+    // A random constant (tau large) or slow Gauss-Markov; it drives nothing, only the odometer sees it.
+    const OdometerConfig& o = cfg.odometer;
+    F(L::kOdoScale.index, L::kOdoScale.index) = -1.0 / o.scale_tau;
+    Qc(L::kOdoScale.index, L::kOdoScale.index) = 2.0 * o.scale_sigma * o.scale_sigma / o.scale_tau;
+  }
 }
 
 template void layoutModel<9>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
@@ -187,6 +193,9 @@ template void layoutModel<24>(ErrorModel, const NavState&, const Eigen::Vector3d
 template void layoutModel<27>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 27, 27>&,
                               Eigen::Matrix<double, 27, 27>&);
+template void layoutModel<16>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 16, 16>&,
+                              Eigen::Matrix<double, 16, 16>&);
 template void layoutModel<33>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 33, 33>&,
                               Eigen::Matrix<double, 33, 33>&);
@@ -468,6 +477,7 @@ NAV_ERROR_MODEL_INSTANTIATE(21)
 NAV_ERROR_MODEL_INSTANTIATE(24)
 NAV_ERROR_MODEL_INSTANTIATE(27)
 NAV_ERROR_MODEL_INSTANTIATE(33)
+NAV_ERROR_MODEL_INSTANTIATE(16)
 #undef NAV_ERROR_MODEL_INSTANTIATE
 
 }  // namespace nav

@@ -95,6 +95,26 @@ struct ZuptConfig {
   double sigma_velocity = 0.0; // ZUPT 1-sigma per axis [m/s]; 0: VRW sqrt(W dt), what the window's noise allows
 };
 
+// The wheel odometer (odometer.hpp: its frames and model): forward speed of the constrained point
+// (the same vehicle frame and point as the NHC: nhc.R_vb, nhc.lever_arm_b) from the distance a
+// wheel-pulse counter rolled over an interval, with the scale-factor state of the 16-state layout.
+// The noise of a mean speed over an interval T is white: sigma_speed^2 T_nominal / T (the sensor's
+// own speed noise, given for the nominal interval) plus the counter's quantisation: the distance
+// is counted in whole pulses at both ends, an error of quantum (u1 - u0), u uniform, whose
+// variance quantum^2 / 6 over T^2 is the speed's (adjacent intervals share an end and are
+// negatively correlated: treated as white, the filter is conservative about their averages).
+struct OdometerConfig {
+  bool on = false;              // the harness's ekf16_odo* estimators turn it on
+  double sigma_speed = 0.02;    // white speed noise over nominal_interval [m/s]
+  double nominal_interval = 0.1;  // [s]
+  double quantum = 0.0;         // distance per pulse [m] (0: no quantisation)
+  double scale_sigma = 0.01;    // 1-sigma of the scale factor k [-] (a tyre's radius against its nominal)
+  double scale_tau = 1e12;      // its correlation time [s] (large: a random constant)
+  double min_interval = 1e-3;   // shorter intervals are refused [s]
+  double max_interval = 2.0;    // longer ones too (a log's gap: the mean speed tells little) [s]
+  double gate_chi2 = 15.1367;   // 0.9999 quantile of chi-square with 1 dof
+};
+
 struct FilterConfig {
   ErrorModel model = ErrorModel::kFull;
   ImuNoiseModel imu;
@@ -158,6 +178,8 @@ struct FilterConfig {
   NhcConfig nhc;
   // Zero-velocity and zero-rate updates at stops (zupt.hpp) of the *_zupt estimators; off by default.
   ZuptConfig zupt;
+  // The wheel odometer (odometer.hpp) of the ekf16_odo* estimators; off by default.
+  OdometerConfig odometer;
   // The second-order term of the specific force in l (the velocity part of a truncated
   // second-order filter's mean correction, Gelb 1974 sec. 6.1; the harness's ekf*_so estimators).
   // With the attitude error eps (R_lb_hat = exp([eps x]) R_lb) and the accelerometer-bias residual

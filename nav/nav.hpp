@@ -44,5 +44,6 @@
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
 #include "nav/nhc.hpp"
+#include "nav/odometer.hpp"
 #include "nav/yaw_bank.hpp"
 #include "nav/zupt.hpp"

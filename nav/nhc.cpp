@@ -10,34 +10,40 @@
 namespace nav {
 
 template <int N>
-void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d& omega_ib_b,
-                    const Eigen::Vector3d& f_ib_b, Eigen::Vector2d& predicted, Eigen::Matrix<double, 2, N>& H) {
+void vehicleVelocityMeasurement(const Eigen::Matrix3d& R_vb, const Eigen::Vector3d& l_b, const NavState& s,
+                                const Eigen::Vector3d& omega_ib_b, const Eigen::Vector3d& f_ib_b, Eigen::Vector3d& v_v,
+                                Eigen::Matrix<double, 3, N>& H) {
   using L = StateLayout<N>;
   const earth::Radii r = earth::radii(s.lat);
   const Eigen::Matrix3d R_bl = s.q_lb.toRotationMatrix().transpose();
   const Eigen::Vector3d w_il = earth::omegaIeL(s.lat) + earth::omegaElL(s.lat, s.h, r, s.v_l);
   const Eigen::Vector3d omega_lb_b = omega_ib_b - R_bl * w_il;
-  const Eigen::Vector3d& l_b = c.lever_arm_b;
-  const Eigen::Vector3d v_v = c.R_vb * (R_bl * s.v_l + omega_lb_b.cross(l_b));
-  predicted = {v_v.x(), v_v.z()};
-
-  // The two rows of R_vb the measurement keeps.
-  Eigen::Matrix<double, 2, 3> E;
-  E.row(0) = c.R_vb.row(0);
-  E.row(1) = c.R_vb.row(2);
+  v_v = R_vb * (R_bl * s.v_l + omega_lb_b.cross(l_b));
   H.setZero();
   // The transport rate depends on the velocity (W_v, as in gps_update.cpp): omega_lb_b x l_b
   // changes by [l_b x] R_bl W_v dv, 1e-7 of the direct term for a metre of lever.
   const Eigen::Matrix3d W_v = earth::omegaElVelocityJacobian(r.M + s.h, r.N + s.h, std::tan(s.lat));
-  H.template block<2, 3>(0, state::kVel.index) = E * (R_bl + skew(l_b) * R_bl * W_v);
-  H.template block<2, 3>(0, state::kAtt.index) = E * (R_bl * skew(s.v_l) + skew(l_b) * R_bl * skew(w_il));
+  H.template block<3, 3>(0, state::kVel.index) = R_vb * (R_bl + skew(l_b) * R_bl * W_v);
+  H.template block<3, 3>(0, state::kAtt.index) = R_vb * (R_bl * skew(s.v_l) + skew(l_b) * R_bl * skew(w_il));
   // d(v_v) / d(rate error): a rate error dw adds dw x l_b = -[l_b x] dw.
-  const Eigen::Matrix<double, 2, 3> J_v_w = -E * skew(l_b);
-  if constexpr (L::kHasBias) H.template block<2, 3>(0, L::kGyroDrift.index) = J_v_w;
-  if constexpr (L::kHasScale) H.template block<2, 3>(0, L::kGyroScale.index) = J_v_w * omega_ib_b.asDiagonal();
+  const Eigen::Matrix3d J_v_w = -R_vb * skew(l_b);
+  if constexpr (L::kHasBias) H.template block<3, 3>(0, L::kGyroDrift.index) = J_v_w;
+  if constexpr (L::kHasScale) H.template block<3, 3>(0, L::kGyroScale.index) = J_v_w * omega_ib_b.asDiagonal();
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) H.template block<2, 1>(0, L::kGyroGSens.index + 3 * i + j) = J_v_w.col(i) * f_ib_b(j);
+      for (int j = 0; j < 3; ++j) H.template block<3, 1>(0, L::kGyroGSens.index + 3 * i + j) = J_v_w.col(i) * f_ib_b(j);
+}
+
+template <int N>
+void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d& omega_ib_b,
+                    const Eigen::Vector3d& f_ib_b, Eigen::Vector2d& predicted, Eigen::Matrix<double, 2, N>& H) {
+  Eigen::Vector3d v_v;
+  Eigen::Matrix<double, 3, N> H_v;
+  vehicleVelocityMeasurement<N>(c.R_vb, c.lever_arm_b, s, omega_ib_b, f_ib_b, v_v, H_v);
+  // The lateral (x) and vertical (z) rows.
+  predicted = {v_v.x(), v_v.z()};
+  H.row(0) = H_v.row(0);
+  H.row(1) = H_v.row(2);
 }
 
 template <int N>
@@ -85,6 +91,9 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
 }
 
 #define NAV_NHC_INSTANTIATE(N)                                                                                    \
+  template void vehicleVelocityMeasurement<N>(const Eigen::Matrix3d&, const Eigen::Vector3d&, const NavState&,       \
+                                              const Eigen::Vector3d&, const Eigen::Vector3d&, Eigen::Vector3d&,      \
+                                              Eigen::Matrix<double, 3, N>&);                                          \
   template void nhcMeasurement<N>(const NhcConfig&, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&, \
                                   Eigen::Vector2d&, Eigen::Matrix<double, 2, N>&);                               \
   template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&);
@@ -95,6 +104,7 @@ NAV_NHC_INSTANTIATE(21)
 NAV_NHC_INSTANTIATE(24)
 NAV_NHC_INSTANTIATE(27)
 NAV_NHC_INSTANTIATE(33)
+NAV_NHC_INSTANTIATE(16)
 #undef NAV_NHC_INSTANTIATE
 
 }  // namespace nav

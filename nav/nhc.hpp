@@ -38,6 +38,14 @@ struct NhcUpdateReport {
   bool accepted = false;
 };
 
+// The velocity of the point at lever arm l_b in the vehicle frame (the formula above) and its
+// Jacobian with respect to the N-state error, standard coordinates: the part the NHC and the
+// wheel odometer (odometer.hpp) share.
+template <int N>
+void vehicleVelocityMeasurement(const Eigen::Matrix3d& R_vb, const Eigen::Vector3d& l_b, const NavState& s,
+                                const Eigen::Vector3d& omega_ib_b, const Eigen::Vector3d& f_ib_b, Eigen::Vector3d& v_v,
+                                Eigen::Matrix<double, 3, N>& H);
+
 // The constraint's predicted measurement and its H for the N-state layout at state s, with the
 // compensated rate omega_ib_b and specific force f_ib_b [rad/s, m/s^2]. H in the standard error
 // coordinates (the invariant filter maps it, updateNhc).

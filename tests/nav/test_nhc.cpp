@@ -90,3 +90,49 @@ TEST(Nhc, GivenATurningTiltedStateWithLeverArmAndMounting_ThenHIsTheNumericalDer
   EXPECT_GT(att_norm, 5.0);
   EXPECT_GT(gsens_norm, 1.0);
 }
+
+// The forward row is the wheel odometer's (nav/odometer.hpp): the shared vehicle-velocity
+// measurement checked in all three rows, and the NHC's rows are its lateral and vertical ones.
+TEST(Nhc, GivenTheSameState_ThenTheVehicleVelocityJacobianIsNumericalInEveryRowAndTheNhcTakesRowsXAndZ) {
+  // Given
+  Point p;
+  p.s.lat = -0.61;
+  p.s.lon = 2.1;
+  p.s.h = 40.0;
+  p.s.v_l = Eigen::Vector3d(-12.0, 4.0, -0.3);
+  p.s.q_lb = nav::quatLbFromEuler({-0.04, 0.06, -2.2});
+  p.omega_ib_b = Eigen::Vector3d(-0.03, 0.02, -0.25);
+  p.f_ib_b = Eigen::Vector3d(-0.8, 2.0, 9.6);
+  const Eigen::Matrix3d R_vb = nav::rotationLbFromEuler({0.0, 0.03, -0.05});
+  const Eigen::Vector3d l_b(-0.2, -1.5, 0.3);
+  const auto velocity = [&](const Point& q) {
+    Eigen::Vector3d v_v;
+    Eigen::Matrix<double, 3, 33> unused;
+    nav::vehicleVelocityMeasurement<33>(R_vb, l_b, q.s, q.omega_ib_b, q.f_ib_b, v_v, unused);
+    return v_v;
+  };
+  // When
+  Eigen::Vector3d v_v;
+  Eigen::Matrix<double, 3, 33> H;
+  nav::vehicleVelocityMeasurement<33>(R_vb, l_b, p.s, p.omega_ib_b, p.f_ib_b, v_v, H);
+  nav::NhcConfig c;
+  c.R_vb = R_vb;
+  c.lever_arm_b = l_b;
+  Eigen::Vector2d z;
+  Eigen::Matrix<double, 2, 33> H_nhc;
+  nav::nhcMeasurement<33>(c, p.s, p.omega_ib_b, p.f_ib_b, z, H_nhc);
+  // Then
+  const Eigen::Vector3d mpu = nav::earth::metresPerPositionUnit(p.s.lat, p.s.h, nav::earth::radii(p.s.lat));
+  for (int i = 3; i < 33; ++i) {
+    const double d = 1e-6;
+    const Eigen::Vector3d num = (velocity(moved(p, i, d)) - velocity(moved(p, i, -d))) / (2.0 * d);
+    for (int r = 0; r < 3; ++r)
+      EXPECT_NEAR(H(r, i), num(r), 1e-7 * (1.0 + std::abs(num(r)))) << "row " << r << " state " << i;
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(H.col(i).norm(), 0.0) << "position column " << i << " (mpu " << mpu(i) << ")";
+  EXPECT_EQ(z, Eigen::Vector2d(v_v.x(), v_v.z()));
+  EXPECT_EQ(H_nhc.row(0), H.row(0));
+  EXPECT_EQ(H_nhc.row(1), H.row(2));
+  // The forward row carries the speed's attitude and rate dependence.
+  EXPECT_GT((H.block<1, 3>(1, nav::state::kAtt.index).norm()), 5.0);
+}

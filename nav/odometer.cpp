@@ -1,0 +1,112 @@
+#include "nav/odometer.hpp"
+
+#include <cmath>
+
+#include "nav/innovation.hpp"
+#include "nav/nhc.hpp"
+
+namespace nav {
+
+namespace {
+
+// Forward speed of the constrained point for one history sample [m/s] and its H row.
+template <int N>
+double forwardSpeed(const NhcConfig& frame, const HistorySample& h, Eigen::Matrix<double, 1, N>& H) {
+  Eigen::Vector3d v_v;
+  Eigen::Matrix<double, 3, N> H_v;
+  vehicleVelocityMeasurement<N>(frame.R_vb, frame.lever_arm_b, h.state, h.omega_ib_b, h.f_ib_b, v_v, H_v);
+  H = H_v.row(1);
+  return v_v.y();
+}
+
+bool validConfig(const OdometerConfig& c) {
+  return c.sigma_speed > 0.0 && std::isfinite(c.sigma_speed) && c.nominal_interval > 0.0 &&
+         std::isfinite(c.nominal_interval) && c.quantum >= 0.0 && std::isfinite(c.quantum) && c.min_interval > 0.0 &&
+         c.max_interval >= c.min_interval && std::isfinite(c.max_interval) && c.gate_chi2 > 0.0;
+}
+
+}  // namespace
+
+template <int N>
+Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, double& predicted, Eigen::Matrix<double, 1, N>& H) {
+  using L = StateLayout<N>;
+  const auto& hist = ekf.history();
+  constexpr double tol = Ekf<N>::kFixTimeTolerance;
+  const NhcConfig& frame = ekf.config().nhc;  // the vehicle frame and point the two aids share
+  HistorySample a, b;
+  const HistoryLookup la = hist.at(m.t0, tol, a);
+  const HistoryLookup lb = hist.at(m.t1, tol, b);
+  if (la == HistoryLookup::kTooOld || lb == HistoryLookup::kTooOld) return Status::kFixTooOld;
+  if (la == HistoryLookup::kInFuture || lb == HistoryLookup::kInFuture) return Status::kFixInFuture;
+  // Trapezoid over t0, the samples strictly inside, t1 (oldest first), of the speed and of its H
+  // row: the error the history carries is the same at every sample (the feedback moves them all),
+  // so the mean's derivative is the mean of the rows.
+  Eigen::Matrix<double, 1, N> H_prev, H_i, H_area = Eigen::Matrix<double, 1, N>::Zero();
+  double t_prev = m.t0, p_prev = forwardSpeed<N>(frame, a, H_prev), area = 0.0;
+  const auto add = [&](double t, double p) {
+    area += 0.5 * (p + p_prev) * (t - t_prev);
+    H_area += 0.5 * (H_i + H_prev) * (t - t_prev);
+    t_prev = t;
+    p_prev = p;
+    H_prev = H_i;
+  };
+  for (int i = hist.size() - 1; i >= 0; --i) {
+    const HistorySample& h = hist.fromNewest(i);
+    if (h.state.t <= m.t0 + tol || h.state.t >= m.t1 - tol) continue;
+    add(h.state.t, forwardSpeed<N>(frame, h, H_i));
+  }
+  add(m.t1, forwardSpeed<N>(frame, b, H_i));
+  predicted = area / (m.t1 - m.t0);
+  H = H_area / (m.t1 - m.t0);
+  if constexpr (L::kHasOdoScale) H(L::kOdoScale.index) = -predicted;
+  toFilterCoordinates<N, 1>(ekf, b.state, H);
+  return Status::kOk;
+}
+
+template <int N>
+OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m) {
+  OdometerUpdateReport rep;
+  if (!ekf.initialised()) return rep;
+  const double T = m.t1 - m.t0;
+  if (!validConfig(c) || !std::isfinite(m.t0) || !std::isfinite(m.t1) || !std::isfinite(m.distance) ||
+      !(T >= c.min_interval) || !(T <= c.max_interval)) {
+    rep.status = Status::kBadInput;
+    return rep;
+  }
+  ekf.flushCovariance();
+  double predicted = 0.0;
+  Eigen::Matrix<double, 1, N> H;
+  rep.status = odometerMeasurement<N>(ekf, m, predicted, H);
+  if (rep.status != Status::kOk) return rep;
+  const double one_k = 1.0 + ekf.odometerScale();
+  const double z = m.distance / (T * one_k);
+  // White speed noise of the nominal interval, averaged over this one, and the counter's
+  // quantisation at both ends (filter_config.hpp); both divided by the same (1 + k_est).
+  const double var = (c.sigma_speed * c.sigma_speed * c.nominal_interval / T + c.quantum * c.quantum / (6.0 * T * T)) /
+                     (one_k * one_k);
+  Eigen::Matrix<double, 1, 1> nu, R;
+  nu(0) = predicted - z;
+  R(0) = var;
+  rep.innovation = nu(0);
+  Innovation<N, 1> in;
+  rep.status = updateInnovation<N, 1>(ekf, H, nu, R, R, c.gate_chi2, in);
+  rep.S = in.S(0);
+  rep.nis = in.nis;
+  rep.accepted = rep.status == Status::kOk;
+  return rep;
+}
+
+#define NAV_ODOMETER_INSTANTIATE(N)                                                                                 \
+  template Status odometerMeasurement<N>(const Ekf<N>&, const OdometerMeasurement&, double&, Eigen::Matrix<double, 1, N>&); \
+  template OdometerUpdateReport updateOdometer<N>(Ekf<N>&, const OdometerConfig&, const OdometerMeasurement&);
+NAV_ODOMETER_INSTANTIATE(9)
+NAV_ODOMETER_INSTANTIATE(15)
+NAV_ODOMETER_INSTANTIATE(16)
+NAV_ODOMETER_INSTANTIATE(18)
+NAV_ODOMETER_INSTANTIATE(21)
+NAV_ODOMETER_INSTANTIATE(24)
+NAV_ODOMETER_INSTANTIATE(27)
+NAV_ODOMETER_INSTANTIATE(33)
+#undef NAV_ODOMETER_INSTANTIATE
+
+}  // namespace nav

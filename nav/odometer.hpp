@@ -1,0 +1,55 @@
+// Wheel odometer: the forward speed of a land vehicle from the distance its wheel-pulse counter
+// rolled over an interval. The counter reads the distance the wheel rolled times (1 + k), k the
+// scale factor (a tyre's effective radius against the nominal one the pulses are converted with:
+// pressure, load, wear; 0.2-1 %), in whole pulses. The forward speed it gives is the mean over the
+// interval, which a fast-turning or braking car is not at either end of it.
+//
+// Frames and point: those of the NHC (nhc.hpp): v = vehicle (right, forward, up), R_vb its
+// mounting from the IMU's body frame, the constrained point (rear axle) at lever arm l_b; the
+// odometer's speed is v_v.y there. Units SI.
+//
+// Measurement: z = distance / (T (1 + k_est)), T = t1 - t0; predicted: the trapezoidal mean over
+// the filter's state history (state_history.hpp) of the point's forward speed from t0 to t1, so a
+// braking car's mean speed is compared with a mean, not with the speed at t1 (2 m/s^2 over a
+// 0.1 s interval: 0.1 m/s). Innovation nu = predicted - z = H dx + noise:
+//   H_nav = the forward row of nhc.hpp's H (velocity, attitude, rate blocks), averaged with the
+//           same trapezoid weights: the feedback moves every history sample by the same velocity
+//           and attitude correction, so the mean's derivative is the mean of the rows;
+//   H_k   = -predicted   (dk = k - k_est, error_state.hpp: z = (1 + dk) v + noise).
+// The noise: filter_config.hpp, OdometerConfig.
+// Flight code: fixed sizes, no heap, no exceptions; a failure is a Status.
+#pragma once
+
+#include "nav/ekf.hpp"
+
+namespace nav {
+
+// One interval of the counter: the distance it rolled over (t0, t1] (pulses times the nominal
+// distance per pulse, signed with the direction of travel) [s, m].
+struct OdometerMeasurement {
+  double t0 = 0.0;
+  double t1 = 0.0;
+  double distance = 0.0;
+};
+
+struct OdometerUpdateReport {
+  Status status = Status::kNotInitialised;
+  double innovation = 0.0;  // predicted minus measured mean forward speed [m/s]
+  double S = 0.0;           // its variance [m^2/s^2]
+  double nis = 0.0;
+  bool accepted = false;
+};
+
+// The predicted mean forward speed over (t0, t1] from the state history and H at t1 (standard
+// coordinates). kFixTooOld / kFixInFuture when the history does not cover the interval.
+template <int N>
+Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, double& predicted, Eigen::Matrix<double, 1, N>& H);
+
+// One odometer update at the filter's current epoch (t1 at or before it, t0 within its history):
+// P brought up to date, the chi-square gate at c.gate_chi2, the Joseph update and the feedback.
+// Refused intervals (non-finite, outside [min_interval, max_interval]) are kBadInput; rejected or
+// failed updates change nothing.
+template <int N>
+OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m);
+
+}  // namespace nav

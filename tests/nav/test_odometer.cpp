@@ -1,0 +1,111 @@
+// The wheel odometer's update (nav/odometer.hpp) on the 16-state filter: its H against what the
+// filter's own feedback does to the innovation (a correction dx changes the prediction by -H dx,
+// the mean over the state history included), its noise, and its refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "nav/attitude.hpp"
+#include "nav/odometer.hpp"
+
+namespace {
+
+// A 16-state filter turning at 0.3 rad/s and accelerating forward, 30 samples at 100 Hz in, with
+// a mounting rotation and a lever arm to the rear axle.
+nav::Ekf16 movingFilter() {
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-3);
+  cfg.imu.accel_vrw.setConstant(1e-2);
+  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
+  cfg.imu.accel_bias.sigma.setConstant(1e-2);
+  cfg.nhc.R_vb = nav::rotationLbFromEuler({0.01, 0.02, -0.03});
+  cfg.nhc.lever_arm_b = Eigen::Vector3d(0.1, -1.4, -0.3);
+  cfg.odometer.on = true;
+  cfg.odometer.scale_sigma = 0.01;
+  nav::NavState s0;
+  s0.lat = 0.7;
+  s0.lon = 0.2;
+  s0.h = 200.0;
+  s0.v_l = Eigen::Vector3d(6.0, 9.0, 0.2);
+  s0.q_lb = nav::quatLbFromEuler({0.02, -0.04, 0.6});
+  nav::Ekf16 ekf;
+  EXPECT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  const double dt = 0.01;
+  for (int k = 1; k <= 30; ++k) {
+    const nav::ImuIncrement inc =
+        nav::incrementFromRates(k * dt, dt, Eigen::Vector3d(0.01, -0.02, 0.3), Eigen::Vector3d(0.3, 1.5, 9.8));
+    EXPECT_EQ(ekf.predict(inc), nav::Status::kOk);
+  }
+  return ekf;
+}
+
+double innovation(const nav::Ekf16& ekf, const nav::OdometerMeasurement& m) {
+  double p = 0.0;
+  Eigen::Matrix<double, 1, 16> H;
+  EXPECT_EQ(nav::odometerMeasurement<16>(ekf, m, p, H), nav::Status::kOk);
+  return p - m.distance / ((m.t1 - m.t0) * (1.0 + ekf.odometerScale()));
+}
+
+}  // namespace
+
+TEST(Odometer, GivenAMovingFilter_WhenEachNavigationAndScaleStateIsFedBack_ThenTheInnovationMovesByMinusHdx) {
+  // Given: the last 0.1 s, a distance that matches the prediction (so -predicted = -z)
+  nav::Ekf16 ekf = movingFilter();
+  nav::OdometerMeasurement m{0.2, 0.3, 0.0};
+  double p = 0.0;
+  Eigen::Matrix<double, 1, 16> H;
+  ASSERT_EQ(nav::odometerMeasurement<16>(ekf, m, p, H), nav::Status::kOk);
+  m.distance = p * (m.t1 - m.t0);
+  const double nu0 = innovation(ekf, m);
+  using L = nav::StateLayout<16>;
+  for (int i = 3; i < 16; ++i) {
+    if (i >= L::kGyroDrift.index && i < L::kAccelBias.end()) continue;  // rates: tests/nav/test_nhc.cpp
+    // When
+    const double d = 1e-6;
+    nav::Ekf16 plus = ekf, minus = ekf;
+    nav::Ekf16::Vector dx = nav::Ekf16::Vector::Zero();
+    dx(i) = d;
+    plus.feedback(dx);
+    minus.feedback(-dx);
+    // Then
+    const double num = (innovation(minus, m) - innovation(plus, m)) / (2.0 * d);
+    EXPECT_NEAR(H(i), num, 1e-6 * (1.0 + std::abs(num))) << "state " << i;
+  }
+  EXPECT_NEAR(nu0, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(H(L::kOdoScale.index), -p);
+  EXPECT_GT(p, 5.0);  // a car in motion
+}
+
+TEST(Odometer, GivenAMeasurementThatDisagrees_ThenTheUpdateMovesTheScaleAndSpeedAndTheNisIsNuSquaredOverS) {
+  // Given: the counter reads 2 % more than the filter predicts
+  nav::Ekf16 ekf = movingFilter();
+  nav::OdometerMeasurement m{0.2, 0.3, 0.0};
+  double p = 0.0;
+  Eigen::Matrix<double, 1, 16> H;
+  ASSERT_EQ(nav::odometerMeasurement<16>(ekf, m, p, H), nav::Status::kOk);
+  m.distance = 1.02 * p * 0.1;
+  nav::OdometerConfig c = ekf.config().odometer;
+  c.quantum = 0.02;
+  // When
+  const nav::OdometerUpdateReport r = nav::updateOdometer(ekf, c, m);
+  // Then
+  ASSERT_EQ(r.status, nav::Status::kOk);
+  EXPECT_NEAR(r.innovation, -0.02 * p, 1e-9);
+  EXPECT_NEAR(r.nis, r.innovation * r.innovation / r.S, 1e-12);
+  const double R = c.sigma_speed * c.sigma_speed + c.quantum * c.quantum / (6.0 * 0.01);
+  EXPECT_GT(r.S, R);
+  EXPECT_GT(ekf.odometerScale(), 0.0);  // the counter reads more: part of it is the scale factor
+}
+
+TEST(Odometer, GivenIntervalsTheHistoryOrConfigurationCannotServe_ThenTheyAreRefusedAndNothingChanges) {
+  nav::Ekf16 ekf = movingFilter();
+  const nav::NavState before = ekf.state();
+  const nav::OdometerConfig& c = ekf.config().odometer;
+  EXPECT_EQ(nav::updateOdometer(ekf, c, {0.31, 0.41, 1.0}).status, nav::Status::kFixInFuture);
+  EXPECT_EQ(nav::updateOdometer(ekf, c, {-5.0, -4.9, 1.0}).status, nav::Status::kFixTooOld);
+  EXPECT_EQ(nav::updateOdometer(ekf, c, {0.2, 0.2, 0.0}).status, nav::Status::kBadInput);
+  EXPECT_EQ(nav::updateOdometer(ekf, c, {0.2, 0.3, std::nan("")}).status, nav::Status::kBadInput);
+  EXPECT_EQ(nav::updateOdometer(ekf, c, {-3.0, 0.3, 1.0}).status, nav::Status::kBadInput);  // beyond max_interval
+  EXPECT_EQ(ekf.state().v_l, before.v_l);
+  EXPECT_EQ(ekf.odometerScale(), 0.0);
+}
