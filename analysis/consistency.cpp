@@ -37,9 +37,9 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
-static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 2) * sizeof(ChiSquareSums),
+static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 3) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
-static_assert(sizeof(EpochSums) == 2160, "the memory figure in consistency.hpp's file comment says 2,160 bytes");
+static_assert(sizeof(EpochSums) == 2192, "the memory figure in consistency.hpp's file comment says 2,192 bytes");
 static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
               "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
@@ -431,6 +431,7 @@ void EpochStatistics::add(const EpochRecord& r) {
   for (std::size_t g = 0; g < kNeesGroups; ++g) addChiSquare(s.nees[g], r.nees[g]);
   addChiSquare(s.nis, r.nis);
   addChiSquare(s.nhc_nis, r.nhc_nis);
+  addChiSquare(s.odo_nis, r.odo_nis);
 }
 
 EpochStatisticsSummary EpochStatistics::summary() const {
@@ -471,10 +472,13 @@ EpochStatisticsSummary EpochStatistics::summary() const {
     tally(out.anis, e.nis, e);
     e.nhc_nis = chiSquareStats(s.nhc_nis, cache);
     tally(out.anis_nhc, e.nhc_nis, e);
+    e.odo_nis = chiSquareStats(s.odo_nis, cache);
+    tally(out.anis_odo, e.odo_nis, e);
   }
   for (InsideFractions& f : out.anees) finish(f);
   finish(out.anis);
   finish(out.anis_nhc);
+  finish(out.anis_odo);
   return out;
 }
 

@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,160 bytes; 3600 epochs = 7.8 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,192 bytes; 3600 epochs = 7.9 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -177,6 +177,8 @@ struct EpochRecord {
   ChiSquareValue nis{};
   // NIS of the non-holonomic constraint's last update before this epoch (nav/nhc.hpp; dof 2).
   ChiSquareValue nhc_nis{};
+  // NIS of the wheel odometer's last update before this epoch (nav/odometer.hpp; dof 1).
+  ChiSquareValue odo_nis{};
 
   double horizontalError() const;  // hypot(E, N) [m]
   double verticalError() const { return pos_err_enu_m[2]; }
@@ -227,6 +229,7 @@ struct EpochSums {
   std::array<ChiSquareSums, kNeesGroups> nees{};
   ChiSquareSums nis{};
   ChiSquareSums nhc_nis{};
+  ChiSquareSums odo_nis{};
 };
 
 // Enforces the add() order contract: trials in increasing index, each trial's records contiguous
@@ -273,6 +276,7 @@ struct EpochSummary {
   std::array<ChiSquareStats, kNeesGroups> nees{};
   ChiSquareStats nis{};
   ChiSquareStats nhc_nis{};
+  ChiSquareStats odo_nis{};
   // An epoch is "in outage" only if every record there says so, "GPS available" only if none
   // does; epochs with mixed flags (randomised outages) count in neither subset.
   bool inOutage() const { return records > 0 && records_in_outage == records; }
@@ -297,6 +301,7 @@ struct EpochStatisticsSummary {
   std::array<InsideFractions, kNeesGroups> anees{};
   InsideFractions anis{};
   InsideFractions anis_nhc{};  // of the non-holonomic constraint's NIS (epochs with its updates)
+  InsideFractions anis_odo{};  // of the wheel odometer's NIS (epochs with its updates)
 };
 
 class EpochStatistics {

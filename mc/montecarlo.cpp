@@ -83,6 +83,7 @@ analysis::EpochRecord toRecord(const TrialEpoch& ep, std::int64_t trial) {
   }
   if (ep.has_nis) r.nis = {ep.gps.nis, ep.gps.dim};
   if (ep.nhc_dof > 0) r.nhc_nis = {ep.nhc_nis, ep.nhc_dof};
+  if (ep.odo_dof > 0) r.odo_nis = {ep.odo_nis, ep.odo_dof};
   return r;
 }
 
@@ -195,6 +196,11 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       out.row.estimators[i].nhc_rejections = static_cast<std::int64_t>(run.nhc_rejections[i]);
       out.row.estimators[i].zupt_refusals = static_cast<std::int64_t>(run.zupt_refusals[i]);
     }
+    for (std::size_t i = 0; i < specs.size() && i < run.odometer_rejections.size(); ++i) {
+      out.row.estimators[i].odometer_rejections = static_cast<std::int64_t>(run.odometer_rejections[i]);
+      if (specs[i].kind == EstimatorKind::kEkf16Odo)
+        out.row.estimators[i].odometer_dropouts = static_cast<std::int64_t>(run.odometer_dropouts);
+    }
     for (std::size_t i = 0; i < specs.size() && i < run.yaw_bank.size(); ++i) {
       TrialEstimatorRow& row = out.row.estimators[i];
       row.yaw_bank = run.yaw_bank[i].on;
@@ -271,7 +277,8 @@ std::vector<char> encodeBlock(const std::vector<TrialOutput>& outputs) {
       w.put<std::int64_t>(e.nonfinite_epochs);
       w.put<std::int64_t>(e.covariance_repairs);
       w.put<std::int64_t>(e.fix_time_rejections);
-      for (const std::int64_t v : {e.stop_detected, e.stop_missed, e.stop_false, e.nhc_rejections, e.zupt_refusals})
+      for (const std::int64_t v : {e.stop_detected, e.stop_missed, e.stop_false, e.nhc_rejections, e.zupt_refusals,
+                                   e.odometer_rejections, e.odometer_dropouts})
         w.put<std::int64_t>(v);
       w.put<std::uint8_t>(e.yaw_bank ? 1 : 0);
       w.put(e.yaw_bank_resolved_s);
@@ -310,7 +317,8 @@ std::vector<TrialOutput> decodeBlock(const std::vector<char>& bytes) {
       e.nonfinite_epochs = r.get<std::int64_t>();
       e.covariance_repairs = r.get<std::int64_t>();
       e.fix_time_rejections = r.get<std::int64_t>();
-      for (std::int64_t* v : {&e.stop_detected, &e.stop_missed, &e.stop_false, &e.nhc_rejections, &e.zupt_refusals})
+      for (std::int64_t* v : {&e.stop_detected, &e.stop_missed, &e.stop_false, &e.nhc_rejections, &e.zupt_refusals,
+                              &e.odometer_rejections, &e.odometer_dropouts})
         *v = r.get<std::int64_t>();
       e.yaw_bank = r.get<std::uint8_t>() != 0;
       e.yaw_bank_resolved_s = r.get<double>();
@@ -406,6 +414,8 @@ MonteCarloResult runMonteCarlo(const sim::Scenario& sc, const sim::Trajectory& t
         res.estimators[i].stop_false += out.row.estimators[i].stop_false;
         res.estimators[i].nhc_rejections += out.row.estimators[i].nhc_rejections;
         res.estimators[i].zupt_refusals += out.row.estimators[i].zupt_refusals;
+        res.estimators[i].odometer_rejections += out.row.estimators[i].odometer_rejections;
+        res.estimators[i].odometer_dropouts += out.row.estimators[i].odometer_dropouts;
         // Every filter has an attitude (9 states or more); gps_only has none.
         if (out.row.started && specs[i].states() >= nav::state::kNav) {
           EstimatorResult& er = res.estimators[i];

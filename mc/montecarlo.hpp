@@ -79,6 +79,9 @@ struct TrialEstimatorRow {
   // moved and the window said stationary (false stops; they can zero a velocity that is not zero).
   std::int64_t stop_detected = 0, stop_missed = 0, stop_false = 0;
   std::int64_t nhc_rejections = 0, zupt_refusals = 0;  // TrialRun's, this trial's
+  // Odometer readings the filter did not apply (TrialRun::odometer_rejections) and those the
+  // sensor lost (its dropout; counted for the estimators that read the odometer).
+  std::int64_t odometer_rejections = 0, odometer_dropouts = 0;
   nav::NavState end_estimate;            // for the paper's Table 1
 };
 
@@ -102,6 +105,7 @@ struct EstimatorResult {
   std::int64_t fix_time_rejections = 0;  // summed over the trials
   std::int64_t stop_detected = 0, stop_missed = 0, stop_false = 0;  // summed over the trials (TrialEstimatorRow)
   std::int64_t nhc_rejections = 0, zupt_refusals = 0;               // summed over the trials
+  std::int64_t odometer_rejections = 0, odometer_dropouts = 0;      // summed over the trials
   // TrialEstimatorRow::heading_settle_s and max_heading_z of every started trial, in trial order
   // (NaN and +inf kept; tallyHeadingZ counts the latter).
   std::vector<double> heading_settle_s{};

@@ -11,6 +11,7 @@
 #include "sim/filter_setup.hpp"
 #include "sim/gps_model.hpp"
 #include "sim/imu_model.hpp"
+#include "sim/odometer_model.hpp"
 #include "sim/random.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/vehicle_motion.hpp"
@@ -27,6 +28,7 @@ int EstimatorSpec::states() const {
     case EstimatorKind::kEkf24: return nav::state::kAll;
     case EstimatorKind::kEkf27GSens: return nav::state::kGpsGSens;
     case EstimatorKind::kEkf33: return nav::state::kEvery;
+    case EstimatorKind::kEkf16Odo: return nav::state::kOdo;
     case EstimatorKind::kEkf9Paper:
     case EstimatorKind::kEkf9Full: return nav::state::kNav;
     case EstimatorKind::kGpsOnly: return 6;
@@ -50,6 +52,7 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf24") k = EstimatorKind::kEkf24;
     else if (n == "ekf27_gs") k = EstimatorKind::kEkf27GSens;
     else if (n == "ekf33") k = EstimatorKind::kEkf33;
+    else if (n == "ekf16_odo") k = EstimatorKind::kEkf16Odo;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + name + "'");
     out.push_back({name, k});
   }
@@ -78,6 +81,7 @@ struct SensorTruth {
   Eigen::Vector3d gps_error_enu;                      // the receiver's Gauss-Markov error [m]
   Eigen::Vector3d gyro_no_g_b, gyro_no_scale_g_b;     // gyro bias states with g-sensitivity states
   Eigen::Matrix3d gyro_g_sensitivity_b;               // [rad/s per m/s^2]
+  double odometer_scale = 0.0;                        // the wheel odometer's k [-]
 };
 
 // One filter of one layout behind a common face, so the trial loop is written once.
@@ -99,6 +103,11 @@ class Filter {
   // Aid updates that did not apply (TrialRun::nhc_rejections, zupt_refusals).
   virtual std::uint64_t nhcRejections() const = 0;
   virtual std::uint64_t zuptRefusals() const = 0;
+  // One odometer reading (nav/odometer.hpp), applied by the estimators that read it.
+  virtual void odometer(const nav::OdometerMeasurement& m) = 0;
+  // Its last update since the last call: NIS and dof (1; 0 without one), then cleared.
+  virtual void takeOdometer(double& nis, int& dof) = 0;
+  virtual std::uint64_t odometerRejections() const = 0;
 };
 
 template <int N>
@@ -129,6 +138,22 @@ class LayoutFilter final : public Filter {
       }
     }
   }
+  void odometer(const nav::OdometerMeasurement& m) override {
+    if (!ekf_.config().odometer.on) return;
+    const nav::OdometerUpdateReport r = nav::updateOdometer(ekf_, ekf_.config().odometer, m);
+    if (r.status != nav::Status::kOk) ++odo_rejections_;
+    if (r.status == nav::Status::kOk || r.status == nav::Status::kRejectedByGate) {
+      odo_nis_ = r.nis;
+      odo_dof_ = 1;
+    }
+  }
+  void takeOdometer(double& nis, int& dof) override {
+    nis = odo_nis_;
+    dof = odo_dof_;
+    odo_nis_ = 0.0;
+    odo_dof_ = 0;
+  }
+  std::uint64_t odometerRejections() const override { return odo_rejections_; }
   int stopVerdict() const override { return stop_verdict_; }
   std::uint64_t nhcRejections() const override { return nhc_rejections_; }
   std::uint64_t zuptRefusals() const override { return zupt_refusals_; }
@@ -172,6 +197,7 @@ class LayoutFilter final : public Filter {
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
           ep.error(L::kGyroGSens.index + 3 * i + j) = tr.gyro_g_sensitivity_b(i, j) - ekf_.gyroGSensitivity()(i, j);
+    if constexpr (L::kHasOdoScale) ep.error(L::kOdoScale.index) = tr.odometer_scale - ekf_.odometerScale();
   }
 
  private:
@@ -182,6 +208,9 @@ class LayoutFilter final : public Filter {
   std::uint64_t nhc_rejections_ = 0, zupt_refusals_ = 0;
   double nhc_nis_ = 0.0;
   int nhc_dof_ = 0;
+  std::uint64_t odo_rejections_ = 0;
+  double odo_nis_ = 0.0;
+  int odo_dof_ = 0;
 };
 
 // One running estimator.
@@ -206,6 +235,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
   const sim::Trajectory& truth = own ? own_truth : shared_truth;
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
+  sim::OdometerSynthesizer odometer(sc.odometer, truth, sc.seed, trial, sc.source_path);
   const Eigen::Matrix3d R_bs = imu.R_bs();
 
   const sim::DriveMotion motion = opt.motion ? *opt.motion : sim::driveMotion(truth);
@@ -282,6 +312,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
         case nav::state::kAll: rn.filter = std::make_unique<LayoutFilter<24>>(cfg, v.st, sc.source_path); break;
         case nav::state::kGpsGSens: rn.filter = std::make_unique<LayoutFilter<27>>(cfg, v.st, sc.source_path); break;
         case nav::state::kEvery: rn.filter = std::make_unique<LayoutFilter<33>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kOdo: rn.filter = std::make_unique<LayoutFilter<16>>(cfg, v.st, sc.source_path); break;
         default: throw std::logic_error("estimator " + rn.spec.name + ": no filter layout");
       }
     }
@@ -290,6 +321,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
 
   sim::GpsMeasurement gm;
   bool have_gm = gps.next(gm);
+  nav::OdometerMeasurement om;
+  bool have_om = odometer.next(om);
   std::size_t fixes_after_levelling = 0;
   double fastest_fix_mps = 0.0;  // horizontal speed of the fastest fix after levelling
   const double grid = opt.output_dt;
@@ -356,6 +389,16 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
       have_gm = gps.next(gm);
     }
 
+    // Odometer readings up to now (on IMU samples: the loader checks the rates). The filters take
+    // those that began after they started (the one that straddles the start has no history to
+    // compare with); the alignment does not read them.
+    while (have_om && om.t1 <= t + kOnGrid) {
+      if (started && om.t0 >= result.start_t - kOnGrid)
+        for (Runner& rn : runners)
+          if (rn.filter) rn.filter->odometer(om);
+      have_om = odometer.next(om);
+    }
+
     if (!started) continue;
     const bool on_grid = grid <= 0.0 || std::abs(t / grid - std::round(t / grid)) * grid < kOnGrid;
     if (!on_grid) continue;
@@ -366,7 +409,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     const SensorTruth sensor_truth{es.gyro_error_b,  es.accel_error_b, es.gyro_error_without_scale_b,
                                    es.accel_error_without_scale_b, es.gyro_scale_b, es.accel_scale_b,
                                    gps.gaussMarkovErrorAt(t), es.gyro_error_without_g_b,
-                                   es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b};
+                                   es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b, odometer.scaleFactor()};
     for (std::size_t i = 0; i < runners.size(); ++i) {
       Runner& rn = runners[i];
       TrialEpoch ep;
@@ -394,6 +437,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
       } else {
         rn.filter->fill(ep, sensor_truth);
         rn.filter->takeNhc(ep.nhc_nis, ep.nhc_dof);
+        rn.filter->takeOdometer(ep.odo_nis, ep.odo_dof);
         ep.stop_verdict = rn.filter->stopVerdict();
       }
       const nav::NavState& E = ep.estimate;
@@ -409,12 +453,14 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     }
   }
   result.imu_epochs = k - 1;
+  result.odometer_dropouts = odometer.dropouts();
   result.started = started;
   for (const Runner& rn : runners) {
     result.covariance_repairs.push_back(rn.filter ? rn.filter->repairs() : 0);
     result.fix_time_rejections.push_back(rn.fix_time_rejections);
     result.nhc_rejections.push_back(rn.filter ? rn.filter->nhcRejections() : 0);
     result.zupt_refusals.push_back(rn.filter ? rn.filter->zuptRefusals() : 0);
+    result.odometer_rejections.push_back(rn.filter ? rn.filter->odometerRejections() : 0);
     result.yaw_bank.push_back(rn.filter ? rn.filter->yawBank(result.start_t) : YawBankOutcome{});
   }
   if (!started) {

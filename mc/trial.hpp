@@ -45,9 +45,12 @@ namespace mc {
 //   kEkf24     (ekf24): both;
 //   kEkf27GSens (ekf27_gs): + the GPS error and the gyro g-sensitivity (9 states, each element the
 //              IMU truth's sigma, random constants; the noise rule leaves G out of bias and noise);
-//   kEkf33     (ekf33): every optional block.
+//   kEkf33     (ekf33): every optional block;
+//   kEkf16Odo  (ekf16_odo): + the wheel odometer's scale factor, its sigma the truth odometer's
+//              (a random constant), with the odometer update on (nav/odometer.hpp).
 enum class EstimatorKind {
-  kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33
+  kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33,
+  kEkf16Odo
 };
 
 struct EstimatorSpec {
@@ -87,6 +90,10 @@ struct TrialEpoch {
   // in the summed dof, while one update per trial and epoch is, across independent trials.
   double nhc_nis = 0.0;
   int nhc_dof = 0;
+  // The wheel odometer's last update since the previous epoch (the ekf16_odo* estimators): NIS and
+  // dof (1; gated-out ones included; 0 without one), one per epoch for the same reason.
+  double odo_nis = 0.0;
+  int odo_dof = 0;
   // The *_zupt estimators' stop detector (nav/zupt.hpp): the verdict of its last window, 1
   // stationary, 0 moving; -1 without a detector.
   int stop_verdict = -1;
@@ -134,6 +141,10 @@ struct TrialRun {
   // zero-velocity update was refused (the filter's speed above filter.zupt.max_speed_mps or the
   // gate): aids that did not apply, counted so that none is silent.
   std::vector<std::uint64_t> nhc_rejections, zupt_refusals;
+  // Per estimator: odometer readings its filter did not apply (gate, interval outside the history
+  // or the configured range); and the readings the odometer lost (its dropout) in this trial.
+  std::vector<std::uint64_t> odometer_rejections;
+  std::uint64_t odometer_dropouts = 0;
   // Per estimator: what its yaw bank did (nav/yaw_bank.hpp; `on` false without one).
   std::vector<YawBankOutcome> yaw_bank;
   // What the filters were configured with, so a replay can be given the same values: the filter

@@ -154,10 +154,10 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
                       "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
                       "ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, or iekf9, iekf15, iekf18_gps, iekf21_sf, iekf24, iekf27_gs, iekf33");
   const std::string& est = c.filter.estimators[0];
-  if (est.ends_with("_nhc") || est.ends_with("_zupt"))
+  if (est.ends_with("_nhc") || est.ends_with("_zupt") || sim::estimatorLayout(est) == nav::state::kOdo)
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
                       est + ": the replay does not apply the land-vehicle aids yet (the vehicle frame, "
-                            "mounting and stop detector for logs are issue 16's part 4); only `insmc run` has them");
+                            "mounting, stop detector and wheel-speed log for logs are issue 16's part 4); only `insmc run` has them");
   if (nav::layoutBlocks(sim::estimatorLayout(est)).gps_error.dof > 0 &&
       !(c.filter.gps_error_sigma_h && c.filter.gps_error_sigma_v && c.filter.gps_error_tau))
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",

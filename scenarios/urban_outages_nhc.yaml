@@ -5,11 +5,15 @@
 # and the IMU sits 1 deg pitched and 2 deg yawed against the car. The *_nhc estimators apply the
 # constraint at 10 Hz with the car's mounting as calibrated (filter.nhc.mounting_rpy_deg, the same
 # 1 and 2 deg) and noise from the slip model by the rule of sim::filterConfigOf (README, NHC);
-# the slip and roughness are what they cannot know. ekf15_full on the same trials is the reference.
+# the slip and roughness are what they cannot know. ekf16_odo_nhc adds the car's wheel odometer
+# (96 edges per revolution of a 0.31 m wheel, read at 10 Hz: 2 cm pulses; a tyre radius 0.5 % off
+# per trial, 0.02 m/s of tyre slip, 1 % of readings lost) with its scale factor as a state.
+# ekf15_full on the same trials is the reference.
 name: urban_outages_nhc
 description: >-
   The urban_outages drive in a car that slips in turns, bounces on a rough road and carries its
-  IMU 1 deg pitched and 2 deg yawed; ekf15_nhc against ekf15_full on the same trials.
+  IMU 1 deg pitched and 2 deg yawed; ekf15_nhc and ekf16_odo_nhc (with the wheel odometer)
+  against ekf15_full on the same trials.
 vehicle:
   slip_deg_per_g: 1.5
   slip_noise_mps: 0.03
@@ -17,6 +21,13 @@ vehicle:
   roughness_mps: 0.03
   roughness_tau_s: 0.2
   mounting_error_deg: [0, 1, 2]
+odometer:
+  rate_hz: 10
+  wheel_radius_m: 0.31
+  pulses_per_rev: 96
+  scale_factor_sigma_pct: 0.5
+  speed_noise_mps: 0.02
+  dropout_probability: 0.01
 start: {lat_deg: 30.093283, lon_deg: 31.376692, h_m: 101.4, azimuth_deg: 0}
 alignment_s: 60
 # A 5.5 km town loop at 12-13 m/s: six 90 deg corners (slowing to 6 m/s, 15 m radius, 2.4 m/s^2
@@ -93,6 +104,6 @@ gps:
 trials: 200
 seed: 3
 filter:
-  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, gps_only]
+  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, ekf16_odo_nhc, gps_only]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps   # from the GPS velocity once above alignment_speed_mps

@@ -9,6 +9,7 @@ add_library(sim STATIC
   effective_error.cpp
   filter_setup.cpp
   gps_model.cpp
+  odometer_model.cpp
 )
 target_include_directories(sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sim PUBLIC nav Eigen3::Eigen SUNDIALS::cvode_shared Random123::Random123)

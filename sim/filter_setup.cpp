@@ -110,6 +110,17 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.zupt.threshold = z.threshold.value_or(bm::quantile(bm::chi_squared(6.0 * W), 1.0 - z.false_alarm) / W);
   c.zupt.max_speed = z.max_speed;
   c.zupt.sigma_velocity = z.sigma_velocity.value_or(c.imu.accel_vrw.maxCoeff() * std::sqrt(W / sc.imu.rate_hz));
+  // The wheel odometer (nav/odometer.hpp): the truth's own sensor model (sim/odometer_model.hpp):
+  // its speed noise per reading interval, the pulse quantum, the effective-radius sigma as the
+  // scale factor's (a random constant). A replay's scenario has no odometer block: the filter keys.
+  const OdometerSensor& odo = sc.odometer;
+  c.odometer.nominal_interval = 1.0 / odo.rate_hz;
+  c.odometer.quantum = odo.present ? odo.quantum() : 0.0;
+  c.odometer.sigma_speed = f.odometer.sigma_speed.value_or(std::max(odo.speed_noise, floor));
+  c.odometer.scale_sigma = f.odometer.scale_sigma.value_or(odo.scale_sigma);
+  // A reading may cover a few lost ones; beyond a second the mean speed says little about any instant.
+  c.odometer.max_interval = std::max(1.0, 10.0 / odo.rate_hz);
+  c.odometer.gate_chi2 = bm::quantile(bm::chi_squared(1.0), f.gate_probability);
   if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
   if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;
   if (f.p0_att) c.p0.att_enu = *f.p0_att;
@@ -135,6 +146,7 @@ void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg)
   if (estimator.ends_with("_so")) cfg.second_order_tilt = true;
   if (estimator.ends_with("_nhc") || estimator.ends_with("_nhc_zupt")) cfg.nhc.on = true;
   if (estimator.ends_with("_zupt")) cfg.zupt.on = true;
+  if (estimator.starts_with("ekf16_odo") || estimator.starts_with("iekf16_odo")) cfg.odometer.on = true;
   if (estimator.ends_with("_oc"))
     cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
 }

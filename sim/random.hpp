@@ -46,10 +46,14 @@ enum class NoiseSource : std::uint32_t {
   GpsWhiteVelocity = 14,
   GpsGaussMarkov = 15,
   GpsOutlier = 16,
-  // The vehicle's random sideslip and road roughness (one realisation per scenario, drawn with
-  // trial index kScenarioTrial: the truth is shared by every trial).
+  // The vehicle's random sideslip and road roughness (per trial: sim/vehicle_motion.hpp).
   VehicleSlip = 17,
   VehicleRoughness = 18,
+  // The wheel odometer (sim/odometer_model.hpp): scale factor, tyre slip, the counter's phase, lost readings.
+  OdometerScale = 19,
+  OdometerSlip = 20,
+  OdometerPhase = 21,
+  OdometerDropout = 22,
   // The filter's initial-error draws (the harness perturbs the filter's initial state).
   FilterInitialPosition = 32,
   FilterInitialVelocity = 33,

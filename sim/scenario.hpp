@@ -117,6 +117,13 @@ struct ZuptSettings {
   std::optional<double> sigma_velocity;  // [m/s]
 };
 
+// The wheel odometer of the ekf16_odo* estimators (nav/odometer.hpp); unset values follow from the
+// scenario's odometer: block by the rule of sim::filterConfigOf.
+struct OdometerSettings {
+  std::optional<double> sigma_speed;  // white speed noise of one reading [m/s]
+  std::optional<double> scale_sigma;  // 1-sigma of the scale-factor state [-]
+};
+
 struct FilterSettings {
   std::vector<std::string> estimators = {"ins_only", "gps_only", "ekf15_full"};
   // Process noise the filter assumes; defaults copy the IMU truth parameters (a matched filter).
@@ -163,6 +170,7 @@ struct FilterSettings {
   int covariance_decimation = 10;
   NhcSettings nhc;
   ZuptSettings zupt;
+  OdometerSettings odometer;
 };
 
 // How the car itself departs from a rolling wheel's constraints, and how the IMU sits in it
@@ -193,6 +201,19 @@ struct VehicleConfig {
   }
 };
 
+// The car's wheel odometer (sim/odometer_model.hpp): a pulse counter on the wheels, read at
+// rate_hz; present only when the scenario has an `odometer:` block.
+struct OdometerSensor {
+  bool present = false;
+  double rate_hz = 10.0;        // readings per second (a divisor of the IMU rate)
+  double wheel_radius = 0.31;   // nominal rolling radius the pulses are converted with [m]
+  int pulses_per_rev = 96;      // counted edges per wheel revolution
+  double scale_sigma = 0.005;   // 1-sigma of the per-trial scale factor k (effective radius error) [-]
+  double speed_noise = 0.02;    // white speed noise of one reading [m/s] (tyre slip; fades at rest)
+  double dropout = 0.0;         // probability that a reading is lost [-]
+  double quantum() const { return 2.0 * 3.14159265358979323846 * wheel_radius / pulses_per_rev; }  // [m per pulse]
+};
+
 struct Scenario {
   std::string name;         // file stem unless `name:` is given
   std::string source_path;  // the YAML file it came from
@@ -201,6 +222,7 @@ struct Scenario {
   double alignment_duration = 60.0;  // initial stationary period [s]
   std::vector<Segment> segments;
   VehicleConfig vehicle;
+  OdometerSensor odometer;
   ImuConfig imu;
   GpsConfig gps;
   int trials = 100;

@@ -478,6 +478,7 @@ int estimatorLayout(const std::string& name) {
   if (base == "ekf24") return nav::state::kAll;
   if (base == "ekf27_gs") return nav::state::kGpsGSens;
   if (base == "ekf33") return nav::state::kEvery;
+  if (base == "ekf16_odo") return nav::state::kOdo;
   return 0;
 }
 
@@ -490,7 +491,8 @@ const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
                                                 "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
                                                 "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so",
-                                                "ekf15_nhc", "ekf33_nhc", "ekf15_zupt", "ekf15_nhc_zupt"};
+                                                "ekf15_nhc", "ekf33_nhc", "ekf15_zupt", "ekf15_nhc_zupt", "ekf16_odo",
+                                                "ekf16_odo_nhc", "ekf16_odo_nhc_zupt"};
   return names;
 }
 
@@ -659,7 +661,29 @@ VehicleConfig readVehicleConfig(MapReader& m) {
   return v;
 }
 
+// odometer: the car's wheel-pulse counter (sim/odometer_model.hpp). Bounds: what wheel-speed
+// sensors of road cars are (a tone ring of 4 to 1000 edges per revolution on a wheel of 0.1 to
+// 1 m radius, read at up to 1 kHz), an effective-radius error within 20 %, tyre slip up to 1 m/s.
+OdometerSensor readOdometerSensor(MapReader& m) {
+  OdometerSensor o;
+  o.present = true;
+  setIf(o.rate_hz, m.number("rate_hz", {0.0, 1000.0, true, false}));
+  setIf(o.wheel_radius, m.number("wheel_radius_m", Range::closed(0.1, 1.0)));
+  if (auto n = m.integer("pulses_per_rev", 4, 1000)) o.pulses_per_rev = static_cast<int>(*n);
+  setIf(o.scale_sigma, m.number("scale_factor_sigma_pct", Range::closed(0.0, 20.0), 0.01));
+  setIf(o.speed_noise, m.number("speed_noise_mps", Range::closed(0.0, 1.0)));
+  setIf(o.dropout, m.number("dropout_probability", {0.0, 1.0, false, true}));
+  return o;
+}
+
 namespace {
+
+OdometerSettings readOdometerSettings(MapReader& m) {
+  OdometerSettings o;
+  o.sigma_speed = m.number("sigma_speed_mps", Range::open(0.0, 10.0));
+  o.scale_sigma = m.number("scale_sigma_pct", Range::open(0.0, 20.0), 0.01);
+  return o;
+}
 
 NhcSettings readNhcSettings(MapReader& m) {
   NhcSettings n;
@@ -692,6 +716,10 @@ FilterSettings readFilterSettings(MapReader& m) {
   if (auto zupt = m.map("zupt")) {
     f.zupt = readZuptSettings(*zupt);
     zupt->finish();
+  }
+  if (auto odo = m.map("odometer")) {
+    f.odometer = readOdometerSettings(*odo);
+    odo->finish();
   }
   if (auto items = m.list("estimators")) {
     if (items->empty()) m.fail("estimators", "needs at least one estimator (one of: " + joined(estimatorNames()) + ")");
@@ -982,6 +1010,13 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
     sc.vehicle = readVehicleConfig(*vehicle);
     vehicle->finish();
   }
+  if (auto odo = m.map("odometer")) {
+    sc.odometer = readOdometerSensor(*odo);
+    const double every = sc.imu.rate_hz / sc.odometer.rate_hz;
+    if (std::abs(every - std::round(every)) > 1e-9 * every)
+      odo->fail("rate_hz", "must divide imu.rate_hz (" + formatNumber(sc.imu.rate_hz) + " Hz): the counter is read at IMU samples");
+    odo->finish();
+  }
 
   const DrivePlan plan = planDrive(sc);
 
@@ -1010,6 +1045,10 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
                              " samples at imu.rate_hz " + formatNumber(sc.imu.rate_hz) + ": must be 2 to " +
                              std::to_string(nav::StopDetector::kMaxWindow));
   }
+  // The ekf16_odo* estimators read the car's odometer.
+  for (const std::string& e : sc.filter.estimators)
+    if (estimatorLayout(e) == nav::state::kOdo && !sc.odometer.present)
+      filter->fail("estimators", "'" + e + "' reads the wheel odometer, but the scenario has no odometer: block");
   if (sc.filter.output_rate_hz > sc.imu.rate_hz) {
     filter->fail("output_rate_hz", "must not exceed imu.rate_hz (" + formatNumber(sc.imu.rate_hz) + " Hz)");
   }

@@ -153,6 +153,7 @@ GpsConfig readGpsConfig(yamlio::MapReader& gps, double drive_duration);
 
 // vehicle: every VehicleConfig key.
 VehicleConfig readVehicleConfig(yamlio::MapReader& vehicle);
+OdometerSensor readOdometerSensor(yamlio::MapReader& odometer);
 
 // filter: every FilterSettings key.
 FilterSettings readFilterSettings(yamlio::MapReader& filter);

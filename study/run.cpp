@@ -67,6 +67,11 @@ std::string outageReport(const std::string& name, const analysis::EpochStatistic
                   frac(es.anis_nhc.in_outage).c_str(), frac(es.anis_nhc.gps_available).c_str());
     s << line;
   }
+  if (es.anis_odo.all.epochs > 0) {
+    std::snprintf(line, sizeof line, "    odometer ANIS inside: all %s outage %s GPS %s\n", frac(es.anis_odo.all).c_str(),
+                  frac(es.anis_odo.in_outage).c_str(), frac(es.anis_odo.gps_available).c_str());
+    s << line;
+  }
   // The trial-mean NEES of each block over the whole run (analysis/trial_consistency.hpp): mean of
   // each trial's time average, +- its standard error, and t against the dof.
   if (!tm.empty()) {
@@ -187,6 +192,9 @@ std::vector<RunWarning> runWarnings(const sim::Scenario& sc, const mc::MonteCarl
     counted("zupt_refused", e.zupt_refusals,
             "windows called stationary got no zero-velocity update (the filter's own speed above "
             "filter.zupt.max_speed_mps, or the update's chi-square gate: nav/zupt.hpp)");
+    counted("odometer_rejected", e.odometer_rejections,
+            "wheel-odometer readings were not applied (rejected by their chi-square gate, or an interval outside "
+            "the filter's state history or [min, max]: nav/odometer.hpp)");
     counted("false_stop", e.stop_false,
             "output epochs of a moving car were called stationary by the stop detector (nav/zupt.hpp; the update "
             "is refused above filter.zupt.max_speed_mps, not below it)");
@@ -309,6 +317,8 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
     if (er.stop_detected + er.stop_missed + er.stop_false > 0)
       e["stop_detector"] = {{"at_rest_stationary", er.stop_detected}, {"at_rest_moving", er.stop_missed},
                             {"moving_stationary", er.stop_false}};
+    if (specs[i].kind == mc::EstimatorKind::kEkf16Odo)
+      e["odometer"] = {{"readings_rejected", er.odometer_rejections}, {"readings_lost", er.odometer_dropouts}};
     if (specs[i].states() >= nav::state::kNav) {
       const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
       e["heading_z"] = {{"max", jsonNumber(hz.max)}, {"trials", hz.trials}, {"trials_beyond_5", hz.beyond}, {"trials_nan", hz.nan}};

@@ -62,7 +62,8 @@ const std::vector<std::string>& epochsCsvColumns() {
       for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
         c.push_back(std::string(what) + "_gyro_gs_" + ij + "_dphpg");
     for (const char* h : {"anees_heading", "anees_heading_lo", "anees_heading_hi", "mean_att_u_deg", "rms_att_u_deg",
-                          "sigma_att_u_deg", "anis_nhc", "anis_nhc_dof", "anis_nhc_lo", "anis_nhc_hi"})
+                          "sigma_att_u_deg", "anis_nhc", "anis_nhc_dof", "anis_nhc_lo", "anis_nhc_hi", "anis_odo",
+                          "anis_odo_dof", "anis_odo_lo", "anis_odo_hi"})
       c.push_back(h);
     return c;
   }();
@@ -139,6 +140,10 @@ void writeEpochsCsv(std::ostream& out, const std::vector<std::string>& names,
       row.push_back(dofPerRun(e.nhc_nis));
       row.push_back(fmt(e.nhc_nis.lower));
       row.push_back(fmt(e.nhc_nis.upper));
+      row.push_back(fmt(e.odo_nis.average));
+      row.push_back(dofPerRun(e.odo_nis));
+      row.push_back(fmt(e.odo_nis.lower));
+      row.push_back(fmt(e.odo_nis.upper));
       out << csvLine(row);
     }
   }
@@ -309,6 +314,7 @@ nlohmann::json epochSummaryJson(const analysis::EpochStatisticsSummary& s) {
   j["anees_inside"] = anees;
   j["anis_inside"] = insideFractionsJson(s.anis);
   if (s.anis_nhc.all.epochs > 0) j["anis_nhc_inside"] = insideFractionsJson(s.anis_nhc);
+  if (s.anis_odo.all.epochs > 0) j["anis_odo_inside"] = insideFractionsJson(s.anis_odo);
   // Mean over epochs (with a value) of the across-trial RMS of each channel, and of the filter's
   // RMS sigma of the same channel: the two should agree for a consistent filter.
   nlohmann::json rms, sig;

@@ -870,7 +870,7 @@ TEST(Determinism, GivenTheSameTrialsOnOneOrTwoThreads_ThenEveryResultIsBitIdenti
   // The result structs are 8-byte fields only, so their bytes are their value.
   static_assert(sizeof(analysis::ChannelStats) == 6 * 8 && sizeof(analysis::ChiSquareStats) == 6 * 8);
   static_assert(sizeof(analysis::EpochSummary) ==
-                4 * 8 + analysis::kChannels * sizeof(analysis::ChannelStats) + (analysis::kNeesGroups + 2) * sizeof(analysis::ChiSquareStats));
+                4 * 8 + analysis::kChannels * sizeof(analysis::ChannelStats) + (analysis::kNeesGroups + 3) * sizeof(analysis::ChiSquareStats));
   static_assert(sizeof(analysis::PercentileStats) == 4 * 8);
   const Folded a = foldWithThreads(1);
   const Folded b = foldWithThreads(2);

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "nav/earth.hpp"
+#include "sim/filter_setup.hpp"
 #include "sim/imu_profiles.hpp"
 #include "sim/scenario_io.hpp"
 #include "sim/truth.hpp"
@@ -169,7 +170,7 @@ TEST(ScenarioErrors, GivenAnUnknownProfileOrEstimator_WhenLoaded_ThenTheChoicesA
   expectError(kDrive + "filter:\n  estimators: [ekf15_full, ukf]\n", "estimators",
               "key 'filter.estimators[1]': unknown estimator 'ukf' (one of: ins_only, gps_only, ekf15_full, ekf15_paper, "
               "ekf9_paper, ekf9_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf15_oc, iekf9, iekf15, iekf18_gps, iekf21_sf, "
-              "iekf24, iekf27_gs, iekf33, ekf15_gsf, iekf15_gsf, ekf15_so, ekf15_nhc, ekf33_nhc, ekf15_zupt, ekf15_nhc_zupt)");
+              "iekf24, iekf27_gs, iekf33, ekf15_gsf, iekf15_gsf, ekf15_so, ekf15_nhc, ekf33_nhc, ekf15_zupt, ekf15_nhc_zupt, ekf16_odo, ekf16_odo_nhc, ekf16_odo_nhc_zupt)");
   expectError(kDrive + "filter:\n  estimators: [ekf15_full, ekf15_full]\n", "estimators",
               "key 'filter.estimators[1]': estimator 'ekf15_full' is listed twice");
   expectError(kDrive + "filter:\n  azimuth: compass\n", "azimuth", "key 'filter.azimuth': unknown azimuth source 'compass'");
@@ -567,4 +568,42 @@ TEST(ScenarioFilter, GivenAnUnknownAzimuth_WhenLoaded_ThenItIsGivenWithTheUnifor
   EXPECT_TRUE(sc.filter.azimuth_given);
   EXPECT_TRUE(sc.filter.azimuth_unknown);
   EXPECT_NEAR(sc.filter.azimuth_sigma, 2.0 * std::numbers::pi / std::sqrt(12.0), 1e-15);
+}
+
+// ---- The wheel odometer ----
+
+TEST(ScenarioErrors, GivenAnOdometerRateThatDoesNotDivideTheImuRate_WhenLoaded_ThenTheRateLineIsNamed) {
+  const std::string text = kDrive + "imu: {rate_hz: 100}\nodometer:\n  pulses_per_rev: 96\n  rate_hz: 30\n";
+  expectError(text, "rate_hz: 30", "key 'odometer.rate_hz': must divide imu.rate_hz (100 Hz)");
+}
+
+TEST(ScenarioErrors, GivenAnOdometerEstimatorWithoutAnOdometer_WhenLoaded_ThenTheEstimatorsLineIsNamed) {
+  const std::string text = kDrive + "filter:\n  estimators: [ekf15_full, ekf16_odo_nhc]\n";
+  expectError(text, "[ekf15_full", "key 'filter.estimators': 'ekf16_odo_nhc' reads the wheel odometer, but the scenario has no odometer: block");
+}
+
+TEST(ScenarioFile, GivenAnOdometerBlock_WhenLoaded_ThenItsValuesAreInSiAndTheFilterRuleTakesThem) {
+  const sim::Scenario sc = load(kDrive + R"(odometer:
+  rate_hz: 10
+  wheel_radius_m: 0.3
+  pulses_per_rev: 48
+  scale_factor_sigma_pct: 0.5
+  speed_noise_mps: 0.05
+  dropout_probability: 0.02
+filter:
+  estimators: [ekf16_odo_nhc]
+  odometer: {scale_sigma_pct: 1}
+)");
+  EXPECT_TRUE(sc.odometer.present);
+  EXPECT_DOUBLE_EQ(sc.odometer.scale_sigma, 0.005);
+  EXPECT_NEAR(sc.odometer.quantum(), 2.0 * 3.14159265358979 * 0.3 / 48.0, 1e-12);
+  EXPECT_EQ(sim::estimatorLayout("ekf16_odo_nhc"), nav::state::kOdo);
+  nav::FilterConfig c = sim::filterConfigOf(sc, nav::ErrorModel::kFull, sim::DriveMotion{});
+  sim::applyEstimatorOptions("ekf16_odo_nhc", c);
+  EXPECT_TRUE(c.odometer.on);
+  EXPECT_TRUE(c.nhc.on);
+  EXPECT_DOUBLE_EQ(c.odometer.scale_sigma, 0.01);  // the filter key replaces the truth's
+  EXPECT_DOUBLE_EQ(c.odometer.sigma_speed, 0.05);
+  EXPECT_DOUBLE_EQ(c.odometer.quantum, sc.odometer.quantum());
+  EXPECT_DOUBLE_EQ(c.odometer.nominal_interval, 0.1);
 }
