@@ -206,10 +206,12 @@ BENCHMARK(BM_Ekf15UpdateGps);
 // (1 Hz at 50 Hz), with every optional block's sigma set, so that all of its arithmetic runs. The
 // truth's own increments and fixes at the truth (no sensor synthesis). Items = IMU epochs.
 template <int N>
-void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_constrained = false, bool nhc = false) {
+void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_constrained = false, bool nhc = false,
+                  bool odometer = false) {
   const Urban& u = urban();
   nav::FilterConfig cfg = matchedConfig(u.sc, 10);
   cfg.model = model;
+  cfg.odometer.quantum = 0.02;
   if (heading_constrained) sim::applyEstimatorOptions("ekf15_oc", cfg);
   cfg.gps_pos_error.sigma = {1.96, 1.96, 3.9};
   cfg.imu.gyro_scale.sigma.setConstant(2e-3);
@@ -227,6 +229,14 @@ void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_c
     ekf.predict(u.ideal[k]);
     ++k;
     if (nhc && k % cfg.nhc.every_samples == 0) benchmark::DoNotOptimize(nav::updateNhc(ekf, cfg.nhc));
+    if constexpr (N == nav::state::kOdo)
+      if (odometer && k % 5 == 0 && k >= 5) {
+        // The truth's own forward distance over the last 0.1 s, counted in 2 cm pulses.
+        const double T = u.truth[k].state.t - u.truth[k - 5].state.t;
+        const double s = 0.5 * (u.truth[k].state.v_l.norm() + u.truth[k - 5].state.v_l.norm());
+        const nav::OdometerMeasurement m{u.truth[k - 5].state.t, u.truth[k].state.t, 0.02 * std::round(s * T / 0.02)};
+        benchmark::DoNotOptimize(nav::updateOdometer(ekf, cfg.odometer, m));
+      }
     if (k % 50 == 0) {
       benchmark::DoNotOptimize(ekf.updateGps(fixAtTruth(u.truth[k].state)));
     }
@@ -254,8 +264,13 @@ BENCHMARK(BM_InvariantEpoch<33>);
 void BM_NhcEpoch(benchmark::State& state) {
   layoutEpochs<15>(state, nav::ErrorModel::kFull, false, true);
 }
+// ekf16_odo_nhc: and the wheel odometer every 5 IMU epochs (nav/odometer.hpp).
+void BM_OdometerNhcEpoch(benchmark::State& state) {
+  layoutEpochs<16>(state, nav::ErrorModel::kFull, false, true, true);
+}
 BENCHMARK(BM_HeadingConstrainedEpoch);
 BENCHMARK(BM_NhcEpoch);
+BENCHMARK(BM_OdometerNhcEpoch);
 BENCHMARK(BM_LayoutEpoch<9>);
 BENCHMARK(BM_LayoutEpoch<15>);
 BENCHMARK(BM_LayoutEpoch<18>);

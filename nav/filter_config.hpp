@@ -99,13 +99,16 @@ struct ZuptConfig {
 // (the same vehicle frame and point as the NHC: nhc.R_vb, nhc.lever_arm_b) from the distance a
 // wheel-pulse counter rolled over an interval, with the scale-factor state of the 16-state layout.
 // The noise of a mean speed over an interval T is white: sigma_speed^2 T_nominal / T (the sensor's
-// own speed noise, given for the nominal interval) plus the counter's quantisation: the distance
+// own speed noise, given for the nominal interval, faded at low speed as below) plus the counter's quantisation: the distance
 // is counted in whole pulses at both ends, an error of quantum (u1 - u0), u uniform, whose
 // variance quantum^2 / 6 over T^2 is the speed's (adjacent intervals share an end and are
 // negatively correlated: treated as white, the filter is conservative about their averages).
 struct OdometerConfig {
   bool on = false;              // the harness's ekf16_odo* estimators turn it on
-  double sigma_speed = 0.02;    // white speed noise over nominal_interval [m/s]
+  double sigma_speed = 0.02;    // white speed noise over nominal_interval [m/s], at speeds well above slip_fade_speed
+  // The speed noise is tyre slip, which a car at rest does not have: scaled by s^2 / (s^2 + s0^2)
+  // with the filter's own mean forward speed s over the interval and s0 this [m/s] (0: not scaled).
+  double slip_fade_speed = 0.0;
   double nominal_interval = 0.1;  // [s]
   double quantum = 0.0;         // distance per pulse [m] (0: no quantisation)
   double scale_sigma = 0.01;    // 1-sigma of the scale factor k [-] (a tyre's radius against its nominal)

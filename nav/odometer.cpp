@@ -20,7 +20,8 @@ double forwardSpeed(const NhcConfig& frame, const HistorySample& h, Eigen::Matri
 }
 
 bool validConfig(const OdometerConfig& c) {
-  return c.sigma_speed > 0.0 && std::isfinite(c.sigma_speed) && c.nominal_interval > 0.0 &&
+  return c.sigma_speed >= 0.0 && std::isfinite(c.sigma_speed) && (c.sigma_speed > 0.0 || c.quantum > 0.0) &&
+         c.slip_fade_speed >= 0.0 && std::isfinite(c.slip_fade_speed) && c.nominal_interval > 0.0 &&
          std::isfinite(c.nominal_interval) && c.quantum >= 0.0 && std::isfinite(c.quantum) && c.min_interval > 0.0 &&
          c.max_interval >= c.min_interval && std::isfinite(c.max_interval) && c.gate_chi2 > 0.0;
 }
@@ -80,10 +81,12 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
   if (rep.status != Status::kOk) return rep;
   const double one_k = 1.0 + ekf.odometerScale();
   const double z = m.distance / (T * one_k);
-  // White speed noise of the nominal interval, averaged over this one, and the counter's
-  // quantisation at both ends (filter_config.hpp); both divided by the same (1 + k_est).
-  const double var = (c.sigma_speed * c.sigma_speed * c.nominal_interval / T + c.quantum * c.quantum / (6.0 * T * T)) /
-                     (one_k * one_k);
+  // White speed noise of the nominal interval, averaged over this one and faded at low speed, and
+  // the counter's quantisation at both ends (filter_config.hpp); both divided by the same (1 + k_est).
+  const double s0 = c.slip_fade_speed;
+  const double fade = s0 > 0.0 ? predicted * predicted / (predicted * predicted + s0 * s0) : 1.0;
+  const double sigma = c.sigma_speed * fade;
+  const double var = (sigma * sigma * c.nominal_interval / T + c.quantum * c.quantum / (6.0 * T * T)) / (one_k * one_k);
   Eigen::Matrix<double, 1, 1> nu, R;
   nu(0) = predicted - z;
   R(0) = var;

@@ -7,6 +7,7 @@
 
 #include "nav/zupt.hpp"
 #include "sim/imu_model.hpp"
+#include "sim/odometer_model.hpp"
 
 namespace sim {
 
@@ -116,7 +117,10 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   const OdometerSensor& odo = sc.odometer;
   c.odometer.nominal_interval = 1.0 / odo.rate_hz;
   c.odometer.quantum = odo.present ? odo.quantum() : 0.0;
-  c.odometer.sigma_speed = f.odometer.sigma_speed.value_or(std::max(odo.speed_noise, floor));
+  // (No floor as the GPS velocity's: the readings are valid over their stated interval, which the
+  // state history resolves; the truth's slip fades at walking speed, so does the filter's noise.)
+  c.odometer.sigma_speed = f.odometer.sigma_speed.value_or(odo.speed_noise);
+  c.odometer.slip_fade_speed = kSlipFadeSpeed;
   c.odometer.scale_sigma = f.odometer.scale_sigma.value_or(odo.scale_sigma);
   // A reading may cover a few lost ones; beyond a second the mean speed says little about any instant.
   c.odometer.max_interval = std::max(1.0, 10.0 / odo.rate_hz);

@@ -23,7 +23,7 @@ OdometerSynthesizer::OdometerSynthesizer(const OdometerSensor& o, const Trajecto
   scale_ = o.scale_sigma * scale_rng.normal();
   const double q = o.quantum();
   const double T = static_cast<double>(every) * dt;
-  constexpr double kS0 = 2.0;  // [m/s], as sim/vehicle_motion.cpp
+  constexpr double kS0 = kSlipFadeSpeed;
   // The counter's state: the distance it has seen [m] from a random phase of one pulse, and
   // the count at the last delivered reading.
   double seen = q * phase_rng.uniform();

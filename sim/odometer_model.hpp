@@ -23,6 +23,9 @@
 
 namespace sim {
 
+// The speed s0 [m/s] below which tyre slip fades, s^2 / (s^2 + s0^2) (the vehicle model's, sim/vehicle_motion.cpp).
+inline constexpr double kSlipFadeSpeed = 2.0;
+
 class OdometerSynthesizer {
  public:
   // Readings for the whole trajectory (which need not outlive this). Throws std::runtime_error
