@@ -47,10 +47,12 @@ namespace mc {
 //              IMU truth's sigma, random constants; the noise rule leaves G out of bias and noise);
 //   kEkf33     (ekf33): every optional block;
 //   kEkf16Odo  (ekf16_odo): + the wheel odometer's scale factor, its sigma the truth odometer's
-//              (a random constant), with the odometer update on (nav/odometer.hpp).
+//              (a random constant), with the odometer update on (nav/odometer.hpp);
+//   kEkf17Slip (ekf17_nhc): + the car's random lateral and vertical velocity as Gauss-Markov
+//              states for the NHC (nav/nhc.hpp), the truth's vehicle model.
 enum class EstimatorKind {
   kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33,
-  kEkf16Odo
+  kEkf16Odo, kEkf17Slip
 };
 
 struct EstimatorSpec {

@@ -118,5 +118,6 @@ extern template class CovarianceGuard<state::kAll>;
 extern template class CovarianceGuard<state::kGpsGSens>;
 extern template class CovarianceGuard<state::kEvery>;
 extern template class CovarianceGuard<state::kOdo>;
+extern template class CovarianceGuard<state::kSlip>;
 
 }  // namespace nav

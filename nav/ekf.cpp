@@ -62,6 +62,11 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
         sd(L::kGyroGSens.index + 3 * i + j) = cfg.p0.gyro_g_sensitivity(i, j) > 0.0 ? cfg.p0.gyro_g_sensitivity(i, j)
                                                                                     : cfg.imu.gyro_g_sensitivity_sigma(i, j);
   if constexpr (L::kHasOdoScale) sd(L::kOdoScale.index) = cfg.odometer.scale_sigma;
+  if constexpr (L::kHasSlip) {
+    // Stationary at the start (the fade of a car at rest would make this zero).
+    sd(L::kSlip.index) = cfg.nhc.sigma_lateral * cfg.nhc.slipFade(s0);
+    sd(L::kSlip.index + 1) = cfg.nhc.sigma_vertical * cfg.nhc.slipFade(s0);
+  }
   return sd.cwiseProduct(sd).asDiagonal();
 }
 
@@ -107,6 +112,12 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     if (!(cfg.odometer.scale_sigma >= 0.0) || !std::isfinite(cfg.odometer.scale_sigma) || !(cfg.odometer.scale_tau > 0.0) ||
         !std::isfinite(cfg.odometer.scale_tau))
       return Status::kBadInput;
+  if constexpr (L::kHasSlip)
+    if (!(cfg.nhc.state_tau_lateral > 0.0) || !(cfg.nhc.state_tau_vertical > 0.0) ||
+        !std::isfinite(cfg.nhc.state_tau_lateral + cfg.nhc.state_tau_vertical) ||
+        !(cfg.nhc.sigma_lateral > 0.0) || !(cfg.nhc.sigma_vertical > 0.0) ||
+        !std::isfinite(cfg.nhc.sigma_lateral + cfg.nhc.sigma_vertical) || !(cfg.nhc.fade_speed >= 0.0))
+      return Status::kBadInput;
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
@@ -134,6 +145,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   accel_scale_b_.setZero();
   gyro_g_sens_b_.setZero();
   odo_scale_ = 0.0;
+  slip_v_.setZero();
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_dtheta_b_.setZero();
@@ -167,6 +179,10 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     double& s = sensor_sigma(L::kOdoScale.index);
     s = std::max(s, cfg.odometer.scale_sigma);
   }
+  if constexpr (L::kHasSlip) {
+    sensor_sigma(L::kSlip.index) = std::max(sensor_sigma(L::kSlip.index), cfg.nhc.sigma_lateral);
+    sensor_sigma(L::kSlip.index + 1) = std::max(sensor_sigma(L::kSlip.index + 1), cfg.nhc.sigma_vertical);
+  }
   Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
   // The invariant position error is in metres (body axes); velocity and attitude keep their units.
   if (invariant())
@@ -197,6 +213,10 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   if constexpr (L::kHasGpsError) {
     // The estimate follows its Gauss-Markov mean, e' = -e / tau.
     for (int i = 0; i < 3; ++i) gps_error_enu_(i) *= std::exp(-imu.dt / cfg_.gps_pos_error.tau(i));
+  }
+  if constexpr (L::kHasSlip) {
+    slip_v_(0) *= std::exp(-imu.dt / cfg_.nhc.state_tau_lateral);
+    slip_v_(1) *= std::exp(-imu.dt / cfg_.nhc.state_tau_vertical);
   }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
@@ -372,6 +392,8 @@ void Ekf<N>::correct(const Vector& dx) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
   if constexpr (L::kHasOdoScale) odo_scale_ += dx(L::kOdoScale.index);
+  // The slip state is estimate minus truth, like the GPS error.
+  if constexpr (L::kHasSlip) slip_v_ -= dx.template segment<2>(L::kSlip.index);
 }
 
 template <int N>
@@ -412,6 +434,7 @@ NAV_EKF_INSTANTIATE(24)
 NAV_EKF_INSTANTIATE(27)
 NAV_EKF_INSTANTIATE(33)
 NAV_EKF_INSTANTIATE(16)
+NAV_EKF_INSTANTIATE(17)
 #undef NAV_EKF_INSTANTIATE
 
 }  // namespace nav

@@ -132,6 +132,9 @@ class Ekf {
   const Eigen::Matrix3d& gyroGSensitivity() const { return gyro_g_sens_b_; }
   // Wheel-odometer scale factor estimate k [-] (zero in layouts without it; odometer.hpp).
   double odometerScale() const { return odo_scale_; }
+  // The car's random lateral and vertical velocity estimate, vehicle x and z [m/s] (zero in layouts
+  // without it; nhc.hpp).
+  const Eigen::Vector2d& slipVelocity() const { return slip_v_; }
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
@@ -230,6 +233,7 @@ class Ekf {
   Eigen::Vector3d accel_scale_b_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d gyro_g_sens_b_ = Eigen::Matrix3d::Zero();
   double odo_scale_ = 0.0;
+  Eigen::Vector2d slip_v_ = Eigen::Vector2d::Zero();
   // Covariance propagation pending since the last flush: time, and the compensated increments
   // in l (specific force) and b (rate and specific force, for the scale-factor blocks).
   double pending_dt_ = 0.0;
@@ -267,6 +271,7 @@ using Ekf24 = Ekf<state::kAll>;
 using Ekf27 = Ekf<state::kGpsGSens>;
 using Ekf33 = Ekf<state::kEvery>;
 using Ekf16 = Ekf<state::kOdo>;
+using Ekf17 = Ekf<state::kSlip>;
 
 extern template class Ekf<state::kFull>;
 extern template class Ekf<state::kNav>;
@@ -276,6 +281,7 @@ extern template class Ekf<state::kAll>;
 extern template class Ekf<state::kGpsGSens>;
 extern template class Ekf<state::kEvery>;
 extern template class Ekf<state::kOdo>;
+extern template class Ekf<state::kSlip>;
 
 // P0 (N x N) from the configured 1-sigma values at the position of s0.
 template <int N>

@@ -174,6 +174,18 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
     F(L::kOdoScale.index, L::kOdoScale.index) = -1.0 / o.scale_tau;
     Qc(L::kOdoScale.index, L::kOdoScale.index) = 2.0 * o.scale_sigma * o.scale_sigma / o.scale_tau;
   }
+  if constexpr (L::kHasSlip) {
+    // The car's random lateral and vertical velocity (nhc.hpp), faded at walking speed as the
+    // truth's: its driving noise scaled by the fade of the filter's own forward speed.
+    const NhcConfig& n = cfg.nhc;
+    const double fade = n.slipFade(s);
+    const double sigma[2] = {n.sigma_lateral * fade, n.sigma_vertical * fade};
+    const double tau[2] = {n.state_tau_lateral, n.state_tau_vertical};
+    for (int i = 0; i < 2; ++i) {
+      F(L::kSlip.index + i, L::kSlip.index + i) = -1.0 / tau[i];
+      Qc(L::kSlip.index + i, L::kSlip.index + i) = 2.0 * sigma[i] * sigma[i] / tau[i];
+    }
+  }
 }
 
 template void layoutModel<9>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
@@ -196,6 +208,9 @@ template void layoutModel<27>(ErrorModel, const NavState&, const Eigen::Vector3d
 template void layoutModel<16>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 16, 16>&,
                               Eigen::Matrix<double, 16, 16>&);
+template void layoutModel<17>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 17, 17>&,
+                              Eigen::Matrix<double, 17, 17>&);
 template void layoutModel<33>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 33, 33>&,
                               Eigen::Matrix<double, 33, 33>&);
@@ -478,6 +493,7 @@ NAV_ERROR_MODEL_INSTANTIATE(24)
 NAV_ERROR_MODEL_INSTANTIATE(27)
 NAV_ERROR_MODEL_INSTANTIATE(33)
 NAV_ERROR_MODEL_INSTANTIATE(16)
+NAV_ERROR_MODEL_INSTANTIATE(17)
 #undef NAV_ERROR_MODEL_INSTANTIATE
 
 }  // namespace nav

@@ -27,10 +27,14 @@
 //                                compensated rate is then w - G f, so a residual dG leaves dG f in it;
 //   dk_odo [-]:                  residual wheel-odometer scale factor, true minus estimate: the
 //                                odometer reads (1 + k) times the distance rolled, the filter divides
-//                                by (1 + k_est), so a residual dk leaves dk * v_forward in its speed.
+//                                by (1 + k_est), so a residual dk leaves dk * v_forward in its speed;
+//   ds_v [m/s] (vehicle x, z):   the estimated random lateral and vertical velocity of the NHC's
+//                                constrained point (the car's sideslip and road roughness, first-order
+//                                Gauss-Markov, nav/nhc.hpp) minus the true one, like the GPS error.
 // A filter is an instantiation of one layout, named by its size: 9 (nav core), 15 (+ biases),
 // 18 (+ GPS error), 21 (+ scale factors), 24 (+ GPS error and scale factors), 27 (+ GPS error and
-// g-sensitivity), 33 (all), 16 (+ odometer scale factor: the land-vehicle filter of nav/odometer.hpp). Every block has a constexpr {index, dof}; an absent block has dof 0, so
+// g-sensitivity), 33 (all), 16 (+ odometer scale factor: the land-vehicle filter of nav/odometer.hpp),
+// 17 (+ the car's random slip and roughness, for the NHC: nav/nhc.hpp). Every block has a constexpr {index, dof}; an absent block has dof 0, so
 // per-block code is written once with `if constexpr (L::kX.dof)`.
 #pragma once
 
@@ -56,6 +60,7 @@ inline constexpr int kAll = 24;   // ekf24: + both
 inline constexpr int kGpsGSens = 27;  // ekf27_gs: + GPS error and gyro g-sensitivity
 inline constexpr int kEvery = 33;     // ekf33: + GPS error, scale factors and g-sensitivity
 inline constexpr int kOdo = 16;       // ekf16_odo: + wheel-odometer scale factor
+inline constexpr int kSlip = 17;      // ekf17_nhc: + the car's lateral and vertical slip velocity
 // The position rows are lat, lon, h; the ENU axis each stands for (lat <- N, lon <- E, h <- U),
 // to pair them with the blocks kept in E, N, U (velocity, GPS error).
 inline constexpr int kPosRowAxis[3] = {1, 0, 2};
@@ -65,13 +70,14 @@ inline constexpr int kPosRowAxis[3] = {1, 0, 2};
 template <int N>
 struct StateLayout {
   static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll ||
-                    N == state::kGpsGSens || N == state::kEvery || N == state::kOdo,
-                "a filter's size names its layout: 9, 15, 16, 18, 21, 24, 27 or 33 states");
+                    N == state::kGpsGSens || N == state::kEvery || N == state::kOdo || N == state::kSlip,
+                "a filter's size names its layout: 9, 15, 16, 17, 18, 21, 24, 27 or 33 states");
   static constexpr bool kHasBias = N >= state::kFull;
   static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll || N == state::kGpsGSens || N == state::kEvery;
   static constexpr bool kHasScale = N == state::kScale || N == state::kAll || N == state::kEvery;
   static constexpr bool kHasGSens = N == state::kGpsGSens || N == state::kEvery;
   static constexpr bool kHasOdoScale = N == state::kOdo;
+  static constexpr bool kHasSlip = N == state::kSlip;
   static constexpr StateBlock kPos = state::kPos;
   static constexpr StateBlock kVel = state::kVel;
   static constexpr StateBlock kAtt = state::kAtt;
@@ -82,7 +88,8 @@ struct StateLayout {
   static constexpr StateBlock kAccelScale{kGyroScale.end(), kHasScale ? 3 : 0};
   static constexpr StateBlock kGyroGSens{kAccelScale.end(), kHasGSens ? 9 : 0};
   static constexpr StateBlock kOdoScale{kGyroGSens.end(), kHasOdoScale ? 1 : 0};
-  static constexpr int kSize = kOdoScale.end();
+  static constexpr StateBlock kSlip{kOdoScale.end(), kHasSlip ? 2 : 0};
+  static constexpr int kSize = kSlip.end();
   static constexpr int kSensor = kSize - 9;  // the states after the navigation core
   static_assert(kSize == N);
 };
@@ -90,14 +97,14 @@ struct StateLayout {
 // The blocks of layout n at run time (harness code that handles every layout through one path:
 // statistics, output); {0, 0} for a block the layout does not have, all zero for an unknown n.
 struct LayoutBlocks {
-  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale, gyro_g_sensitivity, odometer_scale;
+  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale, gyro_g_sensitivity, odometer_scale, slip;
 };
 template <int N>
 constexpr LayoutBlocks layoutBlocksOf() {
   using L = StateLayout<N>;
   const auto present = [](StateBlock b) { return b.dof ? b : StateBlock{0, 0}; };
   return {present(L::kGyroDrift), present(L::kAccelBias), present(L::kGpsError), present(L::kGyroScale),
-          present(L::kAccelScale), present(L::kGyroGSens), present(L::kOdoScale)};
+          present(L::kAccelScale), present(L::kGyroGSens), present(L::kOdoScale), present(L::kSlip)};
 }
 constexpr LayoutBlocks layoutBlocks(int n) {
   switch (n) {
@@ -109,6 +116,7 @@ constexpr LayoutBlocks layoutBlocks(int n) {
     case state::kGpsGSens: return layoutBlocksOf<state::kGpsGSens>();
     case state::kEvery: return layoutBlocksOf<state::kEvery>();
     case state::kOdo: return layoutBlocksOf<state::kOdo>();
+    case state::kSlip: return layoutBlocksOf<state::kSlip>();
     default: return {};
   }
 }

@@ -8,6 +8,7 @@
 
 #include "nav/covariance_health.hpp"
 #include "nav/error_state.hpp"
+#include "nav/nav_state.hpp"
 
 namespace nav {
 
@@ -83,6 +84,21 @@ struct NhcConfig {
   Eigen::Matrix3d R_vb = Eigen::Matrix3d::Identity();      // body to vehicle
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();   // IMU to the constrained point, body [m]
   double gate_chi2 = 18.4207;   // 0.9999 quantile of chi-square with 2 dof
+  // The 17-state layout carries the random lateral and vertical velocity as Gauss-Markov states
+  // (sigma_* above, correlation times state_tau_*), their driving noise faded at walking speed like the truth's:
+  // s^2 / (s^2 + fade_speed^2), s the filter's forward speed (0: no fade). The constraint is then
+  // exact for the modelled motion: the cornering slip is taken off the measurement as its mean,
+  // and the update's R is residual_sigma^2, a floor that keeps S conditioned when the slip states'
+  // variance is small.
+  double state_tau_lateral = 1.0;   // [s] (> 0)
+  double state_tau_vertical = 0.2;  // [s] (> 0)
+  double fade_speed = 0.0;       // [m/s]
+  double residual_sigma = 1e-3;  // [m/s]
+  double slipFade(const NavState& s) const {
+    if (!(fade_speed > 0.0)) return 1.0;
+    const double v = (R_vb * (s.q_lb.conjugate() * s.v_l)).y();
+    return v * v / (v * v + fade_speed * fade_speed);
+  }
 };
 
 // Zero-velocity and zero-angular-rate updates at stops (zupt.hpp: the detector and the updates).

@@ -73,7 +73,29 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   // the NIS; the update's white-equivalent R (filter_config.hpp).
   const Eigen::Vector3d v_v = c.R_vb * (s.q_lb.conjugate() * s.v_l);
   const double a_lat = v_v.y() * ekf.lastOmegaIbB().z();
+  // The cornering slip K s a_lat (the rear axle slides out of a left turn, omega_z > 0, to the right).
   const double slip = c.slip_per_lateral_accel * v_v.y() * a_lat;
+  using L = StateLayout<N>;
+  if constexpr (L::kHasSlip) {
+    // The car's random slip is a state (estimate minus truth: H = -I there) and the cornering
+    // slip its known mean; what is left is exact up to residual_sigma (filter_config.hpp).
+    if (!(c.residual_sigma > 0.0) || !std::isfinite(c.residual_sigma)) {
+      rep.status = Status::kBadInput;
+      return rep;
+    }
+    nu(0) -= slip + ekf.slipVelocity()(0);
+    nu(1) -= ekf.slipVelocity()(1);
+    H(0, L::kSlip.index) = -1.0;
+    H(1, L::kSlip.index + 1) = -1.0;
+    const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * (c.residual_sigma * c.residual_sigma);
+    rep.innovation = nu;
+    Innovation<N, 2> in;
+    rep.status = updateInnovation<N, 2>(ekf, H, nu, R, R, c.gate_chi2, in);
+    rep.S = in.S;
+    rep.nis = in.nis;
+    rep.accepted = rep.status == Status::kOk;
+    return rep;
+  }
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
   R(0, 0) = c.sigma_lateral * c.sigma_lateral + slip * slip;
   R(1, 1) = c.sigma_vertical * c.sigma_vertical;
@@ -105,6 +127,7 @@ NAV_NHC_INSTANTIATE(24)
 NAV_NHC_INSTANTIATE(27)
 NAV_NHC_INSTANTIATE(33)
 NAV_NHC_INSTANTIATE(16)
+NAV_NHC_INSTANTIATE(17)
 #undef NAV_NHC_INSTANTIATE
 
 }  // namespace nav

@@ -104,6 +104,6 @@ gps:
 trials: 200
 seed: 3
 filter:
-  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, ekf16_odo_nhc, gps_only]
+  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, ekf17_nhc, ekf16_odo_nhc, gps_only]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps   # from the GPS velocity once above alignment_speed_mps

@@ -96,6 +96,10 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.nhc.tau_lateral = car.slip_noise_sigma > 0.0 || car.slip_per_lateral_accel > 0.0 ? car.slip_noise_tau : 0.0;
   c.nhc.tau_vertical = car.roughness_sigma > 0.0 ? car.roughness_tau : 0.0;
   c.nhc.slip_per_lateral_accel = car.slip_per_lateral_accel;
+  // The 17-state layout's slip states: the same sigmas with the truth's correlation times and fade.
+  c.nhc.state_tau_lateral = car.slip_noise_tau;
+  c.nhc.state_tau_vertical = car.roughness_tau;
+  c.nhc.fade_speed = kSlipFadeSpeed;
   if (n.mounting_rpy) c.nhc.R_vb = mountingRotation(*n.mounting_rpy);
   c.nhc.lever_arm_b = n.lever_arm_b;
   c.nhc.gate_chi2 = bm::quantile(bm::chi_squared(2.0), f.gate_probability);

@@ -8,6 +8,7 @@
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
 #include "nav/nhc.hpp"
+#include "nav/ekf.hpp"
 
 namespace {
 
@@ -135,4 +136,49 @@ TEST(Nhc, GivenTheSameState_ThenTheVehicleVelocityJacobianIsNumericalInEveryRowA
   EXPECT_EQ(H_nhc.row(1), H.row(2));
   // The forward row carries the speed's attitude and rate dependence.
   EXPECT_GT((H.block<1, 3>(1, nav::state::kAtt.index).norm()), 5.0);
+}
+
+// The 17-state layout carries the car's random slip as states (nav/error_state.hpp, estimate minus
+// truth): the update compares the constrained point's velocity with the slip estimate plus the
+// cornering mean, H = -I on the slip columns, and the feedback moves the slip estimate.
+TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenVelocityAndSlip) {
+  // Given: a filter driving north at 10 m/s whose computed velocity has 0.05 m/s sideways
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-3);
+  cfg.imu.accel_vrw.setConstant(1e-2);
+  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
+  cfg.imu.accel_bias.sigma.setConstant(1e-2);
+  cfg.nhc.on = true;
+  cfg.nhc.sigma_lateral = 0.05;
+  cfg.nhc.sigma_vertical = 0.03;
+  cfg.nhc.state_tau_lateral = 1.0;
+  cfg.nhc.state_tau_vertical = 0.2;
+  nav::NavState s0;
+  s0.lat = 0.5;
+  s0.v_l = Eigen::Vector3d(0.05, 10.0, 0.0);
+  nav::Ekf17 ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  for (int k = 1; k <= 5; ++k)
+    ASSERT_EQ(ekf.predict(nav::incrementFromRates(0.01 * k, 0.01, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.8))),
+              nav::Status::kOk);
+  // When
+  const nav::NhcUpdateReport r = nav::updateNhc(ekf, cfg.nhc);
+  // Then: the innovation is the sideways velocity; the velocity, the heading and the slip estimate
+  // each take a share of it (prior sigmas 0.1 m/s, 0.02 rad at 10 m/s, 0.05 m/s), and after the
+  // update the constraint holds: the point's lateral velocity equals the slip estimate up to
+  // residual_sigma (1 mm/s).
+  ASSERT_EQ(r.status, nav::Status::kOk);
+  EXPECT_NEAR(r.innovation(0), 0.05, 1e-3);
+  const double slip = ekf.slipVelocity()(0);
+  EXPECT_GT(0.05 - ekf.state().v_l.x(), 0.005);
+  EXPECT_GT(slip, 0.001);
+  Eigen::Vector3d v_v;
+  Eigen::Matrix<double, 3, 17> H;
+  nav::vehicleVelocityMeasurement<17>(cfg.nhc.R_vb, cfg.nhc.lever_arm_b, ekf.state(), ekf.lastOmegaIbB(),
+                                      Eigen::Vector3d(0, 0, 9.8), v_v, H);
+  EXPECT_LT(std::abs(v_v.x() - slip), 3.0 * cfg.nhc.residual_sigma);
+  EXPECT_LT(std::abs(v_v.x() - slip), 0.05 / 10.0);
+  using L = nav::StateLayout<17>;
+  EXPECT_EQ(L::kSlip.index, 15);
+  EXPECT_LT(ekf.covariance()(L::kSlip.index, L::kSlip.index), 0.05 * 0.05);
 }
