@@ -125,46 +125,24 @@ class LayoutFilter final : public Filter {
   }
   void predict(const nav::ImuIncrement& inc) override {
     ekf_.predict(inc);
-    const nav::NhcConfig& c = ekf_.config().nhc;
-    const nav::ZuptConfig& z = ekf_.config().zupt;
-    if (z.on && stops_.add(ekf_)) {
-      stop_verdict_ = stops_.stationary() ? 1 : 0;
-      if (stops_.stationary() && nav::updateZupt(ekf_, stops_).status != nav::Status::kOk) ++zupt_refusals_;
-    }
-    if (c.on && ++nhc_count_ >= c.every_samples) {
-      nhc_count_ = 0;
-      const nav::NhcUpdateReport r = nav::updateNhc(ekf_, c);
-      if (r.status != nav::Status::kOk) ++nhc_rejections_;
-      if (r.status == nav::Status::kOk || r.status == nav::Status::kRejectedByGate) {
-        nhc_nis_ = r.nis;
-        nhc_dof_ = 2;
-      }
-    }
+    aids_.afterImuSample(ekf_);
   }
-  void odometer(const nav::OdometerMeasurement& m) override {
-    if (!ekf_.config().odometer.on) return;
-    const nav::OdometerUpdateReport r = nav::updateOdometer(ekf_, ekf_.config().odometer, m);
-    if (r.status != nav::Status::kOk) ++odo_rejections_;
-    if (r.status == nav::Status::kOk || r.status == nav::Status::kRejectedByGate) {
-      odo_nis_ = r.nis;
-      odo_dof_ = 1;
-    }
-  }
+  void odometer(const nav::OdometerMeasurement& m) override { aids_.odometer(ekf_, m); }
   void takeOdometer(double& nis, int& dof) override {
-    nis = odo_nis_;
-    dof = odo_dof_;
-    odo_nis_ = 0.0;
-    odo_dof_ = 0;
+    nav::OdometerUpdateReport r;
+    const bool had = aids_.takeOdometer(r);
+    nis = had ? r.nis : 0.0;
+    dof = had ? 1 : 0;
   }
-  std::uint64_t odometerRejections() const override { return odo_rejections_; }
-  int stopVerdict() const override { return stop_verdict_; }
-  std::uint64_t nhcRejections() const override { return nhc_rejections_; }
-  std::uint64_t zuptRefusals() const override { return zupt_refusals_; }
+  std::uint64_t odometerRejections() const override { return aids_.counts().odometer_rejections; }
+  int stopVerdict() const override { return aids_.stopVerdict(); }
+  std::uint64_t nhcRejections() const override { return aids_.counts().nhc_rejections; }
+  std::uint64_t zuptRefusals() const override { return aids_.counts().zupt_refusals; }
   void takeNhc(double& nis, int& dof) override {
-    nis = nhc_nis_;
-    dof = nhc_dof_;
-    nhc_nis_ = 0.0;
-    nhc_dof_ = 0;
+    nav::NhcUpdateReport r;
+    const bool had = aids_.takeNhc(r);
+    nis = had ? r.nis : 0.0;
+    dof = had ? 2 : 0;
   }
   nav::GpsUpdateReport update(const nav::GpsFix& fix) override { return ekf_.updateGps(fix); }
   std::uint64_t repairs() const override { return ekf_.covarianceHealth().repairs(); }
@@ -206,15 +184,7 @@ class LayoutFilter final : public Filter {
 
  private:
   nav::Ekf<N> ekf_;
-  int nhc_count_ = 0;
-  nav::StopDetector stops_;
-  int stop_verdict_ = -1;
-  std::uint64_t nhc_rejections_ = 0, zupt_refusals_ = 0;
-  double nhc_nis_ = 0.0;
-  int nhc_dof_ = 0;
-  std::uint64_t odo_rejections_ = 0;
-  double odo_nis_ = 0.0;
-  int odo_dof_ = 0;
+  nav::LandVehicleAids<N> aids_;
 };
 
 // One running estimator.

@@ -41,6 +41,7 @@
 #include "nav/filter_config.hpp"
 #include "nav/gps_update.hpp"
 #include "nav/invariant_error.hpp"
+#include "nav/land_aids.hpp"
 #include "nav/mechanization.hpp"
 #include "nav/nav_state.hpp"
 #include "nav/nhc.hpp"
