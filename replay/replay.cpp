@@ -158,7 +158,9 @@ class Engine {
   double latency() const { return c_.filter.gps_latency.value_or(c_.gnss_format.latency_s); }
   bool nextReference();
   void startFilter(const GnssRecord& g, double t_now);
-  void predictPart(const nav::ImuIncrement& inc, double ts, double te);
+  // The part [ts, te] of the IMU sample inc; ends_sample: te is the sample's end, where the
+  // land-vehicle aids run (once per sample, before a fix at that epoch, as the Monte Carlo trial).
+  void predictPart(const nav::ImuIncrement& inc, double ts, double te, bool ends_sample);
   void compareReferences(double t_upto);
   void writeRow(double t);
   void writeHeader();
@@ -202,6 +204,8 @@ class Engine {
   std::vector<OutageDrift> drift_;  // running per outage window
 
   int accepted_since_row_ = 0;
+  nav::LandVehicleAids<N> aids_;
+  std::uint64_t nhc_at_row_ = 0;  // aids_' NHC updates and rejections at the previous row
   double next_row_t_ = 0.0;
   double interval_ = 0.0;
 };
@@ -312,7 +316,7 @@ std::string Engine<N>::neverStartedReason() const {
 }
 
 template <int N>
-void Engine<N>::predictPart(const nav::ImuIncrement& inc, double ts, double te) {
+void Engine<N>::predictPart(const nav::ImuIncrement& inc, double ts, double te, bool ends_sample) {
   const double scale = (te - ts) / inc.dt;
   nav::ImuIncrement part;
   part.t = te;
@@ -322,6 +326,7 @@ void Engine<N>::predictPart(const nav::ImuIncrement& inc, double ts, double te) 
   const nav::Status st = ekf_.predict(part);
   if (st != nav::Status::kOk)
     res_.issues.add(c_.imu_file, 0, "filter", std::string("predict at t = ") + std::to_string(te) + ": " + nav::toString(st));
+  if (ends_sample) aids_.afterImuSample(ekf_);
   compareReferences(te);
   step_start_ = ekf_.state();
 }
@@ -401,7 +406,7 @@ void Engine<N>::compareReferences(double t_upto) {
 template <int N>
 void Engine<N>::writeHeader() {
   if (!o_.write_solution) return;
-  const auto cols = solutionCsvColumns(N);
+  const auto cols = solutionCsvColumns(N, cfg_.nhc.on, cfg_.zupt.on);
   for (std::size_t i = 0; i < cols.size(); ++i) {
     csv_.text(cols[i]);
     csv_.text(i + 1 < cols.size() ? "," : "");
@@ -447,6 +452,16 @@ void Engine<N>::writeRow(double t) {
       for (int j = 0; j < 3; ++j) csv_.fixed(ekf_.gyroGSensitivity()(i, j) * kDph * 9.80665, 2);
   csv_.integer(accepted_since_row_);
   csv_.integer(inWindow(res_.outages, t - t0_) ? 1 : 0);
+  if (cfg_.zupt.on) csv_.integer(aids_.stopVerdict());
+  if (cfg_.nhc.on) {
+    const nav::LandAidCounts& n = aids_.counts();
+    const nav::NhcUpdateReport& r = aids_.lastNhc();
+    csv_.integer(static_cast<long>(n.nhc_updates + n.nhc_rejections - nhc_at_row_));
+    nhc_at_row_ = n.nhc_updates + n.nhc_rejections;
+    csv_.fixed(r.innovation.x(), 4);
+    csv_.fixed(r.innovation.y(), 4);
+    csv_.fixed(r.nis, 3);
+  }
   csv_.endRow();
   accepted_since_row_ = 0;
   ++res_.rows;
@@ -597,10 +612,10 @@ ReplayResult Engine<N>::run() {
       const double tg = g_.fix.t;
       if (tg > tc) {
         if (tg - tc >= kMinSplit && t - tg >= kMinSplit) {
-          predictPart(inc, tc, tg);
+          predictPart(inc, tc, tg, false);
           tc = tg;
         } else if (tg - tc >= kMinSplit) {
-          predictPart(inc, tc, t);
+          predictPart(inc, tc, t, true);
           tc = t;
         }
       }
@@ -629,7 +644,7 @@ ReplayResult Engine<N>::run() {
       }
       nextGnss();
     }
-    if (tc < t) predictPart(inc, tc, t);
+    if (tc < t) predictPart(inc, tc, t, true);
     ++res_.imu_epochs;
     res_.t_last = t;
     if (o_.write_solution && (interval_ <= 0.0 || t >= next_row_t_ - 1e-9)) {
@@ -660,6 +675,7 @@ ReplayResult Engine<N>::run() {
     res_.outage_summary = outage_stats_->summary(*epoch_stats_);
   }
   res_.covariance = ekf_.covarianceHealth();
+  res_.aids = aids_.counts();
   res_.yaw_bank = ekf_.config().yaw_bank.models > 0;
   if (res_.yaw_bank) {
     res_.yaw_bank_resolved = ekf_.yawBank().state() == nav::YawBank::State::kResolved;
@@ -674,7 +690,7 @@ ReplayResult Engine<N>::run() {
 
 }  // namespace
 
-std::vector<std::string> solutionCsvColumns(int states) {
+std::vector<std::string> solutionCsvColumns(int states, bool nhc, bool zupt) {
   std::vector<std::string> cols = {
       "t_s",          "lat_deg",        "lon_deg",        "h_m",
       "vE_mps",       "vN_mps",         "vU_mps",         "pitch_deg",
@@ -692,6 +708,8 @@ std::vector<std::string> solutionCsvColumns(int states) {
     for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
       cols.push_back(std::string("gyro_gs_") + ij + "_dphpg");
   cols.insert(cols.end(), {"gnss_updates", "in_outage"});
+  if (zupt) cols.push_back("stationary");
+  if (nhc) cols.insert(cols.end(), {"nhc_updates", "nhc_lateral_mps", "nhc_vertical_mps", "nhc_nis"});
   return cols;
 }
 
@@ -704,6 +722,7 @@ ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
     case nav::state::kAll: return Engine<nav::state::kAll>(config, options, sink).run();
     case nav::state::kGpsGSens: return Engine<nav::state::kGpsGSens>(config, options, sink).run();
     case nav::state::kEvery: return Engine<nav::state::kEvery>(config, options, sink).run();
+    case nav::state::kSlip: return Engine<nav::state::kSlip>(config, options, sink).run();
     default: return Engine<nav::state::kFull>(config, options, sink).run();
   }
 }

@@ -34,6 +34,7 @@
 #include "analysis/consistency.hpp"
 #include "nav/attitude.hpp"
 #include "nav/covariance_health.hpp"
+#include "nav/land_aids.hpp"
 #include "replay/log_text.hpp"
 #include "replay/replay_config.hpp"
 
@@ -88,6 +89,8 @@ struct ReplayResult {
   // minus the bank's when it resolved [rad]; NaN where it does not apply.
   bool yaw_bank = false, yaw_bank_resolved = false, yaw_bank_reset = false;
   double yaw_bank_t = analysis::kNaN, yaw_bank_disagreement = analysis::kNaN;
+  // The land-vehicle aids of a *_nhc / *_zupt estimator (nav/land_aids.hpp): what they did.
+  nav::LandAidCounts aids;
   nav::FilterConfig filter;          // the configuration the filter ran with (keys + the noise rule)
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]
@@ -114,8 +117,12 @@ struct ReplayResult {
 };
 
 // The solution file's columns for a filter of `states` error states: the 15-state columns, then
-// the optional layout blocks it has (GPS error E, N, U [m]; scale factors per body axis [ppm]).
-std::vector<std::string> solutionCsvColumns(int states = nav::state::kFull);
+// the optional layout blocks it has (GPS error E, N, U [m]; scale factors per body axis [ppm]),
+// the GNSS counters, and the land-vehicle aids a filter runs: with the stop detector `stationary`
+// (its last window's verdict: 1, 0, -1 before the first), with the NHC `nhc_updates` (since the
+// previous row) and the last update's innovation (the constrained point's lateral and vertical
+// velocity, predicted minus zero [m/s]) and NIS.
+std::vector<std::string> solutionCsvColumns(int states = nav::state::kFull, bool nhc = false, bool zupt = false);
 
 // Runs the replay; `sink` receives the CSV text (header first) in large chunks. Throws
 // std::runtime_error for what stops a replay (unreadable file, levelling failed, the filter

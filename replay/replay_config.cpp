@@ -1,5 +1,6 @@
 #include "replay/replay_config.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -7,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "nav/zupt.hpp"
 #include "sim/filter_setup.hpp"
 #include "sim/scenario_io.hpp"
 
@@ -154,10 +156,18 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
                       "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
                       "ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, or iekf9, iekf15, iekf18_gps, iekf21_sf, iekf24, iekf27_gs, iekf33");
   const std::string& est = c.filter.estimators[0];
-  if (est.ends_with("_nhc") || est.ends_with("_zupt") || sim::estimatorLayout(est) == nav::state::kOdo)
+  if (sim::estimatorLayout(est) == nav::state::kOdo)
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
-                      est + ": the replay does not apply the land-vehicle aids yet (the vehicle frame, "
-                            "mounting, stop detector and wheel-speed log for logs are issue 16's part 4); only `insmc run` has them");
+                      est + ": the replay reads no wheel-speed log yet; the odometer runs in `insmc run` only "
+                            "(the replay has the NHC and the stop detector: *_nhc, *_zupt)");
+  // The stop detector holds 2 to StopDetector::kMaxWindow samples at the IMU's rate.
+  if (est.ends_with("_zupt")) {
+    const long w = std::lround(c.filter.zupt.window * c.imu.rate_hz);
+    if (w < 2 || w > nav::StopDetector::kMaxWindow)
+      sim::yamlio::fail(pseudo_path, est_line, "filter.zupt",
+                        "window_s " + std::to_string(c.filter.zupt.window) + " s is " + std::to_string(w) +
+                            " samples at imu.rate_hz: must be 2 to " + std::to_string(nav::StopDetector::kMaxWindow));
+  }
   if (nav::layoutBlocks(sim::estimatorLayout(est)).gps_error.dof > 0 &&
       !(c.filter.gps_error_sigma_h && c.filter.gps_error_sigma_v && c.filter.gps_error_tau))
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",

@@ -93,9 +93,10 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   const double floor = c.gps_min_vel_sigma;
   c.nhc.sigma_lateral = n.sigma_lateral.value_or(std::max(floor, car.slip_noise_sigma));
   c.nhc.sigma_vertical = n.sigma_vertical.value_or(std::max(floor, car.roughness_sigma));
-  c.nhc.tau_lateral = car.slip_noise_sigma > 0.0 || car.slip_per_lateral_accel > 0.0 ? car.slip_noise_tau : 0.0;
-  c.nhc.tau_vertical = car.roughness_sigma > 0.0 ? car.roughness_tau : 0.0;
-  c.nhc.slip_per_lateral_accel = car.slip_per_lateral_accel;
+  c.nhc.tau_lateral = n.tau_lateral.value_or(
+      car.slip_noise_sigma > 0.0 || car.slip_per_lateral_accel > 0.0 ? car.slip_noise_tau : 0.0);
+  c.nhc.tau_vertical = n.tau_vertical.value_or(car.roughness_sigma > 0.0 ? car.roughness_tau : 0.0);
+  c.nhc.slip_per_lateral_accel = n.slip_per_lateral_accel.value_or(car.slip_per_lateral_accel);
   // The 17-state layout's slip states: the same sigmas with the truth's correlation times and fade.
   c.nhc.state_tau_lateral = car.slip_noise_tau;
   c.nhc.state_tau_vertical = car.roughness_tau;

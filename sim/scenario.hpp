@@ -102,7 +102,10 @@ struct GpsConfig {
 // the scenario's vehicle: block by the rule of sim::filterConfigOf.
 struct NhcSettings {
   double rate_hz = 10.0;  // updates per second (a divisor of the IMU rate)
-  std::optional<double> sigma_lateral, sigma_vertical;  // white-equivalent 1-sigma [m/s]
+  std::optional<double> sigma_lateral, sigma_vertical;  // 1-sigma of the car's lateral, vertical velocity [m/s]
+  // Their correlation times [s] (0: white) and the cornering slip [rad per m/s^2]: for a replay,
+  // whose log has no vehicle: block to take them from.
+  std::optional<double> tau_lateral, tau_vertical, slip_per_lateral_accel;
   std::optional<Eigen::Vector3d> mounting_rpy;  // the filter's R_vb (roll, pitch, yaw) [rad]; unset: identity
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // IMU to the constrained point (rear axle), body [m]
 };

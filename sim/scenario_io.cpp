@@ -691,6 +691,9 @@ NhcSettings readNhcSettings(MapReader& m) {
   setIf(n.rate_hz, m.number("rate_hz", {0.0, 1000.0, true, false}));
   n.sigma_lateral = m.number("sigma_lateral_mps", Range::open(0.0, 10.0));
   n.sigma_vertical = m.number("sigma_vertical_mps", Range::open(0.0, 10.0));
+  n.tau_lateral = m.number("tau_lateral_s", Range::closed(0.0, 100.0));
+  n.tau_vertical = m.number("tau_vertical_s", Range::closed(0.0, 100.0));
+  n.slip_per_lateral_accel = m.number("slip_deg_per_g", Range::closed(0.0, 10.0), kDeg / kStandardGravity);
   n.mounting_rpy = m.vector3("mounting_rpy_deg", Range::closed(-180.0, 180.0), kDeg, false);
   setIf(n.lever_arm_b, m.vector3("lever_arm_m", Range::closed(-10.0, 10.0), 1.0, false));
   return n;

@@ -200,6 +200,26 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
   same("covariance_ceilings.sensor_sigma_factor", c.covariance_ceilings.sensor_sigma_factor,
        t.covariance_ceilings.sensor_sigma_factor);
   same("covariance_full_check_interval", c.covariance_full_check_interval, t.covariance_full_check_interval);
+  same("nhc.on", c.nhc.on, t.nhc.on);
+  if (t.nhc.on) {
+    same("nhc.every_samples", c.nhc.every_samples, t.nhc.every_samples);
+    same("nhc.sigma_lateral", c.nhc.sigma_lateral, t.nhc.sigma_lateral);
+    same("nhc.sigma_vertical", c.nhc.sigma_vertical, t.nhc.sigma_vertical);
+    same("nhc.tau_lateral", c.nhc.tau_lateral, t.nhc.tau_lateral);
+    same("nhc.tau_vertical", c.nhc.tau_vertical, t.nhc.tau_vertical);
+    same("nhc.slip_per_lateral_accel", c.nhc.slip_per_lateral_accel, t.nhc.slip_per_lateral_accel);
+    same("nhc.lever_arm_b", c.nhc.lever_arm_b, t.nhc.lever_arm_b);
+    same("nhc.gate_chi2", c.nhc.gate_chi2, t.nhc.gate_chi2);
+    if (!((c.nhc.R_vb - t.nhc.R_vb).cwiseAbs().maxCoeff() <= 4.0 * std::numeric_limits<double>::epsilon())) d.push_back("nhc.R_vb");
+  }
+  same("zupt.on", c.zupt.on, t.zupt.on);
+  if (t.zupt.on) {
+    same("zupt.window_samples", c.zupt.window_samples, t.zupt.window_samples);
+    same("zupt.threshold", c.zupt.threshold, t.zupt.threshold);
+    same("zupt.false_alarm", c.zupt.false_alarm, t.zupt.false_alarm);
+    same("zupt.max_speed", c.zupt.max_speed, t.zupt.max_speed);
+    same("zupt.sigma_velocity", c.zupt.sigma_velocity, t.zupt.sigma_velocity);
+  }
   const nav::AlignmentSettings a = replay::alignmentSettingsOf(loaded), &b = trial_align;
   same("alignment.level_s", a.level_s, b.level_s);
   close("alignment.roll", a.roll, b.roll);
@@ -321,6 +341,29 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
     y << "  # The scale-factor states' sigmas, body axes.\n"
       << "  gyro_scale_sigma_ppm: " << vec(c.imu.gyro_scale.sigma, 1e-6) << "\n"
       << "  accel_scale_sigma_ppm: " << vec(c.imu.accel_scale.sigma, 1e-6) << "\n";
+  if (c.nhc.on) {
+    // The constraint's noise the trial derived from the scenario's vehicle: block, given as keys
+    // (a log has no vehicle block), and the vehicle frame.
+    const sim::NhcSettings& n = f.nhc;
+    y << "  # The non-holonomic constraint as the trial ran it (sim::filterConfigOf from its vehicle: block).\n"
+      << "  nhc:\n    rate_hz: " << num(n.rate_hz) << "\n"
+      << "    sigma_lateral_mps: " << num(c.nhc.sigma_lateral) << "\n"
+      << "    sigma_vertical_mps: " << num(c.nhc.sigma_vertical) << "\n"
+      << "    tau_lateral_s: " << num(c.nhc.tau_lateral) << "\n"
+      << "    tau_vertical_s: " << num(c.nhc.tau_vertical) << "\n"
+      << "    slip_deg_per_g: " << num(c.nhc.slip_per_lateral_accel, kDeg / 9.80665) << "\n"
+      << "    lever_arm_m: " << vec(c.nhc.lever_arm_b) << "\n";
+    if (n.mounting_rpy) y << "    mounting_rpy_deg: " << vec(*n.mounting_rpy, kDeg) << "\n";
+  }
+  if (c.zupt.on) {
+    const sim::ZuptSettings& z = f.zupt;
+    y << "  # The stop detector and its updates as the trial ran them.\n"
+      << "  zupt:\n    window_s: " << num(z.window) << "\n"
+      << "    false_alarm: " << num(c.zupt.false_alarm) << "\n"
+      << "    threshold: " << num(c.zupt.threshold) << "\n"
+      << "    max_speed_mps: " << num(c.zupt.max_speed) << "\n"
+      << "    sigma_velocity_mps: " << num(c.zupt.sigma_velocity) << "\n";
+  }
   if (blocks.gyro_g_sensitivity.dof)
     y << "  # The g-sensitivity states' sigma, each element.\n"
       << "  gyro_g_sensitivity_sigma_dph_per_g: " << num(c.imu.gyro_g_sensitivity_sigma(0, 0), kDegPerHourPerG) << "\n";

@@ -72,6 +72,20 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                                    " reference epochs had a non-finite error; they are absent from the error statistics",
                                cfg.filter.estimators.front(), static_cast<std::int64_t>(r.nonfinite_reference_epochs)});
 
+  // The land-vehicle aids (nav/land_aids.hpp): updates that did not apply, as insmc run warns them.
+  const std::string& est = cfg.filter.estimators.front();
+  if (r.aids.nhc_rejections > 0)
+    result.warnings.push_back({"nhc_rejected",
+                               std::to_string(r.aids.nhc_rejections) + " of " + std::to_string(r.aids.nhc_updates + r.aids.nhc_rejections) +
+                                   " non-holonomic constraint updates were not applied (their chi-square gate, nav/nhc.hpp: "
+                                   "a car sliding more than filter.nhc allows, or a wrong mounting_rpy_deg)",
+                               est, static_cast<std::int64_t>(r.aids.nhc_rejections)});
+  if (r.aids.zupt_refusals > 0)
+    result.warnings.push_back({"zupt_refused",
+                               std::to_string(r.aids.zupt_refusals) + " windows called stationary got no zero-velocity update "
+                                   "(the filter's speed above filter.zupt.max_speed_mps, or the gate: nav/zupt.hpp)",
+                               est, static_cast<std::int64_t>(r.aids.zupt_refusals)});
+
   if (r.yaw_bank && !r.yaw_bank_resolved)
     result.warnings.push_back({"yaw_bank_unresolved",
                                std::isnan(r.yaw_bank_t) ? "the yaw bank never resolved: the heading is the filter's own"
@@ -124,6 +138,11 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
   for (const auto& e : r.issues.first())
     problems["first"].push_back({{"file", e.file}, {"line", e.line}, {"kind", e.kind}, {"message", e.message}});
   j["log_problems"] = problems;
+  if (r.filter.nhc.on)
+    j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}};
+  if (r.filter.zupt.on)
+    j["stop_detector"] = {{"windows", r.aids.windows}, {"stationary", r.aids.stationary_windows},
+                          {"zupt_refused", r.aids.zupt_refusals}};
   if (r.yaw_bank)
     j["yaw_bank"] = {{"resolved", r.yaw_bank_resolved}, {"t_s", jsonNumber(r.yaw_bank_t)},
                      {"heading_reset", r.yaw_bank_reset}, {"disagreement_deg", jsonNumber(r.yaw_bank_disagreement * 180.0 / std::numbers::pi)}};
@@ -174,6 +193,13 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                 r.t_first, r.t_start, r.t_start - r.t_first);
   s << line;
   s << r.issues.summary() << "\n";
+  if (r.filter.nhc.on || r.filter.zupt.on) {
+    std::snprintf(line, sizeof line, "land-vehicle aids: NHC %llu updates, %llu rejected; stop detector %llu of %llu windows stationary, %llu without a ZUPT\n",
+                  static_cast<unsigned long long>(r.aids.nhc_updates), static_cast<unsigned long long>(r.aids.nhc_rejections),
+                  static_cast<unsigned long long>(r.aids.stationary_windows), static_cast<unsigned long long>(r.aids.windows),
+                  static_cast<unsigned long long>(r.aids.zupt_refusals));
+    s << line;
+  }
   if (r.yaw_bank) {
     if (r.yaw_bank_resolved)
       std::snprintf(line, sizeof line, "yaw bank: resolved at t = %.3f s (%.1f s after the start); the filter's heading %s (it was %.1f deg off the bank's)\n",

@@ -351,6 +351,18 @@ TEST(ReplayConfig, GivenConfigErrorsWhenLoadedThenEachIsAScenarioErrorNamingFile
   const std::string sigma_alone = message(logs + "alignment:\n  level_s: 10\n  start_velocity_sigma_mps: [1, 1, 1]\n");
   EXPECT_NE(sigma_alone.find("key 'alignment.start_velocity_sigma_mps': needs start_velocity_mps"), std::string::npos)
       << sigma_alone;
+  // The land-vehicle aids: the NHC and the stop detector run on logs, the odometer needs a
+  // wheel-speed log the replay cannot read yet, and the detector's window must fit it.
+  const std::string odo = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf16_odo_nhc]\n");
+  EXPECT_NE(odo.find("bad.yaml:5: key 'filter.estimators': ekf16_odo_nhc: the replay reads no wheel-speed log yet"),
+            std::string::npos)
+      << odo;
+  const std::string window =
+      message(logs + "imu: {rate_hz: 100}\nalignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_zupt]\n  zupt: {window_s: 2}\n");
+  EXPECT_NE(window.find("key 'filter.zupt': window_s 2"), std::string::npos) << window;
+  EXPECT_NE(window.find("200 samples at imu.rate_hz: must be 2 to 100"), std::string::npos) << window;
+  const std::string nhc = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_nhc]\n  nhc: {tau_lateral_s: 1}\n");
+  EXPECT_EQ(nhc.find("filter"), std::string::npos) << nhc;  // accepted (the logs themselves are this file)
 }
 
 }  // namespace

@@ -183,11 +183,28 @@ Exported exportAndTrial(const Case& c, const std::string& tag) {
   return e;
 }
 
-std::map<long long, Solution> replay(const Exported& e, const char* config, const char* out) {
+// The NHC updates the trial's gate rejected (the Monte Carlo trial itself, mc::runTrial).
+std::int64_t trialNhcRejections(const sim::Scenario& sc, std::uint32_t trial, const std::string& estimator) {
+  const sim::Trajectory truth = sim::generateTruth(sc);
+  const std::vector<mc::EstimatorSpec> specs = mc::estimatorsOf(sc);
+  const mc::TrialRun run = mc::runTrial(sc, truth, specs, trial, mc::TrialOptions{}, [](const mc::TrialEpoch&) {});
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    if (specs[i].name == estimator) return static_cast<std::int64_t>(run.nhc_rejections[i]);
+  return -1;
+}
+
+// A replay warns of nothing, except the NHC updates its gate rejected, which must be the trial's own.
+std::map<long long, Solution> replay(const Exported& e, const Case& c, const char* config, const char* out) {
   replay::ReplayOptions opt;
   opt.output_interval = 0.0;
   const study::ReplayOutput r = study::runReplayStudy(e.export_dir / config, opt, e.dir / out);
-  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front().message;
+  for (const auto& w : r.warnings) {
+    if (w.code == "nhc_rejected") {
+      EXPECT_EQ(w.count, trialNhcRejections(e.scenario, c.trial, c.estimator)) << w.message;
+      continue;
+    }
+    ADD_FAILURE() << w.code << ": " << w.message;
+  }
   return replayRows(e.dir / out / "solution.csv", study::ExportConfig{}.start_sow);
 }
 
@@ -198,7 +215,7 @@ TEST_P(ExportClosure, GivenAnExportedTrial_WhenItsI2navFilesAreReplayed_ThenTheR
   const Exported e = exportAndTrial(GetParam(), "i2nav");
   ASSERT_GT(e.trial.size(), 1000u);
   // When the exported i2Nav config is replayed at every IMU epoch
-  const auto rep = replay(e, "replay.yaml", "replay_i2nav");
+  const auto rep = replay(e, GetParam(), "replay.yaml", "replay_i2nav");
   // Then it has exactly the trial's epochs, and at each the same solution
   ASSERT_EQ(rep.size(), e.trial.size());
   Difference worst;
@@ -241,7 +258,7 @@ TEST_P(ExportClosure, GivenAnExportedTrial_WhenItsRtklibFileIsReplayed_ThenTheRe
   const double rho = std::hypot(rho_z, rho_s);
   const Difference r = csvRounding(lat);
   // When the exported RTKLIB config is replayed at every IMU epoch
-  const auto rep = replay(e, "replay_rtklib.yaml", "replay_rtklib");
+  const auto rep = replay(e, GetParam(), "replay_rtklib.yaml", "replay_rtklib");
   // Then it has the trial's epochs, and at each the difference is within r + 5 rho sigma(t)
   ASSERT_EQ(rep.size(), e.trial.size());
   double worst_h = 0.0, worst_ratio = 0.0;
@@ -269,7 +286,9 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                                            Case{"full_errors_latency", 2, "ekf33", 0},
                                            Case{"unknown_azimuth", 3, "iekf15_gsf", 0},
                                            Case{"unknown_azimuth", 3, "ekf15_gsf", 0},
-                                           Case{"unknown_azimuth", 3, "ekf15_so", 0}),
+                                           Case{"unknown_azimuth", 3, "ekf15_so", 0},
+                                           Case{"nhc_zupt", 2, "ekf15_nhc_zupt", 0},
+                                           Case{"nhc_zupt", 2, "ekf17_nhc", 0}),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 
 TEST(Export, GivenSensorErrorsTheI2navFormatCannotCarry_WhenExported_ThenTheIncrementsAndFixesReadBackAsTheTrialsOwn) {
