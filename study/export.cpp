@@ -446,7 +446,11 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 
 }  // namespace
 
-bool replayCanRun(const std::string& e) { return sim::estimatorLayout(e) > 0; }
+// The replay runs every layout but the odometer's (it reads no wheel-speed log yet).
+bool replayCanRun(const std::string& e) {
+  const int layout = sim::estimatorLayout(e);
+  return layout > 0 && layout != nav::state::kOdo;
+}
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
   const auto wall0 = std::chrono::steady_clock::now();
