@@ -368,6 +368,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     // those that began after they started (the one that straddles the start has no history to
     // compare with); the alignment does not read them.
     while (have_om && om.t1 <= t + kOnGrid) {
+      if (opt.on_odometer) opt.on_odometer(om);
       if (started && om.t0 >= result.start_t - kOnGrid)
         for (Runner& rn : runners)
           if (rn.filter) rn.filter->odometer(om);

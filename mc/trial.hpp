@@ -116,6 +116,8 @@ struct TrialOptions {
   // arrival, on the IMU grid). Empty: not called.
   std::function<void(double t, const nav::ImuIncrement& inc_b)> on_imu;
   std::function<void(const sim::GpsMeasurement& gm, double t_applied)> on_fix;
+  // on_odometer: every odometer reading the trial's odometer delivered (before the start too).
+  std::function<void(const nav::OdometerMeasurement& m)> on_odometer;
 };
 
 // A yaw bank's outcome in one trial: when it resolved, from the filters' start [s] (+inf: it never

@@ -5,6 +5,7 @@ add_library(replay STATIC
   imu_log.cpp
   gnss_log.cpp
   reference_log.cpp
+  odometer_log.cpp
   replay_config.cpp
   replay.cpp
 )

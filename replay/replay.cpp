@@ -177,6 +177,10 @@ class Engine {
   Eigen::Matrix3d R_bs_ = Eigen::Matrix3d::Identity();
   std::unique_ptr<GnssLogReader> gnss_;
   std::unique_ptr<ReferenceLogReader> ref_;
+  // The wheel odometer's log (ekf16_odo*): its next interval, applied once the IMU reaches its end.
+  std::unique_ptr<OdometerLogReader> odo_;
+  nav::OdometerMeasurement om_;
+  bool have_om_ = false;
   GnssRecord g_;
   bool have_g_ = false;
   ReferenceRecord r_;
@@ -536,6 +540,10 @@ ReplayResult Engine<N>::run() {
     drift_.push_back(d);
   }
 
+  if (c_.odometer_file) {
+    odo_ = std::make_unique<OdometerLogReader>(LineReader(*c_.odometer_file), c_.odometer_format, res_.issues);
+    have_om_ = odo_->next(om_);
+  }
   if (c_.reference_file) {
     ref_ = std::make_unique<ReferenceLogReader>(*c_.reference_file, c_.reference_format, res_.issues);
     // The comparison grid: the first reference epoch at or after the replay start, and the
@@ -645,6 +653,13 @@ ReplayResult Engine<N>::run() {
       nextGnss();
     }
     if (tc < t) predictPart(inc, tc, t, true);
+    // Odometer intervals that ended by now, after the epoch's fix as in the Monte Carlo trial; those
+    // that began before the filter started have nothing to compare with (counted).
+    while (have_om_ && om_.t1 <= t + kMinSplit) {
+      if (om_.t0 >= res_.t_start - kMinSplit) aids_.odometer(ekf_, om_);
+      else ++res_.odometer_before_start;
+      have_om_ = odo_->next(om_);
+    }
     ++res_.imu_epochs;
     res_.t_last = t;
     if (o_.write_solution && (interval_ <= 0.0 || t >= next_row_t_ - 1e-9)) {
@@ -723,7 +738,9 @@ ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
     case nav::state::kGpsGSens: return Engine<nav::state::kGpsGSens>(config, options, sink).run();
     case nav::state::kEvery: return Engine<nav::state::kEvery>(config, options, sink).run();
     case nav::state::kSlip: return Engine<nav::state::kSlip>(config, options, sink).run();
-    default: return Engine<nav::state::kFull>(config, options, sink).run();
+    case nav::state::kOdo: return Engine<nav::state::kOdo>(config, options, sink).run();
+    case nav::state::kFull: return Engine<nav::state::kFull>(config, options, sink).run();
+    default: throw std::logic_error(config.source_path + ": no replay engine for the layout of " + config.filter.estimators.front());
   }
 }
 

@@ -91,6 +91,7 @@ struct ReplayResult {
   double yaw_bank_t = analysis::kNaN, yaw_bank_disagreement = analysis::kNaN;
   // The land-vehicle aids of a *_nhc / *_zupt estimator (nav/land_aids.hpp): what they did.
   nav::LandAidCounts aids;
+  std::size_t odometer_before_start = 0;  // odometer intervals that began before the filter started
   nav::FilterConfig filter;          // the configuration the filter ran with (keys + the noise rule)
   double t_first = 0.0;   // first IMU record [s]
   double t_start = 0.0;   // filter start [s]

@@ -104,6 +104,13 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
     ref->finish();
   }
 
+  if (auto odo = m.map("odometer_log")) {
+    c.odometer_file = resolve(*odo, "file", base_dir);
+    c.odometer_format = readOdometerLogFormat(*odo);
+    c.odometer = sim::readOdometerSensor(*odo);
+    odo->finish();
+  }
+
   std::optional<MapReader> imu = m.map("imu");
   if (!imu) imu.emplace(YAML::Node(), pseudo_path, "imu", 1);
   c.imu = sim::readImuConfig(*imu);
@@ -156,10 +163,12 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
                       "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
                       "ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, or iekf9, iekf15, iekf18_gps, iekf21_sf, iekf24, iekf27_gs, iekf33");
   const std::string& est = c.filter.estimators[0];
-  if (sim::estimatorLayout(est) == nav::state::kOdo)
+  // The odometer estimators read an odometer_log; no other estimator does, so one given to them
+  // would be ignored.
+  if ((sim::estimatorLayout(est) == nav::state::kOdo) != c.odometer_file.has_value())
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
-                      est + ": the replay reads no wheel-speed log yet; the odometer runs in `insmc run` only "
-                            "(the replay has the NHC and the stop detector: *_nhc, *_zupt)");
+                      c.odometer_file ? est + " does not read the odometer_log (the ekf16_odo* estimators do)"
+                                      : est + " reads the wheel odometer: give an odometer_log");
   // The stop detector holds 2 to StopDetector::kMaxWindow samples at the IMU's rate.
   if (est.ends_with("_zupt")) {
     const long w = std::lround(c.filter.zupt.window * c.imu.rate_hz);
@@ -214,6 +223,7 @@ sim::Scenario scenarioView(const ReplayConfig& c) {
   sc.imu = c.imu;
   sc.filter = c.filter;
   sc.gps.lever_arm_b = c.lever_arm_b;
+  sc.odometer = c.odometer;
   sc.alignment_duration = c.level_s;
   return sc;
 }

@@ -9,6 +9,10 @@
 //                  latency_s (stamps are arrival times; gnss_log.hpp GnssLogFormat),
 //                  noise: {quality_scale, min_pos_sigma_m, ...} (gnss_log.hpp GnssNoise)
 //   reference_log: (optional) file, format (i2nav_nav | rtklib_pos), time_offset_s, max_quality
+//   odometer_log:  (optional; the ekf16_odo* estimators need it) file, delimiter, columns {time,
+//                  distance | speed}, time_offset_s (odometer_log.hpp), and the sensor as a
+//                  scenario's odometer: block describes it (rate_hz, wheel_radius_m, pulses_per_rev,
+//                  scale_factor_sigma_pct, speed_noise_mps), from which the filter's noise follows
 //   imu:           profile, mounting_rpy_deg (IMU axes -> body right-forward-up, R_bs of
 //                  sim/imu_model.hpp), error overrides: the filter's noise defaults, as in scenarios
 //   lever_arm_m:   GNSS antenna from the IMU in the body frame [m]
@@ -43,6 +47,7 @@
 #include "nav/alignment.hpp"
 #include "replay/gnss_log.hpp"
 #include "replay/imu_log.hpp"
+#include "replay/odometer_log.hpp"
 #include "replay/reference_log.hpp"
 #include "sim/scenario.hpp"
 
@@ -60,6 +65,9 @@ struct ReplayConfig {
   GnssNoise gnss_noise;
   std::optional<std::string> reference_file;
   ReferenceLogFormat reference_format;
+  std::optional<std::string> odometer_file;
+  OdometerLogFormat odometer_format;
+  sim::OdometerSensor odometer;  // present with an odometer_log
 
   sim::ImuConfig imu;                                     // profile, mounting, error model
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();  // [m]

@@ -42,6 +42,7 @@ const char* kImuFile = "imu.txt";
 const char* kGnssFile = "gnss.txt";
 const char* kPosFile = "gnss.pos";
 const char* kNavFile = "truth.nav";
+const char* kOdometerFile = "odometer.csv";
 const char* kReplayFile = "replay.yaml";
 const char* kReplayRtklibFile = "replay_rtklib.yaml";
 const char* kReadmeFile = "README.txt";
@@ -212,6 +213,17 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     same("nhc.gate_chi2", c.nhc.gate_chi2, t.nhc.gate_chi2);
     if (!((c.nhc.R_vb - t.nhc.R_vb).cwiseAbs().maxCoeff() <= 4.0 * std::numeric_limits<double>::epsilon())) d.push_back("nhc.R_vb");
   }
+  same("odometer.on", c.odometer.on, t.odometer.on);
+  if (t.odometer.on) {
+    same("odometer.sigma_speed", c.odometer.sigma_speed, t.odometer.sigma_speed);
+    same("odometer.nominal_interval", c.odometer.nominal_interval, t.odometer.nominal_interval);
+    same("odometer.quantum", c.odometer.quantum, t.odometer.quantum);
+    same("odometer.scale_sigma", c.odometer.scale_sigma, t.odometer.scale_sigma);
+    same("odometer.scale_tau", c.odometer.scale_tau, t.odometer.scale_tau);
+    same("odometer.slip_fade_speed", c.odometer.slip_fade_speed, t.odometer.slip_fade_speed);
+    same("odometer.max_interval", c.odometer.max_interval, t.odometer.max_interval);
+    same("odometer.gate_chi2", c.odometer.gate_chi2, t.odometer.gate_chi2);
+  }
   same("zupt.on", c.zupt.on, t.zupt.on);
   if (t.zupt.on) {
     same("zupt.window_samples", c.zupt.window_samples, t.zupt.window_samples);
@@ -289,6 +301,15 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
   if (rtklib) y << "    quality_scale: {" << kRtklibQ << ": 1}\n";
   y << "    min_pos_sigma_m: 0\n    min_vel_sigma_mps: 0\n\n";
   y << "reference_log:\n  # The IMU's true state at every IMU epoch.\n  file: " << kNavFile << "\n  format: i2nav_nav\n\n";
+  if (sim::estimatorLayout(in.estimator) == nav::state::kOdo) {
+    const sim::OdometerSensor& o = sc.odometer;
+    y << "odometer_log:\n  # The trial's wheel-odometer readings: GPS second of week, the counter's cumulative distance [m].\n"
+      << "  file: " << kOdometerFile << "\n  delimiter: \",\"\n  columns: {time: 0, distance: 1}\n"
+      << "  # The sensor as the scenario's odometer: block describes it (the filter's noise rule).\n"
+      << "  rate_hz: " << num(o.rate_hz) << "\n  wheel_radius_m: " << num(o.wheel_radius) << "\n"
+      << "  pulses_per_rev: " << o.pulses_per_rev << "\n  scale_factor_sigma_pct: " << num(o.scale_sigma, 0.01) << "\n"
+      << "  speed_noise_mps: " << num(o.speed_noise) << "\n\n";
+  }
 
   y << "imu:\n  profile: " << sc.imu.profile << "\n  rate_hz: " << num(sc.imu.rate_hz) << "\n"
     << "  # The log's forward-right-down axes into the body's right-forward-up.\n"
@@ -446,11 +467,7 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 
 }  // namespace
 
-// The replay runs every layout but the odometer's (it reads no wheel-speed log yet).
-bool replayCanRun(const std::string& e) {
-  const int layout = sim::estimatorLayout(e);
-  return layout > 0 && layout != nav::state::kOdo;
-}
+bool replayCanRun(const std::string& e) { return sim::estimatorLayout(e) > 0; }
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -467,9 +484,8 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (!replayCanRun(estimator))
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
-                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf17_nhc or an iekf of one of "
-                               "those layouts, with the *_nhc and *_zupt aids; not the odometer's ekf16_odo*, for want of a "
-                               "wheel-speed log reader)");
+                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf16_odo, ekf17_nhc or an iekf "
+                               "of one of those layouts, with the *_nhc and *_zupt aids)");
   } else {
     for (const auto& s : all)
       if (replayCanRun(s.name)) {
@@ -520,6 +536,8 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     peak_force = std::max(peak_force, inc.dvel_b.cwiseAbs().maxCoeff() / inc.dt);
   };
   opt.on_fix = [&](const sim::GpsMeasurement& gm, double t_applied) { fixes.push_back({gm.fix, t_applied}); };
+  std::vector<nav::OdometerMeasurement> odometer;
+  opt.on_odometer = [&](const nav::OdometerMeasurement& m) { odometer.push_back(m); };
   const mc::TrialRun run = mc::runTrial(sc, shared_truth, {spec}, cfg.trial, opt, [](const mc::TrialEpoch&) {});
   if (!run.started)
     throw std::runtime_error(sc.source_path + ": trial " + std::to_string(cfg.trial) +
@@ -601,6 +619,20 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       o << line;
     }
     p.commit();
+  }
+
+  // odometer.csv: the readings as a cumulative count (a lost reading's distance is in the next).
+  if (sim::estimatorLayout(estimator) == nav::state::kOdo && !odometer.empty()) {
+    AtomicFile od(cfg.out_dir / kOdometerFile);
+    std::ostream& o = od.stream();
+    o << "# sow_s,cumulative_distance_m (insmc export: scenario " << sc.name << ", trial " << cfg.trial << ")\n";
+    double cumulative = 0.0;
+    o << fmt(sow(odometer.front().t0)) << ',' << fmt(cumulative) << '\n';
+    for (const nav::OdometerMeasurement& m : odometer) {
+      cumulative += m.distance;
+      o << fmt(sow(m.t1)) << ',' << fmt(cumulative) << '\n';
+    }
+    od.commit();
   }
 
   // truth.nav: the IMU's true state at every epoch.

@@ -80,6 +80,13 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                                    " non-holonomic constraint updates were not applied (their chi-square gate, nav/nhc.hpp: "
                                    "a car sliding more than filter.nhc allows, or a wrong mounting_rpy_deg)",
                                est, static_cast<std::int64_t>(r.aids.nhc_rejections)});
+  if (r.aids.odometer_rejections > 0)
+    result.warnings.push_back({"odometer_rejected",
+                               std::to_string(r.aids.odometer_rejections) + " of " +
+                                   std::to_string(r.aids.odometer_updates + r.aids.odometer_rejections) +
+                                   " odometer intervals were not applied (their chi-square gate, or an interval outside the "
+                                   "filter's state history or [min, max]: nav/odometer.hpp)",
+                               est, static_cast<std::int64_t>(r.aids.odometer_rejections)});
   if (r.aids.zupt_refusals > 0)
     result.warnings.push_back({"zupt_refused",
                                std::to_string(r.aids.zupt_refusals) + " windows called stationary got no zero-velocity update "
@@ -140,6 +147,9 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
   j["log_problems"] = problems;
   if (r.filter.nhc.on)
     j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}};
+  if (r.filter.odometer.on)
+    j["odometer"] = {{"updates", r.aids.odometer_updates}, {"rejected", r.aids.odometer_rejections},
+                     {"before_start", r.odometer_before_start}};
   if (r.filter.zupt.on)
     j["stop_detector"] = {{"windows", r.aids.windows}, {"stationary", r.aids.stationary_windows},
                           {"zupt_refused", r.aids.zupt_refusals}};
@@ -193,6 +203,12 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
                 r.t_first, r.t_start, r.t_start - r.t_first);
   s << line;
   s << r.issues.summary() << "\n";
+  if (r.filter.odometer.on) {
+    std::snprintf(line, sizeof line, "odometer: %llu intervals applied, %llu rejected, %zu before the start\n",
+                  static_cast<unsigned long long>(r.aids.odometer_updates),
+                  static_cast<unsigned long long>(r.aids.odometer_rejections), r.odometer_before_start);
+    s << line;
+  }
   if (r.filter.nhc.on || r.filter.zupt.on) {
     std::snprintf(line, sizeof line, "land-vehicle aids: NHC %llu updates, %llu rejected; stop detector %llu of %llu windows stationary, %llu without a ZUPT\n",
                   static_cast<unsigned long long>(r.aids.nhc_updates), static_cast<unsigned long long>(r.aids.nhc_rejections),

@@ -351,10 +351,10 @@ TEST(ReplayConfig, GivenConfigErrorsWhenLoadedThenEachIsAScenarioErrorNamingFile
   const std::string sigma_alone = message(logs + "alignment:\n  level_s: 10\n  start_velocity_sigma_mps: [1, 1, 1]\n");
   EXPECT_NE(sigma_alone.find("key 'alignment.start_velocity_sigma_mps': needs start_velocity_mps"), std::string::npos)
       << sigma_alone;
-  // The land-vehicle aids: the NHC and the stop detector run on logs, the odometer needs a
-  // wheel-speed log the replay cannot read yet, and the detector's window must fit it.
+  // The land-vehicle aids: the NHC and the stop detector run on logs, the odometer estimators need
+  // an odometer_log, and the detector's window must fit the IMU's rate.
   const std::string odo = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf16_odo_nhc]\n");
-  EXPECT_NE(odo.find("bad.yaml:5: key 'filter.estimators': ekf16_odo_nhc: the replay reads no wheel-speed log yet"),
+  EXPECT_NE(odo.find("bad.yaml:5: key 'filter.estimators': ekf16_odo_nhc reads the wheel odometer: give an odometer_log"),
             std::string::npos)
       << odo;
   const std::string window =

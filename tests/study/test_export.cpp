@@ -288,7 +288,8 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                                            Case{"unknown_azimuth", 3, "ekf15_gsf", 0},
                                            Case{"unknown_azimuth", 3, "ekf15_so", 0},
                                            Case{"nhc_zupt", 2, "ekf15_nhc_zupt", 0},
-                                           Case{"nhc_zupt", 2, "ekf17_nhc", 0}),
+                                           Case{"nhc_zupt", 2, "ekf17_nhc", 0},
+                                           Case{"nhc_zupt", 2, "ekf16_odo_nhc", 0}),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 
 TEST(Export, GivenSensorErrorsTheI2navFormatCannotCarry_WhenExported_ThenTheIncrementsAndFixesReadBackAsTheTrialsOwn) {

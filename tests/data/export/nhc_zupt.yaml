@@ -1,7 +1,8 @@
 # Export closure fixture of the land-vehicle aids (tests/study/test_export.cpp): modelled_outage's
 # drive and sensors in urban_outages_nhc's car (cornering slip, random slip and roughness per trial,
 # the IMU 1 deg pitched and 2 deg yawed, calibrated), with a 10 s stop at the end. The replay of
-# an exported trial must run the NHC and the stop detector as the trial did.
+# an exported trial must run the NHC, the stop detector and the wheel odometer (read from the
+# exported odometer.csv) as the trial did.
 name: export_nhc_zupt
 vehicle:
   slip_deg_per_g: 1.5
@@ -10,6 +11,13 @@ vehicle:
   roughness_mps: 0.03
   roughness_tau_s: 0.2
   mounting_error_deg: [0, 1, 2]
+odometer:
+  rate_hz: 10
+  wheel_radius_m: 0.31
+  pulses_per_rev: 96
+  scale_factor_sigma_pct: 0.5
+  speed_noise_mps: 0.02
+  dropout_probability: 0.01
 start: {lat_deg: 30.093283, lon_deg: 31.376692, h_m: 101.4, azimuth_deg: 0}
 alignment_s: 30
 segments:
@@ -49,6 +57,6 @@ gps:
 trials: 10
 seed: 11
 filter:
-  estimators: [ekf15_full, ekf15_nhc_zupt, ekf17_nhc]
+  estimators: [ekf15_full, ekf15_nhc_zupt, ekf17_nhc, ekf16_odo_nhc]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps
