@@ -454,6 +454,9 @@ void Engine<N>::writeRow(double t) {
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) csv_.fixed(ekf_.gyroGSensitivity()(i, j) * kDph * 9.80665, 2);
+  if constexpr (L::kHasOdoScale) csv_.fixed(ekf_.odometerScale() * 1e6, 1);
+  if constexpr (L::kHasSlip)
+    for (int i = 0; i < 2; ++i) csv_.fixed(ekf_.slipVelocity()(i), 4);
   csv_.integer(accepted_since_row_);
   csv_.integer(inWindow(res_.outages, t - t0_) ? 1 : 0);
   if (cfg_.zupt.on) csv_.integer(aids_.stopVerdict());
@@ -722,6 +725,8 @@ std::vector<std::string> solutionCsvColumns(int states, bool nhc, bool zupt) {
   if (b.gyro_g_sensitivity.dof)
     for (const char* ij : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
       cols.push_back(std::string("gyro_gs_") + ij + "_dphpg");
+  if (b.odometer_scale.dof) cols.push_back("odometer_scale_ppm");
+  if (b.slip.dof) cols.insert(cols.end(), {"slip_lateral_mps", "slip_vertical_mps"});
   cols.insert(cols.end(), {"gnss_updates", "in_outage"});
   if (zupt) cols.push_back("stationary");
   if (nhc) cols.insert(cols.end(), {"nhc_updates", "nhc_lateral_mps", "nhc_vertical_mps", "nhc_nis"});

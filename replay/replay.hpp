@@ -118,7 +118,8 @@ struct ReplayResult {
 };
 
 // The solution file's columns for a filter of `states` error states: the 15-state columns, then
-// the optional layout blocks it has (GPS error E, N, U [m]; scale factors per body axis [ppm]),
+// the optional layout blocks it has (GPS error E, N, U [m]; scale factors per body axis [ppm];
+// the odometer's scale factor [ppm]; the car's lateral and vertical slip velocity [m/s]),
 // the GNSS counters, and the land-vehicle aids a filter runs: with the stop detector `stationary`
 // (its last window's verdict: 1, 0, -1 before the first), with the NHC `nhc_updates` (since the
 // previous row) and the last update's innovation (the constrained point's lateral and vertical
