@@ -76,6 +76,7 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   // The cornering slip K s a_lat (the rear axle slides out of a left turn, omega_z > 0, to the right).
   const double slip = c.slip_per_lateral_accel * v_v.y() * a_lat;
   using L = StateLayout<N>;
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero(), R_u;
   if constexpr (L::kHasSlip) {
     // The car's random slip is a state (estimate minus truth: H = -I there) and the cornering
     // slip its known mean; what is left is exact up to residual_sigma (filter_config.hpp).
@@ -87,22 +88,16 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
     nu(1) -= ekf.slipVelocity()(1);
     H(0, L::kSlip.index) = -1.0;
     H(1, L::kSlip.index + 1) = -1.0;
-    const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * (c.residual_sigma * c.residual_sigma);
-    rep.innovation = nu;
-    Innovation<N, 2> in;
-    rep.status = updateInnovation<N, 2>(ekf, H, nu, R, R, c.gate_chi2, in);
-    rep.S = in.S;
-    rep.nis = in.nis;
-    rep.accepted = rep.status == Status::kOk;
-    return rep;
+    R = Eigen::Matrix2d::Identity() * (c.residual_sigma * c.residual_sigma);
+    R_u = R;
+  } else {
+    R(0, 0) = c.sigma_lateral * c.sigma_lateral + slip * slip;
+    R(1, 1) = c.sigma_vertical * c.sigma_vertical;
+    const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
+    R_u = R;
+    R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
+    R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
   }
-  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
-  R(0, 0) = c.sigma_lateral * c.sigma_lateral + slip * slip;
-  R(1, 1) = c.sigma_vertical * c.sigma_vertical;
-  const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
-  Eigen::Matrix2d R_u = R;
-  R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
-  R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
   rep.innovation = nu;
   Innovation<N, 2> in;
   rep.status = updateInnovation<N, 2>(ekf, H, nu, R, R_u, c.gate_chi2, in);
