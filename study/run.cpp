@@ -393,6 +393,11 @@ RunOutput runScenario(const RunConfig& cfg, const std::function<void(int, int)>&
                     static_cast<long long>(er.stop_false));
       s << line;
     }
+    if (specs[i].kind == mc::EstimatorKind::kEkf16Odo) {
+      std::snprintf(line, sizeof line, "    odometer: %lld readings not applied, %lld lost by the sensor (its dropout)\n",
+                    static_cast<long long>(er.odometer_rejections), static_cast<long long>(er.odometer_dropouts));
+      s << line;
+    }
     if (specs[i].states() >= nav::state::kNav) {
       const mc::HeadingZTally hz = mc::tallyHeadingZ(er.heading_z, 5.0);
       std::snprintf(line, sizeof line, "    heading |error|/sigma: largest %.2f over %lld trials, %lld beyond 5 sigma%s\n", hz.max,
