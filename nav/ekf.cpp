@@ -63,7 +63,8 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
                                                                                     : cfg.imu.gyro_g_sensitivity_sigma(i, j);
   if constexpr (L::kHasOdoScale) sd(L::kOdoScale.index) = cfg.odometer.scale_sigma;
   if constexpr (L::kHasSlip) {
-    // Stationary at the start (the fade of a car at rest would make this zero).
+    // The slip's stationary sigma at the start speed, faded as its driving noise is (nav/nhc.hpp):
+    // zero for a car at rest, which does not slip; the process noise grows it once the car moves.
     sd(L::kSlip.index) = cfg.nhc.sigma_lateral * cfg.nhc.slipFade(s0);
     sd(L::kSlip.index + 1) = cfg.nhc.sigma_vertical * cfg.nhc.slipFade(s0);
   }

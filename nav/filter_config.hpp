@@ -63,6 +63,13 @@ struct YawBankConfig {
   double max_duration = 600.0;                       // [s] after the start it gives up (reported)
 };
 
+// How a car's random slip fades at walking speed (the truth's vehicle model, sim/vehicle_motion.hpp,
+// and the filter's noise that follows it): s^2 / (s^2 + s0^2) at speed s; 1 for s0 <= 0 (no fade).
+inline double slipFade(double speed, double fade_speed) {
+  if (!(fade_speed > 0.0)) return 1.0;
+  return speed * speed / (speed * speed + fade_speed * fade_speed);
+}
+
 // The non-holonomic constraint (nhc.hpp: its frames and model). Its noise is a car's departure
 // from the constraint: a lateral velocity of sigma_lateral plus the cornering slip
 // slip_per_lateral_accel s a_lat (with the filter's own forward speed s and lateral acceleration
@@ -94,11 +101,7 @@ struct NhcConfig {
   double state_tau_vertical = 0.2;  // [s] (> 0)
   double fade_speed = 0.0;       // [m/s]
   double residual_sigma = 1e-3;  // [m/s]
-  double slipFade(const NavState& s) const {
-    if (!(fade_speed > 0.0)) return 1.0;
-    const double v = (R_vb * (s.q_lb.conjugate() * s.v_l)).y();
-    return v * v / (v * v + fade_speed * fade_speed);
-  }
+  double slipFade(const NavState& s) const { return nav::slipFade((R_vb * (s.q_lb.conjugate() * s.v_l)).y(), fade_speed); }
 };
 
 // Zero-velocity and zero-angular-rate updates at stops (zupt.hpp: the detector and the updates).

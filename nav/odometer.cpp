@@ -83,9 +83,7 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
   const double z = m.distance / (T * one_k);
   // White speed noise of the nominal interval, averaged over this one and faded at low speed, and
   // the counter's quantisation at both ends (filter_config.hpp); both divided by the same (1 + k_est).
-  const double s0 = c.slip_fade_speed;
-  const double fade = s0 > 0.0 ? predicted * predicted / (predicted * predicted + s0 * s0) : 1.0;
-  const double sigma = c.sigma_speed * fade;
+  const double sigma = c.sigma_speed * slipFade(predicted, c.slip_fade_speed);
   const double var = (sigma * sigma * c.nominal_interval / T + c.quantum * c.quantum / (6.0 * T * T)) / (one_k * one_k);
   Eigen::Matrix<double, 1, 1> nu, R;
   nu(0) = predicted - z;

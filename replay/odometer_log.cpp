@@ -52,7 +52,6 @@ bool OdometerLogReader::next(nav::OdometerMeasurement& m) {
       issues_->add(name_, ln, t == t_prev_ ? "duplicate_time" : "backwards_time", "odometer time does not increase; dropped");
       continue;
     }
-    ++records_;
     if (!have_prev_) {
       have_prev_ = true;
       t_prev_ = t;

@@ -35,7 +35,6 @@ class OdometerLogReader {
   OdometerLogReader(LineReader lines, const OdometerLogFormat& format, LogIssues& issues);
   // The next interval; false at the end of the log.
   bool next(nav::OdometerMeasurement& m);
-  std::size_t records() const { return records_; }
 
  private:
   LineReader lines_;
@@ -45,7 +44,6 @@ class OdometerLogReader {
   Fields fields_{};
   bool have_prev_ = false;
   double t_prev_ = 0.0, d_prev_ = 0.0;
-  std::size_t records_ = 0;
 };
 
 }  // namespace replay

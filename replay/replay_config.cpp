@@ -1,6 +1,5 @@
 #include "replay/replay_config.hpp"
 
-#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -8,7 +7,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "nav/zupt.hpp"
 #include "sim/filter_setup.hpp"
 #include "sim/scenario_io.hpp"
 
@@ -169,14 +167,9 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
                       c.odometer_file ? est + " does not read the odometer_log (the ekf16_odo* estimators do)"
                                       : est + " reads the wheel odometer: give an odometer_log");
-  // The stop detector holds 2 to StopDetector::kMaxWindow samples at the IMU's rate.
-  if (est.ends_with("_zupt")) {
-    const long w = std::lround(c.filter.zupt.window * c.imu.rate_hz);
-    if (w < 2 || w > nav::StopDetector::kMaxWindow)
-      sim::yamlio::fail(pseudo_path, est_line, "filter.zupt",
-                        "window_s " + std::to_string(c.filter.zupt.window) + " s is " + std::to_string(w) +
-                            " samples at imu.rate_hz: must be 2 to " + std::to_string(nav::StopDetector::kMaxWindow));
-  }
+  // The stop detector's window must fit it at the IMU's rate, as a scenario's.
+  if (const std::string why = sim::zuptWindowProblem(c.filter.zupt.window, c.imu.rate_hz); est.ends_with("_zupt") && !why.empty())
+    sim::yamlio::fail(pseudo_path, est_line, "filter.zupt", why);
   if (nav::layoutBlocks(sim::estimatorLayout(est)).gps_error.dof > 0 &&
       !(c.filter.gps_error_sigma_h && c.filter.gps_error_sigma_v && c.filter.gps_error_tau))
     sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",

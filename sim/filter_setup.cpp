@@ -7,7 +7,8 @@
 
 #include "nav/zupt.hpp"
 #include "sim/imu_model.hpp"
-#include "sim/odometer_model.hpp"
+#include "sim/scenario_io.hpp"
+#include "sim/vehicle_motion.hpp"
 
 namespace sim {
 
@@ -108,7 +109,8 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   // quantile of a stationary window, and the ZUPT sigma VRW sqrt(W dt): the velocity the window's
   // white accelerometer noise leaves unresolved.
   const ZuptSettings& z = f.zupt;
-  // (The scenario loader refuses a window outside [2, kMaxWindow] samples; a replay's rate is known only here.)
+  // (Both loaders refuse a window outside [2, kMaxWindow] samples for a *_zupt estimator:
+  // sim::zuptWindowProblem; the clamp serves the estimators without a detector.)
   c.zupt.window_samples =
       std::clamp(static_cast<int>(std::lround(z.window * sc.imu.rate_hz)), 2, nav::StopDetector::kMaxWindow);
   const double W = c.zupt.window_samples;
@@ -155,7 +157,7 @@ void applyEstimatorOptions(const std::string& estimator, nav::FilterConfig& cfg)
   if (estimator.ends_with("_so")) cfg.second_order_tilt = true;
   if (estimator.ends_with("_nhc") || estimator.ends_with("_nhc_zupt")) cfg.nhc.on = true;
   if (estimator.ends_with("_zupt")) cfg.zupt.on = true;
-  if (estimator.starts_with("ekf16_odo") || estimator.starts_with("iekf16_odo")) cfg.odometer.on = true;
+  if (estimatorLayout(estimator) == nav::state::kOdo) cfg.odometer.on = true;
   if (estimator.ends_with("_oc"))
     cfg.heading_coupling_min_accel = 3.0 * cfg.imu.accel_bias.sigma.head<2>().norm();
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "nav/filter_config.hpp"
 #include "sim/random.hpp"
 
 namespace sim {
@@ -23,7 +24,6 @@ OdometerSynthesizer::OdometerSynthesizer(const OdometerSensor& o, const Trajecto
   scale_ = o.scale_sigma * scale_rng.normal();
   const double q = o.quantum();
   const double T = static_cast<double>(every) * dt;
-  constexpr double kS0 = kSlipFadeSpeed;
   // The counter's state: the distance it has seen [m] from a random phase of one pulse, and
   // the count at the last delivered reading.
   double seen = q * phase_rng.uniform();
@@ -38,7 +38,7 @@ OdometerSynthesizer::OdometerSynthesizer(const OdometerSensor& o, const Trajecto
     rolled_interval += 0.5 * (s + s_prev) * dt;
     s_prev = s;
     if (k % static_cast<std::size_t>(every) != 0) continue;
-    const double fade = s * s / (s * s + kS0 * kS0);
+    const double fade = nav::slipFade(s, kSlipFadeSpeed);
     seen += (1.0 + scale_) * rolled_interval + o.speed_noise * T * fade * slip_rng.normal();
     rolled_interval = 0.0;
     // Every reading draws its dropout, delivered or not, so the streams do not depend on it.

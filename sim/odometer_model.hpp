@@ -5,7 +5,7 @@
 // velocity (trapezoidal over the IMU samples; a car that slides sideways does not roll that way).
 // The counter sees it through the tyre's effective radius, (1 + k) D with k ~ N(0, scale_sigma)
 // per trial, plus tyre slip: a random walk of the rolled distance whose increment over one reading
-// interval T has sigma speed_noise T fade(s) (fade(s) = s^2 / (s^2 + (2 m/s)^2), the vehicle
+// interval T has sigma speed_noise T fade(s) (nav::slipFade at kSlipFadeSpeed, the vehicle
 // model's: a car at rest does not slip). It counts whole pulses of quantum = 2 pi r / ppr from a
 // random phase, so reading j reports the distance (n_j - n_{j-1}) quantum over (t_{j-1}, t_j],
 // t_j = j / rate_hz. A lost reading (probability dropout each) is not delivered; the counter is
@@ -20,11 +20,9 @@
 #include "nav/odometer.hpp"
 #include "sim/scenario.hpp"
 #include "sim/truth.hpp"
+#include "sim/vehicle_motion.hpp"
 
 namespace sim {
-
-// The speed s0 [m/s] below which tyre slip fades, s^2 / (s^2 + s0^2) (the vehicle model's, sim/vehicle_motion.cpp).
-inline constexpr double kSlipFadeSpeed = 2.0;
 
 class OdometerSynthesizer {
  public:

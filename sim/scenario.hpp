@@ -214,7 +214,7 @@ struct OdometerSensor {
   double scale_sigma = 0.005;   // 1-sigma of the per-trial scale factor k (effective radius error) [-]
   double speed_noise = 0.02;    // white speed noise of one reading [m/s] (tyre slip; fades at rest)
   double dropout = 0.0;         // probability that a reading is lost [-]
-  double quantum() const { return 2.0 * 3.14159265358979323846 * wheel_radius / pulses_per_rev; }  // [m per pulse]
+  double quantum() const { return 2.0 * std::numbers::pi * wheel_radius / pulses_per_rev; }  // [m per pulse]
 };
 
 struct Scenario {

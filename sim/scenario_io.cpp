@@ -483,6 +483,13 @@ int estimatorLayout(const std::string& name) {
   return 0;
 }
 
+std::string zuptWindowProblem(double window_s, double imu_rate_hz) {
+  const long w = std::lround(window_s * imu_rate_hz);
+  if (w >= 2 && w <= nav::StopDetector::kMaxWindow) return "";
+  return "window_s " + formatNumber(window_s) + " s is " + std::to_string(w) + " samples at imu.rate_hz " +
+         formatNumber(imu_rate_hz) + " Hz: must be 2 to " + std::to_string(nav::StopDetector::kMaxWindow);
+}
+
 nav::ErrorModel estimatorModel(const std::string& name) {
   if (name.starts_with("iekf")) return nav::ErrorModel::kInvariant;
   return name.ends_with("_paper") ? nav::ErrorModel::kPaper : nav::ErrorModel::kFull;
@@ -1043,12 +1050,8 @@ Scenario loadScenarioFromString(const std::string& text, const std::string& pseu
   // needs two.
   const bool zupt = std::any_of(sc.filter.estimators.begin(), sc.filter.estimators.end(),
                                 [](const std::string& e) { return e.ends_with("_zupt"); });
-  const long zupt_window = std::lround(sc.filter.zupt.window * sc.imu.rate_hz);
-  if (zupt && (zupt_window < 2 || zupt_window > nav::StopDetector::kMaxWindow)) {
-    filter->fail("zupt", "window_s " + formatNumber(sc.filter.zupt.window) + " s is " + std::to_string(zupt_window) +
-                             " samples at imu.rate_hz " + formatNumber(sc.imu.rate_hz) + ": must be 2 to " +
-                             std::to_string(nav::StopDetector::kMaxWindow));
-  }
+  if (const std::string why = zuptWindowProblem(sc.filter.zupt.window, sc.imu.rate_hz); zupt && !why.empty())
+    filter->fail("zupt", why);
   // The ekf16_odo* estimators read the car's odometer.
   for (const std::string& e : sc.filter.estimators)
     if (estimatorLayout(e) == nav::state::kOdo && !sc.odometer.present)

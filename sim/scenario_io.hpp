@@ -48,6 +48,9 @@ std::string standardEstimator(const std::string& name);
 // The state layout (nav/error_state.hpp) of a GNSS-aided filter estimator by name: 9, 15, 18, 21,
 // 24, 27 or 33; 0 for ins_only, gps_only and unknown names (no filter a replay can run).
 int estimatorLayout(const std::string& name);
+// The stop detector's window (filter.zupt.window_s) in IMU samples must be 2 to
+// nav::StopDetector::kMaxWindow: "" when it is, else what is wrong (for the filter.zupt key).
+std::string zuptWindowProblem(double window_s, double imu_rate_hz);
 // The error model a filter estimator by name linearises: kInvariant for the iekf* estimators (the
 // invariant EKF, nav/invariant_error.hpp), kPaper for *_paper, kFull otherwise.
 nav::ErrorModel estimatorModel(const std::string& name);

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "nav/earth.hpp"
+#include "nav/filter_config.hpp"
 
 namespace sim {
 
@@ -31,11 +32,10 @@ Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v,
   const SmoothNoise x_up(rough ? v.roughness_tau : 1.0, seed, trial, NoiseSource::VehicleRoughness);
   const Eigen::Matrix3d& R_vb = shared.R_vb();
   const Eigen::Matrix3d R_bv = R_vb.transpose();
-  constexpr double kS0 = 2.0;  // [m/s]
   std::vector<TruthSample> out = shared.samples();
   const auto dvVehicle = [&](std::size_t k) {
     const double s = shared.velocityVehicle(k).y();
-    const double fade = s * s / (s * s + kS0 * kS0);
+    const double fade = nav::slipFade(s, kSlipFadeSpeed);
     const double t = shared[k].state.t;
     return Eigen::Vector3d(slip ? v.slip_noise_sigma * fade * x_lat.at(t) : 0.0, 0.0,
                            rough ? v.roughness_sigma * fade * x_up.at(t) : 0.0);

@@ -31,6 +31,10 @@
 
 namespace sim {
 
+// The speed s0 [m/s] below which the car's random slip and roughness, and its tyre slip, fade:
+// nav::slipFade(s, s0) = s^2 / (s^2 + s0^2).
+inline constexpr double kSlipFadeSpeed = 2.0;
+
 // Unit-variance smooth noise as described above; deterministic in (seed, trial, source).
 class SmoothNoise {
  public:

@@ -372,7 +372,7 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
       << "    sigma_vertical_mps: " << num(c.nhc.sigma_vertical) << "\n"
       << "    tau_lateral_s: " << num(c.nhc.tau_lateral) << "\n"
       << "    tau_vertical_s: " << num(c.nhc.tau_vertical) << "\n"
-      << "    slip_deg_per_g: " << num(c.nhc.slip_per_lateral_accel, kDeg / 9.80665) << "\n"
+      << "    slip_deg_per_g: " << num(c.nhc.slip_per_lateral_accel, kDeg / sim::kStandardGravity) << "\n"
       << "    lever_arm_m: " << vec(c.nhc.lever_arm_b) << "\n";
     if (n.mounting_rpy) y << "    mounting_rpy_deg: " << vec(*n.mounting_rpy, kDeg) << "\n";
   }

@@ -360,7 +360,7 @@ TEST(ReplayConfig, GivenConfigErrorsWhenLoadedThenEachIsAScenarioErrorNamingFile
   const std::string window =
       message(logs + "imu: {rate_hz: 100}\nalignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_zupt]\n  zupt: {window_s: 2}\n");
   EXPECT_NE(window.find("key 'filter.zupt': window_s 2"), std::string::npos) << window;
-  EXPECT_NE(window.find("200 samples at imu.rate_hz: must be 2 to 100"), std::string::npos) << window;
+  EXPECT_NE(window.find("200 samples at imu.rate_hz 100 Hz: must be 2 to 100"), std::string::npos) << window;
   const std::string nhc = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_nhc]\n  nhc: {tau_lateral_s: 1}\n");
   EXPECT_EQ(nhc.find("filter"), std::string::npos) << nhc;  // accepted (the logs themselves are this file)
 }
