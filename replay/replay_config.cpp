@@ -105,6 +105,10 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
   if (auto odo = m.map("odometer_log")) {
     c.odometer_file = resolve(*odo, "file", base_dir);
     c.odometer_format = readOdometerLogFormat(*odo);
+    // The simulation's lost-reading rate has no meaning for a log (its lost readings are gaps
+    // between records): refused rather than ignored.
+    if (odo->has("dropout_probability"))
+      odo->fail("dropout_probability", "is the simulated odometer's; a log's lost readings are the gaps between its records");
     c.odometer = sim::readOdometerSensor(*odo);
     odo->finish();
   }

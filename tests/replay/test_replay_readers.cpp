@@ -361,6 +361,10 @@ TEST(ReplayConfig, GivenConfigErrorsWhenLoadedThenEachIsAScenarioErrorNamingFile
       message(logs + "imu: {rate_hz: 100}\nalignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_zupt]\n  zupt: {window_s: 2}\n");
   EXPECT_NE(window.find("key 'filter.zupt': window_s 2"), std::string::npos) << window;
   EXPECT_NE(window.find("200 samples at imu.rate_hz 100 Hz: must be 2 to 100"), std::string::npos) << window;
+  const std::string drop = message(logs + "odometer_log:\n  file: " + self + "\n  dropout_probability: 0.1\n" +
+                                   "alignment: {level_s: 10}\nfilter: {estimators: [ekf16_odo_nhc]}\n");
+  EXPECT_NE(drop.find("bad.yaml:5: key 'odometer_log.dropout_probability': is the simulated odometer's"), std::string::npos)
+      << drop;
   const std::string nhc = message(logs + "alignment: {level_s: 10}\nfilter:\n  estimators: [ekf15_nhc]\n  nhc: {tau_lateral_s: 1}\n");
   EXPECT_EQ(nhc.find("filter"), std::string::npos) << nhc;  // accepted (the logs themselves are this file)
 }
