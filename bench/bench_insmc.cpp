@@ -268,8 +268,13 @@ void BM_NhcEpoch(benchmark::State& state) {
 void BM_OdometerNhcEpoch(benchmark::State& state) {
   layoutEpochs<16>(state, nav::ErrorModel::kFull, false, true, true);
 }
+// ekf19_nhc: the NHC with the car's slip as second-order states (nav/error_model.hpp: the slip pair).
+void BM_SlipPairNhcEpoch(benchmark::State& state) {
+  layoutEpochs<19>(state, nav::ErrorModel::kFull, false, true);
+}
 BENCHMARK(BM_HeadingConstrainedEpoch);
 BENCHMARK(BM_NhcEpoch);
+BENCHMARK(BM_SlipPairNhcEpoch);
 BENCHMARK(BM_OdometerNhcEpoch);
 BENCHMARK(BM_LayoutEpoch<9>);
 BENCHMARK(BM_LayoutEpoch<15>);

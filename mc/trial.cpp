@@ -30,6 +30,7 @@ int EstimatorSpec::states() const {
     case EstimatorKind::kEkf33: return nav::state::kEvery;
     case EstimatorKind::kEkf16Odo: return nav::state::kOdo;
     case EstimatorKind::kEkf17Slip: return nav::state::kSlip;
+    case EstimatorKind::kEkf19Slip: return nav::state::kSlip2;
     case EstimatorKind::kEkf9Paper:
     case EstimatorKind::kEkf9Full: return nav::state::kNav;
     case EstimatorKind::kGpsOnly: return 6;
@@ -55,6 +56,7 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf33") k = EstimatorKind::kEkf33;
     else if (n == "ekf16_odo") k = EstimatorKind::kEkf16Odo;
     else if (n == "ekf17") k = EstimatorKind::kEkf17Slip;
+    else if (n == "ekf19") k = EstimatorKind::kEkf19Slip;
     else throw std::runtime_error(sc.source_path + ": unknown estimator '" + name + "'");
     out.push_back({name, k});
   }
@@ -85,6 +87,7 @@ struct SensorTruth {
   Eigen::Matrix3d gyro_g_sensitivity_b;               // [rad/s per m/s^2]
   double odometer_scale = 0.0;                        // the wheel odometer's k [-]
   Eigen::Vector2d slip_v = Eigen::Vector2d::Zero();   // the car's random lateral, vertical velocity [m/s]
+  Eigen::Vector2d slip_a = Eigen::Vector2d::Zero();   // its rate of change [m/s^2]
 };
 
 // One filter of one layout behind a common face, so the trial loop is written once.
@@ -180,6 +183,7 @@ class LayoutFilter final : public Filter {
           ep.error(L::kGyroGSens.index + 3 * i + j) = tr.gyro_g_sensitivity_b(i, j) - ekf_.gyroGSensitivity()(i, j);
     if constexpr (L::kHasOdoScale) ep.error(L::kOdoScale.index) = tr.odometer_scale - ekf_.odometerScale();
     if constexpr (L::kHasSlip) ep.error.template segment<2>(L::kSlip.index) = ekf_.slipVelocity() - tr.slip_v;
+    if constexpr (L::kSlipOrder == 2) ep.error.template segment<2>(L::kSlip.index + 2) = ekf_.slipAcceleration() - tr.slip_a;
   }
 
  private:
@@ -207,6 +211,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
   const bool own = sim::hasRandomVehicleMotion(sc.vehicle);
   const sim::Trajectory own_truth = own ? sim::vehicleTruthOfTrial(shared_truth, sc.vehicle, sc.seed, trial) : sim::Trajectory();
   const sim::Trajectory& truth = own ? own_truth : shared_truth;
+  const sim::RandomSlip random_slip(sc.vehicle, sc.seed, trial);
   sim::ImuSynthesizer imu(sc.imu, truth, sc.seed, trial);
   sim::GpsSynthesizer gps(sc.gps, truth, sc.seed, trial);
   sim::OdometerSynthesizer odometer(sc.odometer, truth, sc.seed, trial, sc.source_path);
@@ -288,6 +293,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
         case nav::state::kEvery: rn.filter = std::make_unique<LayoutFilter<33>>(cfg, v.st, sc.source_path); break;
         case nav::state::kOdo: rn.filter = std::make_unique<LayoutFilter<16>>(cfg, v.st, sc.source_path); break;
         case nav::state::kSlip: rn.filter = std::make_unique<LayoutFilter<17>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kSlip2: rn.filter = std::make_unique<LayoutFilter<19>>(cfg, v.st, sc.source_path); break;
         default: throw std::logic_error("estimator " + rn.spec.name + ": no filter layout");
       }
     }
@@ -382,18 +388,18 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     const sim::ImuErrorState es = imu.errorState();
     const nav::NavState& T = truth[k].state;
     const bool outage = inOutage(sc.gps, t);
-    // The car's random slip and roughness: this trial's vehicle-frame velocity minus the shared
-    // truth's (whose lateral part is the cornering slip alone), lateral and vertical.
-    Eigen::Vector2d slip_v = Eigen::Vector2d::Zero();
+    // The car's random slip and roughness before their fade at walking speed (sim::RandomSlip): the
+    // truth of the slip states, which model it so (nav/nhc.hpp); the car's velocity carries it faded.
+    Eigen::Vector2d slip_v = Eigen::Vector2d::Zero(), slip_a = Eigen::Vector2d::Zero();
     if (own) {
-      const Eigen::Vector3d d = truth.velocityVehicle(k) - shared_truth.velocityVehicle(k);
-      slip_v = {d.x(), d.z()};
+      slip_v = random_slip.velocity(t);
+      slip_a = random_slip.rate(t);
     }
     const SensorTruth sensor_truth{es.gyro_error_b,  es.accel_error_b, es.gyro_error_without_scale_b,
                                    es.accel_error_without_scale_b, es.gyro_scale_b, es.accel_scale_b,
                                    gps.gaussMarkovErrorAt(t), es.gyro_error_without_g_b,
                                    es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b, odometer.scaleFactor(),
-                                   slip_v};
+                                   slip_v, slip_a};
     for (std::size_t i = 0; i < runners.size(); ++i) {
       Runner& rn = runners[i];
       TrialEpoch ep;

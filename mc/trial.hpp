@@ -49,10 +49,12 @@ namespace mc {
 //   kEkf16Odo  (ekf16_odo): + the wheel odometer's scale factor, its sigma the truth odometer's
 //              (a random constant), with the odometer update on (nav/odometer.hpp);
 //   kEkf17Slip (ekf17_nhc): + the car's random lateral and vertical velocity as Gauss-Markov
-//              states for the NHC (nav/nhc.hpp), the truth's vehicle model.
+//              states for the NHC (nav/nhc.hpp), the truth's vehicle model;
+//   kEkf19Slip (ekf19_nhc): the same velocities as second-order processes with their rates
+//              (nav/error_model.hpp: the slip pair; sim::filterConfigOf: its poles).
 enum class EstimatorKind {
   kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33,
-  kEkf16Odo, kEkf17Slip
+  kEkf16Odo, kEkf17Slip, kEkf19Slip
 };
 
 struct EstimatorSpec {

@@ -317,5 +317,6 @@ template Eigen::Matrix<double, 27, 27> startCovariance<27>(const FilterConfig&, 
 template Eigen::Matrix<double, 33, 33> startCovariance<33>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 16, 16> startCovariance<16>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 17, 17> startCovariance<17>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 19, 19> startCovariance<19>(const FilterConfig&, const AlignedStart&);
 
 }  // namespace nav

@@ -119,5 +119,6 @@ extern template class CovarianceGuard<state::kGpsGSens>;
 extern template class CovarianceGuard<state::kEvery>;
 extern template class CovarianceGuard<state::kOdo>;
 extern template class CovarianceGuard<state::kSlip>;
+extern template class CovarianceGuard<state::kSlip2>;
 
 }  // namespace nav

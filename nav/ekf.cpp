@@ -63,10 +63,13 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
                                                                                     : cfg.imu.gyro_g_sensitivity_sigma(i, j);
   if constexpr (L::kHasOdoScale) sd(L::kOdoScale.index) = cfg.odometer.scale_sigma;
   if constexpr (L::kHasSlip) {
-    // The slip's stationary sigma at the start speed, faded as its driving noise is (nav/nhc.hpp):
-    // zero for a car at rest, which does not slip; the process noise grows it once the car moves.
-    sd(L::kSlip.index) = cfg.nhc.sigma_lateral * cfg.nhc.slipFade(s0);
-    sd(L::kSlip.index + 1) = cfg.nhc.sigma_vertical * cfg.nhc.slipFade(s0);
+    // The slip process's stationary sigma (before the fade at walking speed, which the NHC's
+    // measurement applies: nav/nhc.hpp).
+    sd(L::kSlip.index) = cfg.nhc.sigma_lateral;
+    sd(L::kSlip.index + 1) = cfg.nhc.sigma_vertical;
+    // The rates of a second-order pair: stationary sigma * sqrt(p), uncorrelated with the velocity.
+    if constexpr (L::kSlipOrder == 2)
+      for (int i = 0; i < 2; ++i) sd(L::kSlip.index + 2 + i) = sd(L::kSlip.index + i) * std::sqrt(cfg.nhc.pairP(i));
   }
   return sd.cwiseProduct(sd).asDiagonal();
 }
@@ -119,6 +122,10 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
         !(cfg.nhc.sigma_lateral > 0.0) || !(cfg.nhc.sigma_vertical > 0.0) ||
         !std::isfinite(cfg.nhc.sigma_lateral + cfg.nhc.sigma_vertical) || !(cfg.nhc.fade_speed >= 0.0))
       return Status::kBadInput;
+  // The second-order pair needs two distinct poles (error_model.hpp: tau_fast < tau / 1.05).
+  if constexpr (L::kSlipOrder == 2)
+    for (const Eigen::Vector2d& t : {cfg.nhc.pair_tau_lateral, cfg.nhc.pair_tau_vertical})
+      if (!(t(1) > 0.0) || !(t(1) * 1.05 < t(0)) || !std::isfinite(t(0))) return Status::kBadInput;
   cfg_ = cfg;
   mech_.reset(s0);
   P_ = 0.5 * (P0 + P0.transpose());
@@ -147,6 +154,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   gyro_g_sens_b_.setZero();
   odo_scale_ = 0.0;
   slip_v_.setZero();
+  slip_a_.setZero();
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_dtheta_b_.setZero();
@@ -183,6 +191,13 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   if constexpr (L::kHasSlip) {
     sensor_sigma(L::kSlip.index) = std::max(sensor_sigma(L::kSlip.index), cfg.nhc.sigma_lateral);
     sensor_sigma(L::kSlip.index + 1) = std::max(sensor_sigma(L::kSlip.index + 1), cfg.nhc.sigma_vertical);
+    if constexpr (L::kSlipOrder == 2) {
+      const double sigma[2] = {cfg.nhc.sigma_lateral, cfg.nhc.sigma_vertical};
+      for (int i = 0; i < 2; ++i) {
+        double& s = sensor_sigma(L::kSlip.index + 2 + i);
+        s = std::max(s, sigma[i] * std::sqrt(cfg.nhc.pairP(i)));
+      }
+    }
   }
   Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
   // The invariant position error is in metres (body axes); velocity and attitude keep their units.
@@ -215,9 +230,18 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
     // The estimate follows its Gauss-Markov mean, e' = -e / tau.
     for (int i = 0; i < 3; ++i) gps_error_enu_(i) *= std::exp(-imu.dt / cfg_.gps_pos_error.tau(i));
   }
-  if constexpr (L::kHasSlip) {
+  if constexpr (L::kSlipOrder == 1) {
     slip_v_(0) *= std::exp(-imu.dt / cfg_.nhc.state_tau_lateral);
     slip_v_(1) *= std::exp(-imu.dt / cfg_.nhc.state_tau_vertical);
+  } else if constexpr (L::kSlipOrder == 2) {
+    // The pair's mean follows its own dynamics (error_model.hpp), exactly over the sample.
+    for (int i = 0; i < 2; ++i) {
+      Eigen::Matrix2d Phi, Qd;
+      slipPairDiscrete(cfg_.nhc.pairP(i), cfg_.nhc.pairS(i), 0.0, imu.dt, Phi, Qd);
+      const Eigen::Vector2d m = Phi * Eigen::Vector2d(slip_v_(i), slip_a_(i));
+      slip_v_(i) = m(0);
+      slip_a_(i) = m(1);
+    }
   }
   omega_ib_b_ = c.dtheta_b / imu.dt;
   mech_.update(c);
@@ -395,6 +419,7 @@ void Ekf<N>::correct(const Vector& dx) {
   if constexpr (L::kHasOdoScale) odo_scale_ += dx(L::kOdoScale.index);
   // The slip state is estimate minus truth, like the GPS error.
   if constexpr (L::kHasSlip) slip_v_ -= dx.template segment<2>(L::kSlip.index);
+  if constexpr (L::kSlipOrder == 2) slip_a_ -= dx.template segment<2>(L::kSlip.index + 2);
 }
 
 template <int N>
@@ -436,6 +461,7 @@ NAV_EKF_INSTANTIATE(27)
 NAV_EKF_INSTANTIATE(33)
 NAV_EKF_INSTANTIATE(16)
 NAV_EKF_INSTANTIATE(17)
+NAV_EKF_INSTANTIATE(19)
 #undef NAV_EKF_INSTANTIATE
 
 }  // namespace nav

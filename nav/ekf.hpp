@@ -132,9 +132,11 @@ class Ekf {
   const Eigen::Matrix3d& gyroGSensitivity() const { return gyro_g_sens_b_; }
   // Wheel-odometer scale factor estimate k [-] (zero in layouts without it; odometer.hpp).
   double odometerScale() const { return odo_scale_; }
-  // The car's random lateral and vertical velocity estimate, vehicle x and z [m/s] (zero in layouts
-  // without it; nhc.hpp).
+  // The car's random lateral and vertical velocity estimate, vehicle x and z [m/s], before its fade
+  // at walking speed (the NHC applies the fade: nhc.hpp); zero in layouts without it.
   const Eigen::Vector2d& slipVelocity() const { return slip_v_; }
+  // Its rate of change [m/s^2] in the 19-state layout (second-order slip; zero elsewhere).
+  const Eigen::Vector2d& slipAcceleration() const { return slip_a_; }
   const FilterConfig& config() const { return cfg_; }
   // Compensated angular rate of the last sample [rad/s], for the lever-arm velocity.
   const Eigen::Vector3d& lastOmegaIbB() const { return omega_ib_b_; }
@@ -234,6 +236,7 @@ class Ekf {
   Eigen::Matrix3d gyro_g_sens_b_ = Eigen::Matrix3d::Zero();
   double odo_scale_ = 0.0;
   Eigen::Vector2d slip_v_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d slip_a_ = Eigen::Vector2d::Zero();
   // Covariance propagation pending since the last flush: time, and the compensated increments
   // in l (specific force) and b (rate and specific force, for the scale-factor blocks).
   double pending_dt_ = 0.0;
@@ -272,6 +275,7 @@ using Ekf27 = Ekf<state::kGpsGSens>;
 using Ekf33 = Ekf<state::kEvery>;
 using Ekf16 = Ekf<state::kOdo>;
 using Ekf17 = Ekf<state::kSlip>;
+using Ekf19 = Ekf<state::kSlip2>;
 
 extern template class Ekf<state::kFull>;
 extern template class Ekf<state::kNav>;
@@ -282,6 +286,7 @@ extern template class Ekf<state::kGpsGSens>;
 extern template class Ekf<state::kEvery>;
 extern template class Ekf<state::kOdo>;
 extern template class Ekf<state::kSlip>;
+extern template class Ekf<state::kSlip2>;
 
 // P0 (N x N) from the configured 1-sigma values at the position of s0.
 template <int N>

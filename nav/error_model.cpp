@@ -175,15 +175,26 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
     Qc(L::kOdoScale.index, L::kOdoScale.index) = 2.0 * o.scale_sigma * o.scale_sigma / o.scale_tau;
   }
   if constexpr (L::kHasSlip) {
-    // The car's random lateral and vertical velocity (nhc.hpp), faded at walking speed as the
-    // truth's: its driving noise scaled by the fade of the filter's own forward speed.
+    // The car's random lateral and vertical velocity before its fade at walking speed (nhc.hpp:
+    // the measurement applies the fade), a stationary process whatever the car's speed.
     const NhcConfig& n = cfg.nhc;
-    const double fade = n.slipFade(s);
-    const double sigma[2] = {n.sigma_lateral * fade, n.sigma_vertical * fade};
-    const double tau[2] = {n.state_tau_lateral, n.state_tau_vertical};
-    for (int i = 0; i < 2; ++i) {
-      F(L::kSlip.index + i, L::kSlip.index + i) = -1.0 / tau[i];
-      Qc(L::kSlip.index + i, L::kSlip.index + i) = 2.0 * sigma[i] * sigma[i] / tau[i];
+    const double sigma[2] = {n.sigma_lateral, n.sigma_vertical};
+    if constexpr (L::kSlipOrder == 1) {
+      const double tau[2] = {n.state_tau_lateral, n.state_tau_vertical};
+      for (int i = 0; i < 2; ++i) {
+        F(L::kSlip.index + i, L::kSlip.index + i) = -1.0 / tau[i];
+        Qc(L::kSlip.index + i, L::kSlip.index + i) = 2.0 * sigma[i] * sigma[i] / tau[i];
+      }
+    } else {
+      // The second-order pair (above): velocity x at kSlip.index + i, its rate a two states on.
+      for (int i = 0; i < 2; ++i) {
+        const int x = L::kSlip.index + i, a = x + 2;
+        const double p = n.pairP(i), sr = n.pairS(i);
+        F(x, a) = 1.0;
+        F(a, x) = -p;
+        F(a, a) = -sr;
+        Qc(a, a) = slipPairDensity(sigma[i], p, sr);
+      }
     }
   }
 }
@@ -211,6 +222,9 @@ template void layoutModel<16>(ErrorModel, const NavState&, const Eigen::Vector3d
 template void layoutModel<17>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 17, 17>&,
                               Eigen::Matrix<double, 17, 17>&);
+template void layoutModel<19>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 19, 19>&,
+                              Eigen::Matrix<double, 19, 19>&);
 template void layoutModel<33>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 33, 33>&,
                               Eigen::Matrix<double, 33, 33>&);
@@ -275,6 +289,25 @@ GaussMarkovCoefficients gaussMarkovCoefficients(double z) {
   return c;
 }
 
+void slipPairDiscrete(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd) {
+  // Poles l1 > l2 > 0 (l1 + l2 = s, l1 l2 = p), the smaller one from the product (no cancellation).
+  const double l1 = 0.5 * (s + std::sqrt(s * s - 4.0 * p)), l2 = p / l1, dl = l1 - l2;
+  const double m1 = std::expm1(-l1 * dt), m2 = std::expm1(-l2 * dt);  // e^(-l dt) - 1
+  // Phi = T diag(e^(-l1 dt), e^(-l2 dt)) T^-1, T = [1 1; -l1 -l2], written around the identity.
+  Phi(0, 0) = 1.0 + (l1 * m2 - l2 * m1) / dl;
+  Phi(0, 1) = (m2 - m1) / dl;
+  Phi(1, 0) = -p * Phi(0, 1);
+  Phi(1, 1) = 1.0 + (l1 * m1 - l2 * m2) / dl;
+  // In the eigenbasis the noise enters as q g g^T, g = [-1, 1] / dl; Qd_u(i, j) = q g_i g_j I_ij with
+  // I_ij = int_0^dt e^(-(l_i + l_j) u) du, and Qd = T Qd_u T^T.
+  const auto integral = [dt](double l) { return -std::expm1(-l * dt) / l; };
+  const double I11 = integral(2.0 * l1), I12 = integral(l1 + l2), I22 = integral(2.0 * l2);
+  const double c = q / (dl * dl);
+  Qd(0, 0) = c * (I11 - 2.0 * I12 + I22);
+  Qd(0, 1) = Qd(1, 0) = c * (-l1 * I11 + (l1 + l2) * I12 - l2 * I22);
+  Qd(1, 1) = c * (l1 * l1 * I11 - 2.0 * p * I12 + l2 * l2 * I22);
+}
+
 namespace {
 
 using Mat9 = Eigen::Matrix<double, 9, 9>;
@@ -310,7 +343,15 @@ struct DiscreteBlocks {
   Mat9 Qd_nn;
   Eigen::Matrix<double, 9, S> Qd_ns;
   Eigen::Matrix<double, S, 1> qd_s;                    // diagonal of Qd_ss
+  // The 19-state layout's slip pairs (error_model.hpp), per axis: Phi and Qd of (x, a).
+  Eigen::Matrix2d slip_phi[2], slip_qd[2];
 };
+
+// The slip pair of axis i in layout N: its velocity and rate indices.
+template <int N>
+constexpr int slipPairState(int i, int which) {
+  return StateLayout<N>::kSlip.index + i + 2 * which;
+}
 
 template <int N>
 void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc, double dt,
@@ -375,6 +416,11 @@ void discreteBlocks(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<do
       // 3 psi(z): the weight of Ans Qs Ans^T in Qd_nn relative to the series' 1/3.
       E.block<3, 3>(row, row).noalias() += (q(j) * 3.0 * c.psi) * ans * ans.transpose();
     }
+    if constexpr (StateLayout<N>::kSlipOrder == 2)
+      for (int i = 0; i < 2; ++i) {
+        const int x = slipPairState<N>(i, 0), a = slipPairState<N>(i, 1);
+        slipPairDiscrete(-F(a, x), -F(a, a), Qc(a, a), dt, b.slip_phi[i], b.slip_qd[i]);
+      }
   }
   // Qd = [Qc + K + K^T + (A Qc A^T) / 3] dt with K = (A Qc) / 2 + (A^2 Qc) / 6: the dense formula
   // regrouped; K's position columns are zero.
@@ -409,8 +455,18 @@ bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matri
                offStructure(Qc.template block<N, 3>(0, P)) + offStructure(Qc.template block<3, 3>(V, A)) +
                offStructure(Qc.template block<3, 3>(A, V));
   if constexpr (S > 0) {
-    // Sensor rows: diagonal only; sensor columns: only their driven navigation block.
-    off += offStructure(F.template block<S, 9>(9, 0)) + offDiagonal(F.template block<S, S>(9, 9)) +
+    // Sensor rows: diagonal only (but for the slip pairs' couplings); sensor columns: only their
+    // driven navigation block.
+    Eigen::Matrix<double, S, S> F_ss = F.template block<S, S>(9, 9);
+    if constexpr (StateLayout<N>::kSlipOrder == 2)
+      for (int i = 0; i < 2; ++i) {
+        const int x = slipPairState<N>(i, 0) - 9, a = slipPairState<N>(i, 1) - 9;
+        // The pair's own entries; only distinct real poles keep its exact discretisation valid.
+        const double p = -F_ss(a, x), sr = -F_ss(a, a);
+        if (!(F_ss(x, a) == 1.0 && p > 0.0 && sr * sr > 4.05 * p && std::isfinite(sr)) || F_ss(x, x) != 0.0) off += 1.0;
+        F_ss(x, a) = F_ss(a, x) = 0.0;
+      }
+    off += offStructure(F.template block<S, 9>(9, 0)) + offDiagonal(F_ss) +
            offStructure(Qc.template block<9, S>(0, 9)) + offStructure(Qc.template block<S, 9>(9, 0)) +
            offDiagonal(Qc.template block<S, S>(9, 9));
     for (int j = 0; j < S; ++j) {
@@ -442,6 +498,15 @@ void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Mat
     Qd.template topRightCorner<9, S>() = b.Qd_ns;
     Qd.template bottomLeftCorner<S, 9>() = b.Qd_ns.transpose();
     Qd.template bottomRightCorner<S, S>().diagonal() = b.qd_s;
+    if constexpr (StateLayout<N>::kSlipOrder == 2)
+      for (int i = 0; i < 2; ++i) {
+        const int x = slipPairState<N>(i, 0), a = slipPairState<N>(i, 1);
+        for (int r = 0; r < 2; ++r)
+          for (int c = 0; c < 2; ++c) {
+            Phi(r ? a : x, c ? a : x) = b.slip_phi[i](r, c);
+            Qd(r ? a : x, c ? a : x) = b.slip_qd[i](r, c);
+          }
+      }
   }
 }
 
@@ -467,7 +532,23 @@ void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matr
   M.noalias() = b.Phi_n.lazyProduct(P);
   Mat9 Pnn = b.Qd_nn;
   Pnn.noalias() += M.lazyProduct(b.Phi_n.transpose());
-  if constexpr (S > 0) {
+  if constexpr (S > 0 && StateLayout<N>::kSlipOrder == 2) {
+    // Phi_ss with the slip pairs' 2 x 2 blocks: small (10 x 10), so dense.
+    Eigen::Matrix<double, S, S> Phi_ss = b.phi_s.asDiagonal(), Qd_ss = b.qd_s.asDiagonal();
+    for (int i = 0; i < 2; ++i) {
+      const int x = slipPairState<N>(i, 0) - 9, a = slipPairState<N>(i, 1) - 9;
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c) {
+          Phi_ss(r ? a : x, c ? a : x) = b.slip_phi[i](r, c);
+          Qd_ss(r ? a : x, c ? a : x) = b.slip_qd[i](r, c);
+        }
+    }
+    const Eigen::Matrix<double, 9, S> Pns = M.template rightCols<S>() * Phi_ss.transpose() + b.Qd_ns;
+    Eigen::Matrix<double, S, S> Pss = Phi_ss * P.template bottomRightCorner<S, S>() * Phi_ss.transpose() + Qd_ss;
+    P.template topRightCorner<9, S>() = Pns;
+    P.template bottomLeftCorner<S, 9>() = Pns.transpose();
+    P.template bottomRightCorner<S, S>() = 0.5 * (Pss + Pss.transpose());
+  } else if constexpr (S > 0) {
     const Eigen::Matrix<double, 9, S> Pns = M.template rightCols<S>() * b.phi_s.asDiagonal() + b.Qd_ns;
     Eigen::Matrix<double, S, S> Pss = b.phi_s.asDiagonal() * P.template bottomRightCorner<S, S>() * b.phi_s.asDiagonal();
     Pss.diagonal() += b.qd_s;
@@ -494,6 +575,7 @@ NAV_ERROR_MODEL_INSTANTIATE(27)
 NAV_ERROR_MODEL_INSTANTIATE(33)
 NAV_ERROR_MODEL_INSTANTIATE(16)
 NAV_ERROR_MODEL_INSTANTIATE(17)
+NAV_ERROR_MODEL_INSTANTIATE(19)
 #undef NAV_ERROR_MODEL_INSTANTIATE
 
 }  // namespace nav

@@ -64,6 +64,18 @@
 // the truncation error in Ann is never larger than at tau = infinity, whatever dt / tau.
 // Phi P Phi^T needs only the nine navigation rows of Phi P; the sensor blocks are diagonal scalings.
 // About a quarter of the dense operation count.
+//
+// The one exception to diagonal sensor dynamics: the 19-state layout's slip pairs. A car's random
+// slip is smooth (the IMU feels its acceleration, and the truth's spectrum has a bounded
+// bandwidth: sim/vehicle_motion.hpp); a first-order Gauss-Markov velocity is not, and over a 0.1 s
+// NHC interval it changes 3.4 times as much as the truth's 1 s slip does. Per axis the pair is
+// the velocity x and its rate a, the output of two first-order lags in series:
+//   x' = a,   a' = -p x - s a + w,   p = 1 / (tau tau_f),  s = (tau + tau_f) / (tau tau_f),
+// w white of density q = 2 sigma^2 s p (stationary variances sigma^2 for x, sigma^2 p for a, no
+// cross covariance). Its poles -l1, -l2 (l1 = 1 / tau_f, l2 = 1 / tau) are distinct, and it
+// drives nothing (it enters by the NHC's H), so its 2 x 2 block is discretised exactly on its own
+// through the eigenbasis T = [1 1; -l1 -l2] (slipPairDiscrete), and propagateCovariance treats that
+// block as dense; every other sensor state keeps the diagonal path.
 #pragma once
 
 #include <limits>
@@ -130,6 +142,13 @@ void discretise(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double
 // pattern of continuousF / continuousQ documented above: every entry outside it exactly zero.
 template <int N>
 bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc);
+
+// The exact Phi and Qd over dt of one slip pair (above) from its continuous coefficients p, s
+// (s^2 > 4.05 p: distinct real poles) and the density q of its driving noise [m^2/s^5].
+void slipPairDiscrete(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd);
+
+// The density q that gives the pair (p, s) the stationary velocity variance sigma^2 [m/s].
+inline double slipPairDensity(double sigma, double p, double s) { return 2.0 * sigma * sigma * s * p; }
 
 // The Gauss-Markov coefficients above for one sensor state, z = -dt / tau: exp_z = e^z,
 // phi1..phi3 = phi_k(z), phi1_2z = phi_1(2z), chi0, chi1, psi. Series below |z| = 0.25, closed

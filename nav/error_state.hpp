@@ -30,11 +30,15 @@
 //                                by (1 + k_est), so a residual dk leaves dk * v_forward in its speed;
 //   ds_v [m/s] (vehicle x, z):   the estimated random lateral and vertical velocity of the NHC's
 //                                constrained point (the car's sideslip and road roughness, first-order
-//                                Gauss-Markov, nav/nhc.hpp) minus the true one, like the GPS error.
+//                                Gauss-Markov, nav/nhc.hpp) minus the true one, like the GPS error;
+//   ds_v, ds_a [m/s, m/s^2]:     in the 19-state layout the same velocities as a second-order process,
+//                                each with its rate of change (vehicle x, z: [dv_x, dv_z, da_x, da_z]),
+//                                estimate minus truth (error_model.hpp: why, and the pair's dynamics).
 // A filter is an instantiation of one layout, named by its size: 9 (nav core), 15 (+ biases),
 // 18 (+ GPS error), 21 (+ scale factors), 24 (+ GPS error and scale factors), 27 (+ GPS error and
 // g-sensitivity), 33 (all), 16 (+ odometer scale factor: the land-vehicle filter of nav/odometer.hpp),
-// 17 (+ the car's random slip and roughness, for the NHC: nav/nhc.hpp). Every block has a constexpr {index, dof}; an absent block has dof 0, so
+// 17 (+ the car's random slip and roughness, for the NHC: nav/nhc.hpp), 19 (the same slip and
+// roughness as second-order processes: their velocities and rates). Every block has a constexpr {index, dof}; an absent block has dof 0, so
 // per-block code is written once with `if constexpr (L::kX.dof)`.
 #pragma once
 
@@ -61,6 +65,7 @@ inline constexpr int kGpsGSens = 27;  // ekf27_gs: + GPS error and gyro g-sensit
 inline constexpr int kEvery = 33;     // ekf33: + GPS error, scale factors and g-sensitivity
 inline constexpr int kOdo = 16;       // ekf16_odo: + wheel-odometer scale factor
 inline constexpr int kSlip = 17;      // ekf17_nhc: + the car's lateral and vertical slip velocity
+inline constexpr int kSlip2 = 19;     // ekf19_nhc: + the same slip velocity and its rate (second order)
 // The position rows are lat, lon, h; the ENU axis each stands for (lat <- N, lon <- E, h <- U),
 // to pair them with the blocks kept in E, N, U (velocity, GPS error).
 inline constexpr int kPosRowAxis[3] = {1, 0, 2};
@@ -70,14 +75,18 @@ inline constexpr int kPosRowAxis[3] = {1, 0, 2};
 template <int N>
 struct StateLayout {
   static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll ||
-                    N == state::kGpsGSens || N == state::kEvery || N == state::kOdo || N == state::kSlip,
-                "a filter's size names its layout: 9, 15, 16, 17, 18, 21, 24, 27 or 33 states");
+                    N == state::kGpsGSens || N == state::kEvery || N == state::kOdo || N == state::kSlip ||
+                    N == state::kSlip2,
+                "a filter's size names its layout: 9, 15, 16, 17, 18, 19, 21, 24, 27 or 33 states");
   static constexpr bool kHasBias = N >= state::kFull;
   static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll || N == state::kGpsGSens || N == state::kEvery;
   static constexpr bool kHasScale = N == state::kScale || N == state::kAll || N == state::kEvery;
   static constexpr bool kHasGSens = N == state::kGpsGSens || N == state::kEvery;
   static constexpr bool kHasOdoScale = N == state::kOdo;
-  static constexpr bool kHasSlip = N == state::kSlip;
+  static constexpr bool kHasSlip = N == state::kSlip || N == state::kSlip2;
+  // 1: the slip velocities are first-order Gauss-Markov; 2: a second-order pair with their rates
+  // (kSlip's last two states), 0: no slip states.
+  static constexpr int kSlipOrder = N == state::kSlip2 ? 2 : kHasSlip ? 1 : 0;
   static constexpr StateBlock kPos = state::kPos;
   static constexpr StateBlock kVel = state::kVel;
   static constexpr StateBlock kAtt = state::kAtt;
@@ -88,7 +97,7 @@ struct StateLayout {
   static constexpr StateBlock kAccelScale{kGyroScale.end(), kHasScale ? 3 : 0};
   static constexpr StateBlock kGyroGSens{kAccelScale.end(), kHasGSens ? 9 : 0};
   static constexpr StateBlock kOdoScale{kGyroGSens.end(), kHasOdoScale ? 1 : 0};
-  static constexpr StateBlock kSlip{kOdoScale.end(), kHasSlip ? 2 : 0};
+  static constexpr StateBlock kSlip{kOdoScale.end(), 2 * kSlipOrder};
   static constexpr int kSize = kSlip.end();
   static constexpr int kSensor = kSize - 9;  // the states after the navigation core
   static_assert(kSize == N);
@@ -117,6 +126,7 @@ constexpr LayoutBlocks layoutBlocks(int n) {
     case state::kEvery: return layoutBlocksOf<state::kEvery>();
     case state::kOdo: return layoutBlocksOf<state::kOdo>();
     case state::kSlip: return layoutBlocksOf<state::kSlip>();
+    case state::kSlip2: return layoutBlocksOf<state::kSlip2>();
     default: return {};
   }
 }

@@ -79,7 +79,9 @@ inline double slipFade(double speed, double fade_speed) {
 // Gauss-Markov process has PSD 2 sigma^2 tau at zero frequency, white samples dt_u apart R_u dt_u),
 // so that ten updates a second carry no more information than the car's motion allows. The gate
 // and the reported NIS use the marginal sigma^2, the innovation's own variance: a consistent filter
-// gives E[NIS] = 2 at any update rate.
+// gives E[NIS] = 2 at any update rate. Both fade with the filter's own forward speed as the
+// truth's random slip does (fade_speed, slipFade below: a car at rest obeys the constraint
+// exactly), down to residual_sigma^2.
 struct NhcConfig {
   bool on = false;              // the harness's *_nhc estimators turn it on
   int every_samples = 5;        // IMU samples between updates (>= 1)
@@ -92,15 +94,34 @@ struct NhcConfig {
   Eigen::Vector3d lever_arm_b = Eigen::Vector3d::Zero();   // IMU to the constrained point, body [m]
   double gate_chi2 = 18.4207;   // 0.9999 quantile of chi-square with 2 dof
   // The 17-state layout carries the random lateral and vertical velocity as Gauss-Markov states
-  // (sigma_* above, correlation times state_tau_*), their driving noise faded at walking speed like the truth's:
-  // s^2 / (s^2 + fade_speed^2), s the filter's forward speed (0: no fade). The constraint is then
-  // exact for the modelled motion: the cornering slip is taken off the measurement as its mean,
-  // and the update's R is residual_sigma^2, a floor that keeps S conditioned when the slip states'
-  // variance is small.
+  // (sigma_* above, correlation times state_tau_*): the process before its fade at walking speed,
+  // stationary whatever the speed; the car's velocity carries it times s^2 / (s^2 + fade_speed^2),
+  // s the filter's forward speed (0: no fade), as the truth's (sim/vehicle_motion.hpp), so the
+  // NHC's H is -fade on those columns. The constraint is then exact for the modelled motion: the
+  // cornering slip is taken off the measurement as its mean (with its Jacobian, nhc.cpp), and the
+  // update's R is residual_sigma^2 plus the rate sample's noise through the cornering term.
   double state_tau_lateral = 1.0;   // [s] (> 0)
   double state_tau_vertical = 0.2;  // [s] (> 0)
+  // The 19-state layout's second-order pairs: each velocity the output of two first-order lags in
+  // series, 1 / ((1 + s tau_slow) (1 + s tau_fast)) (error_model.hpp), smooth as a car's slip is,
+  // with the stationary sigma_* above; {tau_slow, tau_fast} [s], 0 < tau_fast < tau_slow / 1.05.
+  Eigen::Vector2d pair_tau_lateral{0.87, 0.2};
+  Eigen::Vector2d pair_tau_vertical{0.17, 0.04};
+  // The pair's p = 1 / (tau_slow tau_fast) and s = (tau_slow + tau_fast) p of axis i (0 lateral, 1 vertical).
+  double pairP(int i) const {
+    const Eigen::Vector2d& t = i == 0 ? pair_tau_lateral : pair_tau_vertical;
+    return 1.0 / (t(0) * t(1));
+  }
+  double pairS(int i) const {
+    const Eigen::Vector2d& t = i == 0 ? pair_tau_lateral : pair_tau_vertical;
+    return (t(0) + t(1)) * pairP(i);
+  }
   double fade_speed = 0.0;       // [m/s]
-  double residual_sigma = 1e-3;  // [m/s]
+  // The floor of R in both treatments [m/s]: the truth has no noise left there (a car at rest, or
+  // the slip states' exact model), so it only keeps S conditioned. sim::filterConfigOf sets a tenth
+  // of the velocity noise the accelerometer's white noise adds over one update interval (1 % of its
+  // variance), small against what the filter's own velocity uncertainty grows between updates.
+  double residual_sigma = 1e-3;
   double slipFade(const NavState& s) const { return nav::slipFade((R_vb * (s.q_lb.conjugate() * s.v_l)).y(), fade_speed); }
 };
 

@@ -65,34 +65,70 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   ekf.flushCovariance();
   const NavState& s = ekf.state();
   const Eigen::Vector3d& f_ib_b = h.fromNewest(0).f_ib_b;
-  Eigen::Vector2d nu;
-  Eigen::Matrix<double, 2, N> H;
-  nhcMeasurement<N>(c, s, ekf.lastOmegaIbB(), f_ib_b, nu, H);
-  toFilterCoordinates<N, 2>(ekf, s, H);
-  // The marginal noise (the lateral part grows with the slip of a cornering car) for the gate and
-  // the NIS; the update's white-equivalent R (filter_config.hpp).
-  const Eigen::Vector3d v_v = c.R_vb * (s.q_lb.conjugate() * s.v_l);
-  const double a_lat = v_v.y() * ekf.lastOmegaIbB().z();
-  // The cornering slip K s a_lat (the rear axle slides out of a left turn, omega_z > 0, to the right).
-  const double slip = c.slip_per_lateral_accel * v_v.y() * a_lat;
   using L = StateLayout<N>;
+  const Eigen::Vector3d& omega_ib_b = ekf.lastOmegaIbB();
+  Eigen::Vector3d v_v;
+  Eigen::Matrix<double, 3, N> H_v;
+  vehicleVelocityMeasurement<N>(c.R_vb, c.lever_arm_b, s, omega_ib_b, f_ib_b, v_v, H_v);
+  Eigen::Vector2d nu(v_v.x(), v_v.z());
+  Eigen::Matrix<double, 2, N> H;
+  H.row(0) = H_v.row(0);
+  H.row(1) = H_v.row(2);
+  // The cornering slip K s^2 omega_z (the truth's: sim/truth_profile.cpp; the rear axle slides out
+  // of a left turn, omega_z > 0, to the right) at the filter's forward speed s and last compensated
+  // rate. The white-noise treatment counts it as noise; the slip layouts take it off as the known
+  // mean, and then it is part of the prediction: its Jacobian (s through the forward row, omega_z
+  // through the gyro states) joins H and the rate sample's white noise joins R. In a turn at 6 m/s
+  // the speed term alone is 0.4 mm/s per 0.05 m/s of speed error, more than their floor of R.
+  const double K = c.slip_per_lateral_accel, sp = v_v.y(), w_z = omega_ib_b.z();
+  const double slip = K * sp * sp * w_z;
+  const double J_w = K * sp * sp;  // d slip / d omega_z
+  double var_rate = 0.0;
+  if constexpr (L::kHasSlip) {
+    H.row(0) -= (2.0 * K * sp * w_z) * H_v.row(1);
+    // (The slip applied, fade(s) u below, also changes with the forward speed, u fade'(s), but that
+    // term is bilinear in two uncertain quantities: linearised at the estimate u it would tell the
+    // filter its speed through a slip it does not know. It stays out of H: 7e-6 m/s at 12 m/s for
+    // 0.05 m/s of speed error and a 0.03 m/s slip, a twentieth of the floor of R.)
+    if constexpr (L::kHasBias) H(0, L::kGyroDrift.index + 2) -= J_w;
+    if constexpr (L::kHasScale) H(0, L::kGyroScale.index + 2) -= J_w * w_z;
+    if constexpr (L::kHasGSens)
+      for (int j = 0; j < 3; ++j) H(0, L::kGyroGSens.index + 6 + j) -= J_w * f_ib_b(j);
+    const double dt_s = h.fromNewest(0).state.t - h.fromNewest(1).state.t;
+    const double arw_z = ekf.config().imu.gyro_arw.z();
+    if (dt_s > 0.0) var_rate = J_w * J_w * arw_z * arw_z / dt_s;
+  }
+  toFilterCoordinates<N, 2>(ekf, s, H);
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero(), R_u;
   if constexpr (L::kHasSlip) {
-    // The car's random slip is a state (estimate minus truth: H = -I there) and the cornering
-    // slip its known mean; what is left is exact up to residual_sigma (filter_config.hpp).
+    // The car's random slip is a state (estimate minus truth) and the cornering slip its known
+    // mean; what is left is exact up to residual_sigma (filter_config.hpp).
     if (!(c.residual_sigma > 0.0) || !std::isfinite(c.residual_sigma)) {
       rep.status = Status::kBadInput;
       return rep;
     }
-    nu(0) -= slip + ekf.slipVelocity()(0);
-    nu(1) -= ekf.slipVelocity()(1);
-    H(0, L::kSlip.index) = -1.0;
-    H(1, L::kSlip.index + 1) = -1.0;
+    // The car's velocity carries the slip process u faded by its speed, fade(s) u (the truth's
+    // model, sim/vehicle_motion.hpp): H = -fade on the slip columns. At rest the slip is then
+    // unobserved, as it is: a standing car does not show it.
+    const double fade = nav::slipFade(sp, c.fade_speed);
+    const Eigen::Vector2d& u = ekf.slipVelocity();
+    nu(0) -= slip + fade * u(0);
+    nu(1) -= fade * u(1);
+    H(0, L::kSlip.index) = -fade;
+    H(1, L::kSlip.index + 1) = -fade;
     R = Eigen::Matrix2d::Identity() * (c.residual_sigma * c.residual_sigma);
+    R(0, 0) += var_rate;
     R_u = R;
   } else {
-    R(0, 0) = c.sigma_lateral * c.sigma_lateral + slip * slip;
-    R(1, 1) = c.sigma_vertical * c.sigma_vertical;
+    // The random slip faded by the filter's own speed as the truth's (a car at rest obeys the
+    // constraint exactly), down to the conditioning floor.
+    const double fade = nav::slipFade(sp, c.fade_speed), floor2 = c.residual_sigma * c.residual_sigma;
+    if (!(floor2 > 0.0) || !std::isfinite(floor2)) {
+      rep.status = Status::kBadInput;
+      return rep;
+    }
+    R(0, 0) = std::pow(c.sigma_lateral * fade, 2) + slip * slip + floor2;
+    R(1, 1) = std::pow(c.sigma_vertical * fade, 2) + floor2;
     const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
     R_u = R;
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
@@ -123,6 +159,7 @@ NAV_NHC_INSTANTIATE(27)
 NAV_NHC_INSTANTIATE(33)
 NAV_NHC_INSTANTIATE(16)
 NAV_NHC_INSTANTIATE(17)
+NAV_NHC_INSTANTIATE(19)
 #undef NAV_NHC_INSTANTIATE
 
 }  // namespace nav

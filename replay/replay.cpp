@@ -743,6 +743,7 @@ ReplayResult runReplay(const ReplayConfig& config, const ReplayOptions& options,
     case nav::state::kGpsGSens: return Engine<nav::state::kGpsGSens>(config, options, sink).run();
     case nav::state::kEvery: return Engine<nav::state::kEvery>(config, options, sink).run();
     case nav::state::kSlip: return Engine<nav::state::kSlip>(config, options, sink).run();
+    case nav::state::kSlip2: return Engine<nav::state::kSlip2>(config, options, sink).run();
     case nav::state::kOdo: return Engine<nav::state::kOdo>(config, options, sink).run();
     case nav::state::kFull: return Engine<nav::state::kFull>(config, options, sink).run();
     default: throw std::logic_error(config.source_path + ": no replay engine for the layout of " + config.filter.estimators.front());

@@ -101,7 +101,11 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   // The 17-state layout's slip states: the same sigmas with the truth's correlation times and fade.
   c.nhc.state_tau_lateral = car.slip_noise_tau;
   c.nhc.state_tau_vertical = car.roughness_tau;
+  // The 19-state layout's second-order pairs: the truth's spectrum matched in three moments.
+  c.nhc.pair_tau_lateral = slipPairLags(car.slip_noise_tau);
+  c.nhc.pair_tau_vertical = slipPairLags(car.roughness_tau);
   c.nhc.fade_speed = kSlipFadeSpeed;
+  c.nhc.residual_sigma = 0.1 * c.imu.accel_vrw.maxCoeff() * std::sqrt(c.nhc.every_samples / sc.imu.rate_hz);
   if (n.mounting_rpy) c.nhc.R_vb = mountingRotation(*n.mounting_rpy);
   c.nhc.lever_arm_b = n.lever_arm_b;
   c.nhc.gate_chi2 = bm::quantile(bm::chi_squared(2.0), f.gate_probability);

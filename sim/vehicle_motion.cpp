@@ -9,7 +9,7 @@
 namespace sim {
 
 SmoothNoise::SmoothNoise(double tau, std::uint64_t seed, std::uint32_t trial, NoiseSource source) {
-  const double a_max = std::atan(10.0);  // the Lorentzian's CDF at 10 / tau
+  const double a_max = std::atan(kBandwidth);  // the Lorentzian's CDF at its edge
   for (int i = 0; i < kTerms; ++i) {
     const double u = RandomStream::uniformAt(seed, trial, source, 2 * static_cast<std::uint64_t>(i));
     const double v = RandomStream::uniformAt(seed, trial, source, 2 * static_cast<std::uint64_t>(i) + 1);
@@ -24,21 +24,40 @@ double SmoothNoise::at(double t) const {
   return x * std::sqrt(2.0 / kTerms);  // each cosine has variance 1/2
 }
 
+Eigen::Vector2d slipPairLags(double tau) {
+  const double B = SmoothNoise::kBandwidth, at = std::atan(B);
+  const double sum = tau * 0.5 * std::numbers::pi / at, product = tau * tau * at / (B - at);
+  const double slow = 0.5 * (sum + std::sqrt(sum * sum - 4.0 * product));
+  return {slow, product / slow};
+}
+
+RandomSlip::RandomSlip(const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial)
+    : sigma_lat_(v.slip_noise_sigma > 0.0 ? v.slip_noise_sigma : 0.0),
+      sigma_up_(v.roughness_sigma > 0.0 ? v.roughness_sigma : 0.0),
+      lat_(sigma_lat_ > 0.0 ? v.slip_noise_tau : 1.0, seed, trial, NoiseSource::VehicleSlip),
+      up_(sigma_up_ > 0.0 ? v.roughness_tau : 1.0, seed, trial, NoiseSource::VehicleRoughness) {}
+
+Eigen::Vector2d RandomSlip::velocity(double t) const {
+  return {sigma_lat_ > 0.0 ? sigma_lat_ * lat_.at(t) : 0.0, sigma_up_ > 0.0 ? sigma_up_ * up_.at(t) : 0.0};
+}
+
+Eigen::Vector2d RandomSlip::rate(double t) const {
+  constexpr double h = 1e-5;
+  return (velocity(t + h) - velocity(t - h)) / (2.0 * h);
+}
+
 bool hasRandomVehicleMotion(const VehicleConfig& v) { return v.slip_noise_sigma > 0.0 || v.roughness_sigma > 0.0; }
 
 Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial) {
-  const bool slip = v.slip_noise_sigma > 0.0, rough = v.roughness_sigma > 0.0;
-  const SmoothNoise x_lat(slip ? v.slip_noise_tau : 1.0, seed, trial, NoiseSource::VehicleSlip);
-  const SmoothNoise x_up(rough ? v.roughness_tau : 1.0, seed, trial, NoiseSource::VehicleRoughness);
+  const RandomSlip random(v, seed, trial);
   const Eigen::Matrix3d& R_vb = shared.R_vb();
   const Eigen::Matrix3d R_bv = R_vb.transpose();
   std::vector<TruthSample> out = shared.samples();
   const auto dvVehicle = [&](std::size_t k) {
     const double s = shared.velocityVehicle(k).y();
     const double fade = nav::slipFade(s, kSlipFadeSpeed);
-    const double t = shared[k].state.t;
-    return Eigen::Vector3d(slip ? v.slip_noise_sigma * fade * x_lat.at(t) : 0.0, 0.0,
-                           rough ? v.roughness_sigma * fade * x_up.at(t) : 0.0);
+    const Eigen::Vector2d u = fade * random.velocity(shared[k].state.t);
+    return Eigen::Vector3d(u(0), 0.0, u(1));
   };
   const auto toL = [&](std::size_t k, const Eigen::Vector3d& dv_v) {
     return (shared[k].state.q_lb * (R_bv * dv_v)).eval();

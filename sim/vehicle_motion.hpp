@@ -39,11 +39,35 @@ inline constexpr double kSlipFadeSpeed = 2.0;
 class SmoothNoise {
  public:
   static constexpr int kTerms = 48;
+  static constexpr double kBandwidth = 10.0;  // the spectrum's edge times tau [-]
   SmoothNoise(double tau, std::uint64_t seed, std::uint32_t trial, NoiseSource source);
   double at(double t) const;
 
  private:
   double omega_[kTerms] = {}, phase_[kTerms] = {};
+};
+
+// The filter's second-order model of SmoothNoise with correlation time tau (the 19-state layout's
+// slip pair, nav/error_model.hpp): the two lags {tau_slow, tau_fast} [s] whose process has the same
+// variance, the same zero-frequency power (the long-run average the constraint integrates) and the
+// same variance of its rate (the acceleration the IMU feels) as the truth's truncated Lorentzian:
+//   tau_slow + tau_fast = tau (pi / 2) / atan(B),   tau_slow tau_fast = tau^2 atan(B) / (B - atan(B)),
+// B = kBandwidth: {0.869, 0.198} tau. A first-order model matches only the first two.
+Eigen::Vector2d slipPairLags(double tau);
+
+// The car's random lateral and vertical velocity before the fade, [slip_noise_sigma x_lat(t),
+// roughness_sigma x_up(t)] [m/s], and its rate [m/s^2] (central difference over 1e-5 s: exact to
+// (omega h)^2 / 6 < 2e-9 at the spectrum's edge for tau >= 0.05 s): the truth of the filter's slip
+// states (nav/error_state.hpp). The car's velocity carries it times fade(s) (above).
+class RandomSlip {
+ public:
+  RandomSlip(const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial);
+  Eigen::Vector2d velocity(double t) const;
+  Eigen::Vector2d rate(double t) const;
+
+ private:
+  double sigma_lat_, sigma_up_;
+  SmoothNoise lat_, up_;
 };
 
 // Whether the vehicle block has a random part (a trial then runs on its own perturbed copy).

@@ -484,7 +484,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
     if (!replayCanRun(estimator))
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
-                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf16_odo, ekf17_nhc or an iekf "
+                               "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf16_odo, ekf17_nhc, ekf19_nhc or an iekf "
                                "of one of those layouts, with the *_nhc and *_zupt aids)");
   } else {
     for (const auto& s : all)

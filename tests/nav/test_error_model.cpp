@@ -331,3 +331,111 @@ TEST(ErrorModel, GaussMarkovCoefficientsAreAccurateForAnyStep) {
     previous = got;
   }
 }
+
+namespace {
+
+// The slip pair's exact Phi and Qd over dt by Van Loan's exponential of the 4 x 4 block, composed
+// from sub-steps of at most a quarter of the fast lag (as vanLoan above: no cancellation).
+void slipPairVanLoan(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd) {
+  Eigen::Matrix2d F;
+  F << 0.0, 1.0, -p, -s;
+  Eigen::Matrix2d Qc = Eigen::Matrix2d::Zero();
+  Qc(1, 1) = q;
+  int k = 0;
+  while (s * dt / std::ldexp(1.0, k) > 0.25) ++k;
+  const double h = std::ldexp(dt, -k);
+  Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+  A.topLeftCorner<2, 2>() = -F * h;
+  A.topRightCorner<2, 2>() = Qc * h;
+  A.bottomRightCorner<2, 2>() = F.transpose() * h;
+  const Eigen::Matrix4d B = A.exp();
+  Phi = B.bottomRightCorner<2, 2>().transpose();
+  Qd = Phi * B.topRightCorner<2, 2>();
+  for (int i = 0; i < k; ++i) {
+    Qd = (Phi * Qd * Phi.transpose() + Qd).eval();
+    Phi = (Phi * Phi).eval();
+  }
+}
+
+}  // namespace
+
+// Given second-order slip pairs from a road's roughness (0.04 s fast lag) to a slow lateral slip
+// (10 s), over an IMU sample, an NHC interval and a GPS interval, when nav::slipPairDiscrete gives
+// Phi and Qd, then both equal Van Loan's exponential to 1e-12 relative (round-off of the 4 x 4
+// exponential and its composition), and the discrete recursion keeps the stationary covariance
+// diag(sigma^2, sigma^2 p) (error_model.hpp) to 1e-12: the pair neither gains nor loses variance.
+TEST(ErrorModel, SlipPairMatchesVanLoanAndKeepsItsStationaryCovariance) {
+  const double sigma = 0.03;
+  for (const Eigen::Vector2d& lags : {Eigen::Vector2d(0.174, 0.0397), Eigen::Vector2d(0.869, 0.198), Eigen::Vector2d(10.0, 0.5)}) {
+    const double p = 1.0 / (lags(0) * lags(1)), s = (lags(0) + lags(1)) * p;
+    const double q = nav::slipPairDensity(sigma, p, s);
+    Eigen::Matrix2d P_stat = Eigen::Matrix2d::Zero();
+    P_stat(0, 0) = sigma * sigma;
+    P_stat(1, 1) = sigma * sigma * p;
+    for (const double dt : {0.02, 0.1, 1.0}) {
+      SCOPED_TRACE(testing::Message() << "lags " << lags.transpose() << " dt " << dt);
+      Eigen::Matrix2d Phi, Qd, Phi_x, Qd_x;
+      nav::slipPairDiscrete(p, s, q, dt, Phi, Qd);
+      slipPairVanLoan(p, s, q, dt, Phi_x, Qd_x);
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) {
+          EXPECT_NEAR(Phi(i, j), Phi_x(i, j), 1e-12 * Phi_x.cwiseAbs().maxCoeff()) << i << j;
+          // Per entry against its own row and column scale (x and a differ by sqrt(p)).
+          EXPECT_NEAR(Qd(i, j), Qd_x(i, j), 1e-12 * std::sqrt(P_stat(i, i) * P_stat(j, j))) << i << j;
+        }
+      const Eigen::Matrix2d next = Phi * P_stat * Phi.transpose() + Qd;
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) EXPECT_NEAR(next(i, j), P_stat(i, j), 1e-12 * std::sqrt(P_stat(i, i) * P_stat(j, j)));
+    }
+  }
+}
+
+// Given the 19-state layout at the moving vehicle with a correlated P, when it is propagated, then
+// its first fifteen states move exactly as the 15-state filter's (the pairs drive nothing), the
+// pairs' block is Phi_pair P Phi_pair^T + Qd_pair, and their cross covariance with the core is
+// Phi_15 P_cross Phi_pair^T: the structured path is the exact composition of its two parts.
+TEST(ErrorModel, NineteenStatePropagationIsTheCoreAndThePairsExactly) {
+  const Point p = movingPoint();
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(0.3 * kDeg / 60.0);
+  cfg.imu.accel_vrw.setConstant(400e-6 * 9.80665);
+  cfg.nhc.sigma_lateral = 0.03;
+  cfg.nhc.sigma_vertical = 0.03;
+  cfg.nhc.pair_tau_lateral = {0.869, 0.198};
+  cfg.nhc.pair_tau_vertical = {0.174, 0.0397};
+  const Eigen::Vector3d omega_b(0.1, -0.05, 0.3);
+  Eigen::Matrix<double, 19, 19> F, Qc;
+  nav::layoutModel<19>(nav::ErrorModel::kFull, p.s, p.s.q_lb * p.f_ib_b, omega_b, p.f_ib_b, cfg, F, Qc);
+  ASSERT_TRUE(nav::hasFilterStructure<19>(F, Qc));
+  // A random positive-definite P with every block correlated.
+  Eigen::Matrix<double, 19, 19> Lr = Eigen::Matrix<double, 19, 19>::Random() * 1e-3;
+  Eigen::Matrix<double, 19, 19> P = Lr * Lr.transpose() + 1e-8 * Eigen::Matrix<double, 19, 19>::Identity();
+  for (const double dt : {0.02, 0.1}) {
+    SCOPED_TRACE(testing::Message() << "dt " << dt);
+    Eigen::Matrix<double, 19, 19> P19 = P;
+    nav::propagateCovariance<19>(F, Qc, dt, P19);
+    nav::Matrix15d P15 = P.topLeftCorner<15, 15>();
+    const nav::Matrix15d F15 = F.topLeftCorner<15, 15>(), Q15 = Qc.topLeftCorner<15, 15>();
+    nav::Matrix15d Phi15, Qd15;
+    nav::discretiseStructured<15>(F15, Q15, dt, Phi15, Qd15);
+    nav::propagateCovariance<15>(F15, Q15, dt, P15);
+    const double scale = P.cwiseAbs().maxCoeff();
+    EXPECT_LE((P19.topLeftCorner<15, 15>() - P15).cwiseAbs().maxCoeff(), 1e-14 * scale);
+    // The pairs in state order [x_lat, x_up, a_lat, a_up]: a permutation to (x, a) per axis.
+    Eigen::Matrix4d Phi_s = Eigen::Matrix4d::Zero(), Qd_s = Eigen::Matrix4d::Zero();
+    for (int i = 0; i < 2; ++i) {
+      Eigen::Matrix2d Ph, Qd;
+      nav::slipPairDiscrete(-F(17 + i, 15 + i), -F(17 + i, 17 + i), Qc(17 + i, 17 + i), dt, Ph, Qd);
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c) {
+          Phi_s(i + 2 * r, i + 2 * c) = Ph(r, c);
+          Qd_s(i + 2 * r, i + 2 * c) = Qd(r, c);
+        }
+    }
+    const Eigen::Matrix4d Pss = Phi_s * P.bottomRightCorner<4, 4>() * Phi_s.transpose() + Qd_s;
+    const Eigen::Matrix<double, 15, 4> Pns = Phi15 * P.topRightCorner<15, 4>() * Phi_s.transpose();
+    EXPECT_LE((P19.bottomRightCorner<4, 4>() - Pss).cwiseAbs().maxCoeff(), 1e-14 * scale);
+    EXPECT_LE((P19.topRightCorner<15, 4>() - Pns).cwiseAbs().maxCoeff(), 1e-14 * scale);
+    EXPECT_EQ(P19, P19.transpose());
+  }
+}

@@ -138,10 +138,12 @@ TEST(Nhc, GivenTheSameState_ThenTheVehicleVelocityJacobianIsNumericalInEveryRowA
   EXPECT_GT((H.block<1, 3>(1, nav::state::kAtt.index).norm()), 5.0);
 }
 
-// The 17-state layout carries the car's random slip as states (nav/error_state.hpp, estimate minus
-// truth): the update compares the constrained point's velocity with the slip estimate plus the
-// cornering mean, H = -I on the slip columns, and the feedback moves the slip estimate.
-TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenVelocityAndSlip) {
+// The 17- and 19-state layouts carry the car's random slip as states (nav/error_state.hpp, estimate
+// minus truth; first order, and second order with the slip's rate): the update compares the
+// constrained point's velocity with the slip estimate plus the cornering mean, H = -I on the slip
+// velocity columns, and the feedback moves the slip estimate.
+template <int N>
+void slipStatesSplitTheInnovation() {
   // Given: a filter driving north at 10 m/s whose computed velocity has 0.05 m/s sideways
   nav::FilterConfig cfg;
   cfg.imu.gyro_arw.setConstant(1e-3);
@@ -153,10 +155,12 @@ TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenV
   cfg.nhc.sigma_vertical = 0.03;
   cfg.nhc.state_tau_lateral = 1.0;
   cfg.nhc.state_tau_vertical = 0.2;
+  cfg.nhc.pair_tau_lateral = {0.87, 0.2};
+  cfg.nhc.pair_tau_vertical = {0.17, 0.04};
   nav::NavState s0;
   s0.lat = 0.5;
   s0.v_l = Eigen::Vector3d(0.05, 10.0, 0.0);
-  nav::Ekf17 ekf;
+  nav::Ekf<N> ekf;
   ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
   for (int k = 1; k <= 5; ++k)
     ASSERT_EQ(ekf.predict(nav::incrementFromRates(0.01 * k, 0.01, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.8))),
@@ -173,12 +177,27 @@ TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenV
   EXPECT_GT(0.05 - ekf.state().v_l.x(), 0.005);
   EXPECT_GT(slip, 0.001);
   Eigen::Vector3d v_v;
-  Eigen::Matrix<double, 3, 17> H;
-  nav::vehicleVelocityMeasurement<17>(cfg.nhc.R_vb, cfg.nhc.lever_arm_b, ekf.state(), ekf.lastOmegaIbB(),
+  Eigen::Matrix<double, 3, N> H;
+  nav::vehicleVelocityMeasurement<N>(cfg.nhc.R_vb, cfg.nhc.lever_arm_b, ekf.state(), ekf.lastOmegaIbB(),
                                       Eigen::Vector3d(0, 0, 9.8), v_v, H);
   EXPECT_LT(std::abs(v_v.x() - slip), 3.0 * cfg.nhc.residual_sigma);
   EXPECT_LT(std::abs(v_v.x() - slip), 0.05 / 10.0);
-  using L = nav::StateLayout<17>;
+  using L = nav::StateLayout<N>;
   EXPECT_EQ(L::kSlip.index, 15);
   EXPECT_LT(ekf.covariance()(L::kSlip.index, L::kSlip.index), 0.05 * 0.05);
+  if constexpr (L::kSlipOrder == 2) {
+    // The update leaves the rate (uncorrelated with the slip in the stationary prior); the next
+    // sample's dynamics pull the slip back towards zero through it.
+    EXPECT_EQ(L::kSlip.dof, 4);
+    EXPECT_NEAR(ekf.slipAcceleration()(0), 0.0, 1e-12);
+    ASSERT_EQ(ekf.predict(nav::incrementFromRates(0.06, 0.01, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.8))),
+              nav::Status::kOk);
+    EXPECT_LT(ekf.slipAcceleration()(0), 0.0);
+    EXPECT_LT(ekf.slipVelocity()(0), slip);
+  }
+}
+
+TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenVelocityAndSlip) {
+  slipStatesSplitTheInnovation<17>();
+  slipStatesSplitTheInnovation<19>();
 }

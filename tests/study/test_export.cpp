@@ -289,6 +289,7 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ExportClosure,
                                            Case{"unknown_azimuth", 3, "ekf15_so", 0},
                                            Case{"nhc_zupt", 2, "ekf15_nhc_zupt", 0},
                                            Case{"nhc_zupt", 2, "ekf17_nhc", 0},
+                                           Case{"nhc_zupt", 2, "ekf19_nhc", 0},
                                            Case{"nhc_zupt", 2, "ekf16_odo_nhc", 0}),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.scenario + "_" + p.param.estimator; });
 

@@ -57,6 +57,6 @@ gps:
 trials: 10
 seed: 11
 filter:
-  estimators: [ekf15_full, ekf15_nhc_zupt, ekf17_nhc, ekf16_odo_nhc]
+  estimators: [ekf15_full, ekf15_nhc_zupt, ekf17_nhc, ekf19_nhc, ekf16_odo_nhc]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps
