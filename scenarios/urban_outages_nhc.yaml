@@ -5,7 +5,8 @@
 # and the IMU sits 1 deg pitched and 2 deg yawed against the car. The *_nhc estimators apply the
 # constraint at 10 Hz with the car's mounting as calibrated (filter.nhc.mounting_rpy_deg, the same
 # 1 and 2 deg) and noise from the slip model by the rule of sim::filterConfigOf (README, NHC);
-# the slip and roughness are what they cannot know. ekf16_odo_nhc adds the car's wheel odometer
+# the slip and roughness are what they cannot know; ekf17_nhc and ekf19_nhc estimate them as
+# first- and second-order states from the same model. ekf16_odo_nhc adds the car's wheel odometer
 # (96 edges per revolution of a 0.31 m wheel, read at 10 Hz: 2 cm pulses; a tyre radius 0.5 % off
 # per trial, 0.02 m/s of tyre slip, 1 % of readings lost) with its scale factor as a state.
 # ekf15_full on the same trials is the reference.
@@ -104,6 +105,6 @@ gps:
 trials: 200
 seed: 3
 filter:
-  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, ekf17_nhc, ekf16_odo_nhc, gps_only]
+  estimators: [ekf15_full, ekf15_nhc, ekf15_nhc_zupt, ekf17_nhc, ekf19_nhc, ekf16_odo_nhc, gps_only]
   nhc: {rate_hz: 10, mounting_rpy_deg: [0, 1, 2]}
   azimuth: gps   # from the GPS velocity once above alignment_speed_mps
