@@ -46,6 +46,40 @@ void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d
   H.row(1) = H_v.row(2);
 }
 
+double vehicleVelocitySecondOrderVariance(const Eigen::Vector3d& a, const Eigen::Vector3d& v_l,
+                                          const Eigen::Matrix<double, 6, 6>& S) {
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  const Eigen::Matrix3d avT = a * v_l.transpose();
+  Matrix6d A = Matrix6d::Zero();
+  A.topLeftCorner<3, 3>() = 0.25 * (avT + avT.transpose()) - 0.5 * a.dot(v_l) * Eigen::Matrix3d::Identity();
+  A.topRightCorner<3, 3>() = 0.5 * skew(a);
+  A.bottomLeftCorner<3, 3>() = 0.5 * skew(a).transpose();
+  const Matrix6d AS = A * S;
+  return 2.0 * (AS * AS).trace();
+}
+
+namespace {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+// The covariance of [eps; dv] (attitude, then velocity) in the standard coordinates.
+template <int N>
+Matrix6d navVelocityAttitudeCovariance(const Ekf<N>& ekf) {
+  constexpr int A = state::kAtt.index, V = state::kVel.index;
+  Matrix6d S;
+  const auto fill = [&](const Eigen::Matrix<double, N, N>& P) {
+    S.topLeftCorner<3, 3>() = P.template block<3, 3>(A, A);
+    S.topRightCorner<3, 3>() = P.template block<3, 3>(A, V);
+    S.bottomLeftCorner<3, 3>() = P.template block<3, 3>(V, A);
+    S.bottomRightCorner<3, 3>() = P.template block<3, 3>(V, V);
+  };
+  if (ekf.invariant()) fill(ekf.standardCovariance());
+  else fill(ekf.covariance());
+  return S;
+}
+
+}  // namespace
+
 template <int N>
 NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   NhcUpdateReport rep;
@@ -133,6 +167,26 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
     R_u = R;
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
     R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
+  }
+  // The second-order terms H cannot hold (a Gaussian second-order filter's): the computed vehicle
+  // velocity is a^T (I - [eps x] + [eps x]^2 / 2) (v + dv) per row a of R_vb R_bl, whose quadratic
+  // part is eps^T [a x] dv (the product of the attitude and velocity errors) plus
+  // eps^T (sym(a v^T) - (a . v) I) eps / 2. In a GPS outage at 12 m/s, 1 m/s of forward error and
+  // 1 mrad of heading give 1 mm/s, ten times the slip layouts' floor of R; leaving it out made the
+  // filter take the forward speed from the constraint (whole-state ANEES in the thousands on the
+  // outage's straights). Its variance from the filter's own P: q = z^T A z, z = [eps; dv],
+  // Var q = 2 tr(A S A S), added to R (the lever arm's own products are left out).
+  {
+    const Eigen::Matrix3d R_vl = c.R_vb * s.q_lb.conjugate().toRotationMatrix();
+    const Eigen::Matrix<double, 6, 6> S6 = navVelocityAttitudeCovariance(ekf);
+    const int rows[2] = {0, 2};
+    for (int i = 0; i < 2; ++i) {
+      const double var2 = vehicleVelocitySecondOrderVariance(R_vl.row(rows[i]).transpose(), s.v_l, S6);
+      if (std::isfinite(var2) && var2 > 0.0) {
+        R(i, i) += var2;
+        R_u(i, i) += var2;
+      }
+    }
   }
   rep.innovation = nu;
   Innovation<N, 2> in;

@@ -46,6 +46,14 @@ void vehicleVelocityMeasurement(const Eigen::Matrix3d& R_vb, const Eigen::Vector
                                 const Eigen::Vector3d& omega_ib_b, const Eigen::Vector3d& f_ib_b, Eigen::Vector3d& v_v,
                                 Eigen::Matrix<double, 3, N>& H);
 
+// The variance of the second-order part of one row a (l-frame, a row of R_vb R_bl) of the
+// vehicle-frame velocity a^T R_bl_computed v_computed: with R_lb_computed = exp([eps x]) R_lb and
+// v_computed = v_l + dv, its quadratic part is z^T A z, z = [eps; dv] ~ N(0, S) (attitude first),
+//   A = [ sym(a v^T) / 4 - (a . v) I / 2    [a x] / 2 ;  [a x]^T / 2    0 ],
+// whose variance is 2 tr(A S A S) (a Gaussian second-order filter's term). updateNhc adds it to R.
+double vehicleVelocitySecondOrderVariance(const Eigen::Vector3d& a, const Eigen::Vector3d& v_l,
+                                          const Eigen::Matrix<double, 6, 6>& S);
+
 // The constraint's predicted measurement and its H for the N-state layout at state s, with the
 // compensated rate omega_ib_b and specific force f_ib_b [rad/s, m/s^2]. H in the standard error
 // coordinates (the invariant filter maps it, updateNhc).

@@ -5,6 +5,11 @@
 // every block (33 states).
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+#include <vector>
+
 #include "nav/attitude.hpp"
 #include "nav/earth.hpp"
 #include "nav/nhc.hpp"
@@ -200,4 +205,60 @@ void slipStatesSplitTheInnovation() {
 TEST(Nhc, GivenSlipStates_WhenTheCarSlidesSideways_ThenTheUpdateSplitsItBetweenVelocityAndSlip) {
   slipStatesSplitTheInnovation<17>();
   slipStatesSplitTheInnovation<19>();
+}
+
+// Given a car at 12 m/s with attitude errors of 3 mrad (heading 5 mrad) and velocity errors of
+// 0.5 m/s forward, correlated, as a GPS outage leaves them, when 20000 error draws are pushed
+// through the exact vehicle-frame velocity (R_lb_computed = exp([eps x]) R_lb, v + dv), then the
+// part that the linear H leaves (the measurement minus truth minus H dx) has the variance
+// nav::vehicleVelocitySecondOrderVariance gives, for the lateral and the vertical row, within five
+// standard errors of the sample variance (from its fourth moment); the third-order remainder is
+// 1e-4 of it. The term is a millimetre per second here: ten times the slip layouts' floor of R.
+TEST(Nhc, GivenOutageSizedErrors_ThenTheSecondOrderVarianceIsThatOfTheExactNonlinearity) {
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  const Eigen::Quaterniond q_lb = nav::quatLbFromEuler(nav::EulerAngles{1.5 * kDeg, -0.5 * kDeg, 200.0 * kDeg});
+  const Eigen::Matrix3d R_lb = q_lb.toRotationMatrix();
+  const Eigen::Vector3d v_l = R_lb * Eigen::Vector3d(0.01, 12.0, 0.02);
+  const Eigen::Matrix3d R_vb = Eigen::AngleAxisd(2.0 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R_vl = R_vb * R_lb.transpose();
+  // S of [eps; dv]: the forward velocity error correlated with pitch and heading.
+  Eigen::Matrix<double, 6, 1> sd;
+  sd << 3e-3, 3e-3, 5e-3, 0.05, 0.05, 0.05;
+  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Identity();
+  const Eigen::Vector3d fwd_l = R_lb.col(1);
+  Eigen::Matrix<double, 6, 6> S = (sd.asDiagonal() * C * sd.asDiagonal()).eval();
+  S.bottomRightCorner<3, 3>() += 0.25 * fwd_l * fwd_l.transpose();  // 0.5 m/s along the track
+  S(2, 3) = S(3, 2) = 0.3 * 5e-3 * 0.05;
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(S);
+  ASSERT_EQ(llt.info(), Eigen::Success);
+  std::mt19937 gen(7);
+  std::normal_distribution<double> n01;
+  const int n = 20000;
+  for (const int row : {0, 2}) {
+    SCOPED_TRACE(testing::Message() << "row " << row);
+    const Eigen::Vector3d a = R_vl.row(row).transpose();
+    std::vector<double> q(n);
+    double mean = 0.0;
+    for (int k = 0; k < n; ++k) {
+      Eigen::Matrix<double, 6, 1> u;
+      for (int i = 0; i < 6; ++i) u(i) = n01(gen);
+      const Eigen::Matrix<double, 6, 1> z = llt.matrixL() * u;
+      const Eigen::Vector3d eps = z.head<3>(), dv = z.tail<3>();
+      const Eigen::Matrix3d R_lb_c = Eigen::AngleAxisd(eps.norm(), eps.normalized()).toRotationMatrix() * R_lb;
+      const double exact = (R_vb * R_lb_c.transpose() * (v_l + dv))(row);
+      const double truth = (R_vl * v_l)(row);
+      const double linear = a.dot(dv - eps.cross(v_l));
+      q[k] = exact - truth - linear;
+      mean += q[k] / n;
+    }
+    double m2 = 0.0, m4 = 0.0;
+    for (double x : q) {
+      m2 += (x - mean) * (x - mean) / n;
+      m4 += std::pow(x - mean, 4) / n;
+    }
+    const double se = std::sqrt((m4 - m2 * m2) / n);
+    const double predicted = nav::vehicleVelocitySecondOrderVariance(a, v_l, S);
+    EXPECT_NEAR(m2, predicted, 5.0 * se) << "sample " << m2 << " predicted " << predicted << " s.e. " << se;
+    EXPECT_GT(std::sqrt(predicted), 5e-4);  // [m/s] a millimetre-sized term
+  }
 }
