@@ -69,7 +69,7 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
     sd(L::kSlip.index + 1) = cfg.nhc.sigma_vertical;
     // The rates of a second-order pair: stationary sigma * sqrt(p), uncorrelated with the velocity.
     if constexpr (L::kSlipOrder == 2)
-      for (int i = 0; i < 2; ++i) sd(L::kSlip.index + 2 + i) = sd(L::kSlip.index + i) * std::sqrt(cfg.nhc.pairP(i));
+      for (int i = 0; i < 2; ++i) sd(L::kSlip.index + 2 + i) = cfg.nhc.pairRateSigma(i);
   }
   return sd.cwiseProduct(sd).asDiagonal();
 }
@@ -191,13 +191,11 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   if constexpr (L::kHasSlip) {
     sensor_sigma(L::kSlip.index) = std::max(sensor_sigma(L::kSlip.index), cfg.nhc.sigma_lateral);
     sensor_sigma(L::kSlip.index + 1) = std::max(sensor_sigma(L::kSlip.index + 1), cfg.nhc.sigma_vertical);
-    if constexpr (L::kSlipOrder == 2) {
-      const double sigma[2] = {cfg.nhc.sigma_lateral, cfg.nhc.sigma_vertical};
+    if constexpr (L::kSlipOrder == 2)
       for (int i = 0; i < 2; ++i) {
         double& s = sensor_sigma(L::kSlip.index + 2 + i);
-        s = std::max(s, sigma[i] * std::sqrt(cfg.nhc.pairP(i)));
+        s = std::max(s, cfg.nhc.pairRateSigma(i));
       }
-    }
   }
   Vector ceilings = ceilingVariances<N>(cfg.covariance_ceilings, s0.lat, s0.h, sensor_sigma);
   // The invariant position error is in metres (body axes); velocity and attitude keep their units.
@@ -236,9 +234,8 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   } else if constexpr (L::kSlipOrder == 2) {
     // The pair's mean follows its own dynamics (error_model.hpp), exactly over the sample.
     for (int i = 0; i < 2; ++i) {
-      Eigen::Matrix2d Phi, Qd;
-      slipPairDiscrete(cfg_.nhc.pairP(i), cfg_.nhc.pairS(i), 0.0, imu.dt, Phi, Qd);
-      const Eigen::Vector2d m = Phi * Eigen::Vector2d(slip_v_(i), slip_a_(i));
+      const Eigen::Vector2d m =
+          slipPairTransition(cfg_.nhc.pairP(i), cfg_.nhc.pairS(i), imu.dt) * Eigen::Vector2d(slip_v_(i), slip_a_(i));
       slip_v_(i) = m(0);
       slip_a_(i) = m(1);
     }

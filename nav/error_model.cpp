@@ -289,15 +289,37 @@ GaussMarkovCoefficients gaussMarkovCoefficients(double z) {
   return c;
 }
 
-void slipPairDiscrete(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd) {
-  // Poles l1 > l2 > 0 (l1 + l2 = s, l1 l2 = p), the smaller one from the product (no cancellation).
-  const double l1 = 0.5 * (s + std::sqrt(s * s - 4.0 * p)), l2 = p / l1, dl = l1 - l2;
-  const double m1 = std::expm1(-l1 * dt), m2 = std::expm1(-l2 * dt);  // e^(-l dt) - 1
+namespace {
+
+// The pair's poles l1 > l2 > 0 (l1 + l2 = s, l1 l2 = p), the smaller one from the product (no
+// cancellation).
+struct SlipPairPoles {
+  double l1, l2, dl;
+};
+SlipPairPoles slipPairPoles(double p, double s) {
+  const double l1 = 0.5 * (s + std::sqrt(s * s - 4.0 * p)), l2 = p / l1;
+  return {l1, l2, l1 - l2};
+}
+
+Eigen::Matrix2d slipPairPhi(const SlipPairPoles& z, double p, double dt) {
+  const double m1 = std::expm1(-z.l1 * dt), m2 = std::expm1(-z.l2 * dt);  // e^(-l dt) - 1
   // Phi = T diag(e^(-l1 dt), e^(-l2 dt)) T^-1, T = [1 1; -l1 -l2], written around the identity.
-  Phi(0, 0) = 1.0 + (l1 * m2 - l2 * m1) / dl;
-  Phi(0, 1) = (m2 - m1) / dl;
+  Eigen::Matrix2d Phi;
+  Phi(0, 0) = 1.0 + (z.l1 * m2 - z.l2 * m1) / z.dl;
+  Phi(0, 1) = (m2 - m1) / z.dl;
   Phi(1, 0) = -p * Phi(0, 1);
-  Phi(1, 1) = 1.0 + (l1 * m1 - l2 * m2) / dl;
+  Phi(1, 1) = 1.0 + (z.l1 * m1 - z.l2 * m2) / z.dl;
+  return Phi;
+}
+
+}  // namespace
+
+Eigen::Matrix2d slipPairTransition(double p, double s, double dt) { return slipPairPhi(slipPairPoles(p, s), p, dt); }
+
+void slipPairDiscrete(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd) {
+  const SlipPairPoles z = slipPairPoles(p, s);
+  const double l1 = z.l1, l2 = z.l2, dl = z.dl;
+  Phi = slipPairPhi(z, p, dt);
   // In the eigenbasis the noise enters as q g g^T, g = [-1, 1] / dl; Qd_u(i, j) = q g_i g_j I_ij with
   // I_ij = int_0^dt e^(-(l_i + l_j) u) du, and Qd = T Qd_u T^T.
   const auto integral = [dt](double l) { return -std::expm1(-l * dt) / l; };
@@ -351,6 +373,20 @@ struct DiscreteBlocks {
 template <int N>
 constexpr int slipPairState(int i, int which) {
   return StateLayout<N>::kSlip.index + i + 2 * which;
+}
+
+// Writes the slip pairs' 2 x 2 blocks of b into Phi and Qd, whose row and column 0 stand for
+// state `first` (0 for N x N matrices, 9 for the sensor block alone).
+template <int N, class Mat>
+void placeSlipPairs(const DiscreteBlocks<N>& b, int first, Mat& Phi, Mat& Qd) {
+  for (int i = 0; i < 2; ++i) {
+    const int idx[2] = {slipPairState<N>(i, 0) - first, slipPairState<N>(i, 1) - first};
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c) {
+        Phi(idx[r], idx[c]) = b.slip_phi[i](r, c);
+        Qd(idx[r], idx[c]) = b.slip_qd[i](r, c);
+      }
+  }
 }
 
 template <int N>
@@ -498,15 +534,7 @@ void discretiseStructured(const Eigen::Matrix<double, N, N>& F, const Eigen::Mat
     Qd.template topRightCorner<9, S>() = b.Qd_ns;
     Qd.template bottomLeftCorner<S, 9>() = b.Qd_ns.transpose();
     Qd.template bottomRightCorner<S, S>().diagonal() = b.qd_s;
-    if constexpr (StateLayout<N>::kSlipOrder == 2)
-      for (int i = 0; i < 2; ++i) {
-        const int x = slipPairState<N>(i, 0), a = slipPairState<N>(i, 1);
-        for (int r = 0; r < 2; ++r)
-          for (int c = 0; c < 2; ++c) {
-            Phi(r ? a : x, c ? a : x) = b.slip_phi[i](r, c);
-            Qd(r ? a : x, c ? a : x) = b.slip_qd[i](r, c);
-          }
-      }
+    if constexpr (StateLayout<N>::kSlipOrder == 2) placeSlipPairs<N>(b, 0, Phi, Qd);
   }
 }
 
@@ -535,14 +563,7 @@ void propagateCovariance(const Eigen::Matrix<double, N, N>& F, const Eigen::Matr
   if constexpr (S > 0 && StateLayout<N>::kSlipOrder == 2) {
     // Phi_ss with the slip pairs' 2 x 2 blocks: small (10 x 10), so dense.
     Eigen::Matrix<double, S, S> Phi_ss = b.phi_s.asDiagonal(), Qd_ss = b.qd_s.asDiagonal();
-    for (int i = 0; i < 2; ++i) {
-      const int x = slipPairState<N>(i, 0) - 9, a = slipPairState<N>(i, 1) - 9;
-      for (int r = 0; r < 2; ++r)
-        for (int c = 0; c < 2; ++c) {
-          Phi_ss(r ? a : x, c ? a : x) = b.slip_phi[i](r, c);
-          Qd_ss(r ? a : x, c ? a : x) = b.slip_qd[i](r, c);
-        }
-    }
+    placeSlipPairs<N>(b, 9, Phi_ss, Qd_ss);
     const Eigen::Matrix<double, 9, S> Pns = M.template rightCols<S>() * Phi_ss.transpose() + b.Qd_ns;
     Eigen::Matrix<double, S, S> Pss = Phi_ss * P.template bottomRightCorner<S, S>() * Phi_ss.transpose() + Qd_ss;
     P.template topRightCorner<9, S>() = Pns;

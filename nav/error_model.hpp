@@ -144,8 +144,10 @@ template <int N>
 bool hasFilterStructure(const Eigen::Matrix<double, N, N>& F, const Eigen::Matrix<double, N, N>& Qc);
 
 // The exact Phi and Qd over dt of one slip pair (above) from its continuous coefficients p, s
-// (s^2 > 4.05 p: distinct real poles) and the density q of its driving noise [m^2/s^5].
+// (s^2 > 4.05 p: distinct real poles) and the density q of its driving noise [m^2/s^5];
+// slipPairTransition is its Phi alone (the estimate's propagation, every IMU sample).
 void slipPairDiscrete(double p, double s, double q, double dt, Eigen::Matrix2d& Phi, Eigen::Matrix2d& Qd);
+Eigen::Matrix2d slipPairTransition(double p, double s, double dt);
 
 // The density q that gives the pair (p, s) the stationary velocity variance sigma^2 [m/s].
 inline double slipPairDensity(double sigma, double p, double s) { return 2.0 * sigma * sigma * s * p; }

@@ -2,6 +2,7 @@
 // initial covariance. SI throughout; the YAML loaders of the harness convert units at load.
 #pragma once
 
+#include <cmath>
 #include <numbers>
 
 #include <Eigen/Core>
@@ -116,13 +117,14 @@ struct NhcConfig {
     const Eigen::Vector2d& t = i == 0 ? pair_tau_lateral : pair_tau_vertical;
     return (t(0) + t(1)) * pairP(i);
   }
+  // The stationary sigma of the pair's rate [m/s^2]: sigma sqrt(p).
+  double pairRateSigma(int i) const { return (i == 0 ? sigma_lateral : sigma_vertical) * std::sqrt(pairP(i)); }
   double fade_speed = 0.0;       // [m/s]
   // The floor of R in both treatments [m/s]: the truth has no noise left there (a car at rest, or
   // the slip states' exact model), so it only keeps S conditioned. sim::filterConfigOf sets a tenth
   // of the velocity noise the accelerometer's white noise adds over one update interval (1 % of its
   // variance), small against what the filter's own velocity uncertainty grows between updates.
   double residual_sigma = 1e-3;
-  double slipFade(const NavState& s) const { return nav::slipFade((R_vb * (s.q_lb.conjugate() * s.v_l)).y(), fade_speed); }
 };
 
 // Zero-velocity and zero-angular-rate updates at stops (zupt.hpp: the detector and the updates).

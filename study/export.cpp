@@ -211,6 +211,14 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     same("nhc.slip_per_lateral_accel", c.nhc.slip_per_lateral_accel, t.nhc.slip_per_lateral_accel);
     same("nhc.lever_arm_b", c.nhc.lever_arm_b, t.nhc.lever_arm_b);
     same("nhc.gate_chi2", c.nhc.gate_chi2, t.nhc.gate_chi2);
+    same("nhc.fade_speed", c.nhc.fade_speed, t.nhc.fade_speed);
+    same("nhc.residual_sigma", c.nhc.residual_sigma, t.nhc.residual_sigma);
+    if (blocks.slip.dof) {
+      same("nhc.state_tau_lateral", c.nhc.state_tau_lateral, t.nhc.state_tau_lateral);
+      same("nhc.state_tau_vertical", c.nhc.state_tau_vertical, t.nhc.state_tau_vertical);
+      same("nhc.pair_tau_lateral", c.nhc.pair_tau_lateral, t.nhc.pair_tau_lateral);
+      same("nhc.pair_tau_vertical", c.nhc.pair_tau_vertical, t.nhc.pair_tau_vertical);
+    }
     if (!((c.nhc.R_vb - t.nhc.R_vb).cwiseAbs().maxCoeff() <= 4.0 * std::numeric_limits<double>::epsilon())) d.push_back("nhc.R_vb");
   }
   same("odometer.on", c.odometer.on, t.odometer.on);
