@@ -67,7 +67,10 @@ bool finiteNonNegative(double x) { return std::isfinite(x) && x >= 0.0; }
 constexpr double kStillAtRest = 1.0;
 
 // Azimuth [rad] of the body's forward axis under R_lb.
-double forwardAzimuth(const Eigen::Matrix3d& R_lb) { return std::atan2(R_lb(0, 1), R_lb(1, 1)); }
+double forwardAzimuth(const Eigen::Matrix3d& R_lb, const Eigen::Vector3d& forward_b) {
+  const Eigen::Vector3d f_l = R_lb * forward_b;
+  return std::atan2(f_l.x(), f_l.y());
+}
 
 }  // namespace
 
@@ -131,10 +134,13 @@ AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azi
   }
 
   double azimuth = given_azimuth, azimuth_sigma = s_.azimuth_sigma;
+  // A given azimuth is the IMU's; a course is the vehicle's forward axis, R_vb^T e_y in body axes.
+  Eigen::Vector3d forward_b = Eigen::Vector3d::UnitY();
   if (!s_.azimuth_given) {
     if (!fix_in.has_velocity) return AlignWait::kNoVelocity;
     if (azimuthFromVelocity(v_l, s_.alignment_speed, azimuth) != Status::kOk) return AlignWait::kTooSlow;
     azimuth_sigma = azimuthFromVelocitySigma(std::hypot(v_l.x(), v_l.y()), std::max(vel_std.x(), vel_std.y()));
+    forward_b = cfg_.nhc.R_vb.transpose() * Eigen::Vector3d::UnitY();
   }
 
   // The fix is at most one IMU sample old: carry it to t_now with its velocity.
@@ -150,7 +156,7 @@ AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azi
   // which holds it, was already taken out) and the transport rate.
   Eigen::Vector3d omega_il_l = earth::omegaElL(fix.lat, fix.h, r, v_l);
   if (!s_.gyro_bias_from_static) omega_il_l += earth::omegaIeL(fix.lat);
-  const AzimuthAlignment al = alignToAzimuth(tilt_, q_b0b_, azimuth, omega_il_l, wait);
+  const AzimuthAlignment al = alignToAzimuth(tilt_, q_b0b_, azimuth, forward_b, omega_il_l, wait);
 
   out.state = imuStateAtFix(fix, t_now, al.q_lb, cfg_.lever_arm_b, v_l);
   out.P0 = alignmentCovariance(cfg_, out.state, al.R_lb_level, fix, vel_std,
@@ -175,12 +181,13 @@ AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azi
     out.gyro_drift0_b = static_rate_b_ - al.R_lb_level.transpose() * earth::omegaIeL(fix.lat);
   out.levelled = tilt_;
   out.azimuth_sigma = azimuth_sigma;
+  out.course_speed = s_.azimuth_given ? 0.0 : std::hypot(v_l.x(), v_l.y());
   out.wait_s = wait;
   return AlignWait::kNone;
 }
 
 AzimuthAlignment alignToAzimuth(const EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth,
-                                const Eigen::Vector3d& omega_il_l, double wait_s) {
+                                const Eigen::Vector3d& forward_b, const Eigen::Vector3d& omega_il_l, double wait_s) {
   const Eigen::Matrix3d R_tilt = rotationLbFromEuler(tilt);
   const Eigen::Matrix3d R_rel = R_tilt * q_b0b.toRotationMatrix();
   // The local frame turned by omega_il over the wait: a vector fixed in inertial space has
@@ -190,12 +197,12 @@ AzimuthAlignment alignToAzimuth(const EulerAngles& tilt, const Eigen::Quaternion
       angle > 0.0 ? Eigen::AngleAxisd(-angle, omega_il_l.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
   // The turn about the vertical that puts the forward axis on `azimuth` now; E is a rotation of
   // ~1e-4 rad, so two corrections converge to rounding.
-  double A0 = azimuth - forwardAzimuth(R_rel);
+  double A0 = azimuth - forwardAzimuth(R_rel, forward_b);
   Eigen::Matrix3d Rz, R_now;
   for (int i = 0; i < 3; ++i) {
     Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     R_now = E * Rz * R_rel;
-    A0 += wrapPi(azimuth - forwardAzimuth(R_now));
+    A0 += wrapPi(azimuth - forwardAzimuth(R_now, forward_b));
   }
   Rz = Eigen::AngleAxisd(-A0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   R_now = E * Rz * R_rel;
@@ -294,6 +301,14 @@ Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const Align
   Eigen::Matrix<double, N, N> P0 = initialCovariance<N>(cfg, st.state);
   constexpr int kCore = N < state::kFull ? N : state::kFull;
   P0.template topLeftCorner<kCore, kCore>() = st.P0.template topLeftCorner<kCore, kCore>();
+  // A filter with the vehicle model (the land-vehicle aids, nhc.on) knows that the car's random
+  // lateral velocity, faded at the course's speed as the truth's, turned the course off the car's
+  // forward axis, independently of the GPS error. (Its correlation with the slip states of the 17-
+  // and 19-state layouts is left out, as is the cornering slip: the course may be taken anywhere.)
+  if (cfg.nhc.on && st.course_speed > 0.0) {
+    const double slip = cfg.nhc.sigma_lateral * slipFade(st.course_speed, cfg.nhc.fade_speed) / st.course_speed;
+    P0(state::kAtt.index + 2, state::kAtt.index + 2) += slip * slip;
+  }
   using L = StateLayout<N>;
   if constexpr (L::kHasGpsError) {
     // Position rows lat, lon, h [rad, rad, m] against the GPS-error axes E, N, U [m].

@@ -12,7 +12,11 @@
 //      of l over the wait, exp(-[omega_il x] dt) with omega_il = omega_ie + omega_el at the start
 //      fix, is applied once the azimuth is known (iterated: it is a rotation of ~1e-4 rad).
 //   3. azimuth from the GPS velocity once the speed passes a threshold (a car moves along its forward
-//      axis: azimuth = atan2(vE, vN)), or given by the user; then the start state at the fix (the
+//      axis: the course atan2(vE, vN) is the azimuth of the vehicle's forward axis, which is the
+//      IMU's turned by the filter's mounting nhc.R_vb; a filter with the vehicle model (nhc.on)
+//      adds the car's random lateral velocity at that speed to the heading's start variance,
+//      startCovariance), or given by
+//      the user (the IMU's own azimuth); then the start state at the fix (the
 //      IMU at the antenna minus the lever arm, the fix carried to the current IMU time with its
 //      velocity) and an initial covariance that describes the alignment's real error
 //      (alignmentCovariance).
@@ -97,7 +101,8 @@ struct AlignedStart {
   Eigen::Matrix<double, 15, 15> P0;          // alignmentCovariance; ekf9 takes its top-left 9 x 9
   Eigen::Vector3d gyro_drift0_b = Eigen::Vector3d::Zero();  // initial gyro-drift estimate [rad/s]
   EulerAngles levelled{0.0, 0.0, 0.0};      // roll/pitch of the levelling (azimuth 0)
-  double azimuth_sigma = 0.0;                // [rad]
+  double azimuth_sigma = 0.0;                // [rad] the given one, or the course's from the GPS error
+  double course_speed = 0.0;                 // horizontal speed of the course's fix [m/s]; 0: azimuth given
   double wait_s = 0.0;                       // from the end of levelling to the start [s]
 };
 
@@ -148,13 +153,15 @@ class Aligner {
 };
 
 // The levelled attitude `tilt` followed by the body rotation since levelling q_b0b, turned about
-// the vertical so that the body's forward axis points along `azimuth` [rad]; with rotate_l, the
-// local frame's own rotation omega_il_l over wait_s is taken out as well (see the file comment).
+// the vertical so that the body-frame direction forward_b (unit; the body's forward axis, or the
+// vehicle's, R_vb^T e_y, for a course) points along `azimuth` [rad]; the local frame's own
+// rotation omega_il_l over wait_s is taken out as well (see the file comment).
 struct AzimuthAlignment {
   Eigen::Matrix3d R_lb_level;  // the levelled attitude turned to the azimuth
   Eigen::Quaterniond q_lb;     // the attitude now
 };
 AzimuthAlignment alignToAzimuth(const EulerAngles& tilt, const Eigen::Quaterniond& q_b0b, double azimuth,
+                                const Eigen::Vector3d& forward_b,
                                 const Eigen::Vector3d& omega_il_l = Eigen::Vector3d::Zero(), double wait_s = 0.0);
 
 // The IMU's state at time t from a fix at the antenna: position minus the lever arm (body frame,

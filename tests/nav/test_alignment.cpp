@@ -176,4 +176,70 @@ TEST(Alignment, GivenAnUnknownAzimuth_WhenTheFilterStartsAtRest_ThenItsHeadingSi
   EXPECT_LT(std::sqrt(st.P0(8, 8)), std::numbers::pi);
 }
 
+// A car at rest levels its IMU, which sits turned against the car by `mount` (R_lb = R_lv R_vb),
+// then starts from a fix moving along the car's forward axis at `speed` on `course`.
+nav::AlignedStart startFromCourse(const nav::FilterConfig& cfg, const Eigen::Matrix3d& R_lb_true, double course,
+                                  double speed) {
+  nav::AlignmentSettings s;
+  s.level_s = 10.0;
+  s.azimuth_given = false;
+  s.alignment_speed = 1.0;
+  nav::Aligner a;
+  EXPECT_EQ(a.configure(s, cfg), nav::Status::kOk);
+  const double dt = 0.01;
+  const nav::EulerAngles att = nav::eulerFromRotationLb(R_lb_true);
+  for (int k = 1; k <= 1000; ++k) a.addImu(atRest(k * dt, dt, att, Eigen::Vector3d::Zero()));
+  nav::GpsFix f = fixAtRest(10.0);
+  f.v_l = speed * Eigen::Vector3d(std::sin(course), std::cos(course), 0.0);
+  nav::AlignedStart st;
+  EXPECT_EQ(a.tryStart(f, 10.0, 0.0, st), nav::AlignWait::kNone);
+  return st;
+}
+
+TEST(Alignment, GivenAnImuTurnedAgainstTheCar_WhenTheAzimuthComesFromTheCourse_ThenTheMountingTurnsItOntoTheImu) {
+  // Given an IMU rolled 0.5, pitched 1 and yawed 2 deg against a car heading 40 deg, and a filter
+  // told that mounting (nhc.R_vb, the vehicle frame of the land-vehicle aids)
+  const Eigen::Matrix3d R_vb = nav::rotationLbFromEuler({0.5 * kDeg, 1.0 * kDeg, 2.0 * kDeg});
+  const double course = 40.0 * kDeg;
+  const Eigen::Matrix3d R_lv = nav::rotationLbFromEuler({0.0, 0.0, course});
+  const Eigen::Matrix3d R_lb_true = R_lv * R_vb;
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(1e-3);
+  cfg.nhc.R_vb = R_vb;
+  // When it starts from the GPS course of the moving car
+  const nav::AlignedStart st = startFromCourse(cfg, R_lb_true, course, 5.0);
+  // Then its attitude is the IMU's, not the car's
+  EXPECT_LT(angleBetween(st.state.q_lb, Eigen::Quaterniond(R_lb_true)), 1e-9);
+  // And a filter without the mounting starts about 2 deg off in heading (the error this removes)
+  cfg.nhc.R_vb.setIdentity();
+  const nav::AlignedStart st_car = startFromCourse(cfg, R_lb_true, course, 5.0);
+  EXPECT_GT(angleBetween(st_car.state.q_lb, Eigen::Quaterniond(R_lb_true)), 1.9 * kDeg);
+}
+
+TEST(Alignment, GivenACarThatSlips_WhenTheAzimuthComesFromTheCourse_ThenTheSlipAtThatSpeedJoinsTheHeadingSigma) {
+  // Given a filter with the vehicle model (nhc on): 0.03 m/s of random lateral velocity that fades
+  // below 2 m/s as s^2 / (s^2 + 2^2)
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(1e-3);
+  const Eigen::Matrix3d R_lb = nav::rotationLbFromEuler({0.0, 0.0, 10.0 * kDeg});
+  const nav::AlignedStart plain = startFromCourse(cfg, R_lb, 10.0 * kDeg, 3.0);
+  cfg.nhc.on = true;
+  cfg.nhc.sigma_lateral = 0.03;
+  cfg.nhc.fade_speed = 2.0;
+  // When it starts from the course at 3 m/s
+  const nav::AlignedStart car = startFromCourse(cfg, R_lb, 10.0 * kDeg, 3.0);
+  // Then the filter's start heading variance grows by the slip's (sigma fade / speed)^2 and
+  // nothing else moves; the alignment shared by all estimators is unchanged
+  EXPECT_NEAR(car.course_speed, 3.0, 1e-12);
+  EXPECT_EQ(car.P0, plain.P0);
+  const double slip = 0.03 * (9.0 / 13.0) / 3.0;
+  const Eigen::Matrix<double, 15, 15> P_car = nav::startCovariance<15>(cfg, car);
+  cfg.nhc.on = false;
+  const Eigen::Matrix<double, 15, 15> P_plain = nav::startCovariance<15>(cfg, car);
+  EXPECT_NEAR(P_car(8, 8) - P_plain(8, 8), slip * slip, 1e-15);
+  Eigen::Matrix<double, 15, 15> d = P_car - P_plain;
+  d(8, 8) = 0.0;
+  EXPECT_EQ(d.cwiseAbs().maxCoeff(), 0.0);
+}
+
 }  // namespace
