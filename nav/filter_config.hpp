@@ -143,8 +143,9 @@ struct ZuptConfig {
 // The noise of a mean speed over an interval T is white: sigma_speed^2 T_nominal / T (the sensor's
 // own speed noise, given for the nominal interval, faded at low speed as below) plus the counter's quantisation: the distance
 // is counted in whole pulses at both ends, an error of quantum (u1 - u0), u uniform, whose
-// variance quantum^2 / 6 over T^2 is the speed's (adjacent intervals share an end and are
-// negatively correlated: treated as white, the filter is conservative about their averages).
+// variance quantum^2 / 6 over T^2 is the speed's. Adjacent intervals share an end and are
+// negatively correlated (their sum telescopes); the windows below keep the updates apart so that
+// this white R is exact (without them, window 0, the filter is conservative about averages).
 struct OdometerConfig {
   bool on = false;              // the harness's ekf16_odo* estimators turn it on
   double sigma_speed = 0.02;    // white speed noise over nominal_interval [m/s], at speeds well above slip_fade_speed
@@ -152,6 +153,10 @@ struct OdometerConfig {
   // with the filter's own mean forward speed s over the interval and s0 this [m/s] (0: not scaled).
   double slip_fade_speed = 0.0;
   double nominal_interval = 0.1;  // [s]
+  // Readings summed into one update over at least this span [s] (land_aids.hpp), the reading
+  // after each window left out: adjacent updates then share no counted end, and the rounding is
+  // white and exact. 0: each reading its own update, the rounding treated as white (conservative).
+  double window = 0.0;
   double quantum = 0.0;         // distance per pulse [m] (0: no quantisation)
   double scale_sigma = 0.01;    // 1-sigma of the scale factor k [-] (a tyre's radius against its nominal)
   double scale_tau = 1e12;      // its correlation time [s] (large: a random constant)

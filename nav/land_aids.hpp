@@ -1,12 +1,14 @@
 // The land-vehicle aids' schedule, shared by the Monte Carlo trial and the replay: after every IMU
 // sample the stop detector takes the sample and, for a window it calls stationary, the zero-velocity
 // and zero-rate update runs (zupt.hpp); every nhc.every_samples samples the non-holonomic constraint
-// (nhc.hpp); each wheel-odometer reading when it arrives (odometer.hpp). Which of them run is the
+// (nhc.hpp); the wheel odometer's readings summed over odometer.window and applied as one update,
+// the reading after each window left out (odometer.hpp, "Windows"). Which of them run is the
 // filter's configuration (nhc.on, zupt.on, odometer.on). What they did is counted, so none is silent,
 // and the last of each is kept for the caller's statistics and solution rows.
 // Flight code: fixed sizes, no heap, no exceptions.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "nav/ekf.hpp"
@@ -21,6 +23,9 @@ struct LandAidCounts {
   std::uint64_t windows = 0, stationary_windows = 0;    // the stop detector's verdicts
   std::uint64_t zupt_refusals = 0;                      // stationary windows without an update
   std::uint64_t odometer_updates = 0, odometer_rejections = 0;
+  // Readings between windows (the schedule's, one per window) and readings of a window the
+  // counter's record broke off (not contiguous with it: a log's gap), which no update used.
+  std::uint64_t odometer_gap_readings = 0, odometer_broken_readings = 0;
 };
 
 template <int N>
@@ -47,12 +52,44 @@ class LandVehicleAids {
       nhc_new_ = last_nhc_.status == Status::kOk || last_nhc_.status == Status::kRejectedByGate;
     }
   }
+  // A reading of the counter over (m.t0, m.t1]. With odometer.window > 0 the readings are summed
+  // until they span the window, then applied as one mean speed; the next reading contiguous with
+  // an applied window is left out, so that no two updates share a counted end: each window's
+  // rounding is then its own, q (u1 - u0), independent of the others, and the white R of its
+  // update is exact (odometer.hpp). A reading that does not continue the open window starts a new
+  // one; the broken window's readings are counted.
   void odometer(Ekf<N>& ekf, const OdometerMeasurement& m) {
-    if (!ekf.config().odometer.on) return;
-    last_odo_ = updateOdometer(ekf, ekf.config().odometer, m);
-    if (last_odo_.status == Status::kOk) ++counts_.odometer_updates;
-    else ++counts_.odometer_rejections;
-    odo_new_ = last_odo_.status == Status::kOk || last_odo_.status == Status::kRejectedByGate;
+    const OdometerConfig& c = ekf.config().odometer;
+    if (!c.on) return;
+    if (!(c.window > 0.0)) {
+      apply(ekf, m);
+      return;
+    }
+    const double tol = 1e-6 * c.nominal_interval;
+    if (skip_next_) {
+      skip_next_ = false;
+      if (std::abs(m.t0 - applied_t1_) <= tol) {
+        ++counts_.odometer_gap_readings;
+        return;
+      }
+    }
+    if (window_readings_ > 0 && !(std::abs(m.t0 - window_.t1) <= tol)) {
+      counts_.odometer_broken_readings += window_readings_;
+      window_readings_ = 0;
+    }
+    if (window_readings_ == 0) {
+      window_ = m;
+    } else {
+      window_.t1 = m.t1;
+      window_.distance += m.distance;
+    }
+    ++window_readings_;
+    if (window_.t1 - window_.t0 >= c.window - tol) {
+      apply(ekf, window_);
+      window_readings_ = 0;
+      skip_next_ = true;
+      applied_t1_ = window_.t1;
+    }
   }
   // The last NHC / odometer update with an NIS (applied or gated out) since the last take: false
   // when there was none; then cleared.
@@ -74,12 +111,23 @@ class LandVehicleAids {
   const LandAidCounts& counts() const { return counts_; }
 
  private:
+  void apply(Ekf<N>& ekf, const OdometerMeasurement& m) {
+    last_odo_ = updateOdometer(ekf, ekf.config().odometer, m);
+    if (last_odo_.status == Status::kOk) ++counts_.odometer_updates;
+    else ++counts_.odometer_rejections;
+    odo_new_ = last_odo_.status == Status::kOk || last_odo_.status == Status::kRejectedByGate;
+  }
+
   StopDetector stops_;
   int nhc_count_ = 0;
   int stop_verdict_ = -1;
   NhcUpdateReport last_nhc_;
   OdometerUpdateReport last_odo_;
   bool nhc_new_ = false, odo_new_ = false;
+  OdometerMeasurement window_;  // the open window's span and summed distance
+  int window_readings_ = 0;
+  bool skip_next_ = false;
+  double applied_t1_ = 0.0;     // the end of the last applied window [s]
   LandAidCounts counts_;
 };
 

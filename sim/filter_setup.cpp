@@ -133,8 +133,12 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.odometer.sigma_speed = f.odometer.sigma_speed.value_or(odo.speed_noise);
   c.odometer.slip_fade_speed = kSlipFadeSpeed;
   c.odometer.scale_sigma = f.odometer.scale_sigma.value_or(odo.scale_sigma);
-  // A reading may cover a few lost ones; beyond a second the mean speed says little about any instant.
-  c.odometer.max_interval = std::max(1.0, 10.0 / odo.rate_hz);
+  // The update window (nav/land_aids.hpp): half a second unless set, which the filter's state
+  // history (64 samples) covers up to a 100 Hz IMU with lost readings to spare; a tenth of a
+  // second's readings, one in six at 10 Hz, falls between windows. A reading (or window) may cover
+  // a few lost ones; beyond a second more the mean speed says little about any instant.
+  c.odometer.window = f.odometer.window.value_or(0.5);
+  c.odometer.max_interval = std::max(1.0, 10.0 / odo.rate_hz) + c.odometer.window;
   c.odometer.gate_chi2 = bm::quantile(bm::chi_squared(1.0), f.gate_probability);
   if (f.p0_pos) c.p0.pos_enu = *f.p0_pos;
   if (f.p0_vel) c.p0.vel_enu = *f.p0_vel;

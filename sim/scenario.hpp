@@ -125,6 +125,7 @@ struct ZuptSettings {
 struct OdometerSettings {
   std::optional<double> sigma_speed;  // white speed noise of one reading [m/s]
   std::optional<double> scale_sigma;  // 1-sigma of the scale-factor state [-]
+  std::optional<double> window;       // readings per update window [s] (nav OdometerConfig::window)
 };
 
 struct FilterSettings {

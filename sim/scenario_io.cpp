@@ -692,6 +692,7 @@ OdometerSettings readOdometerSettings(MapReader& m) {
   OdometerSettings o;
   o.sigma_speed = m.number("sigma_speed_mps", Range::open(0.0, 10.0));
   o.scale_sigma = m.number("scale_sigma_pct", Range::open(0.0, 20.0), 0.01);
+  o.window = m.number("window_s", Range::closed(0.0, 1.0));
   return o;
 }
 

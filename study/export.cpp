@@ -230,6 +230,7 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     same("odometer.scale_tau", c.odometer.scale_tau, t.odometer.scale_tau);
     same("odometer.slip_fade_speed", c.odometer.slip_fade_speed, t.odometer.slip_fade_speed);
     same("odometer.max_interval", c.odometer.max_interval, t.odometer.max_interval);
+    same("odometer.window", c.odometer.window, t.odometer.window);
     same("odometer.gate_chi2", c.odometer.gate_chi2, t.odometer.gate_chi2);
   }
   same("zupt.on", c.zupt.on, t.zupt.on);

@@ -149,7 +149,8 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
     j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}};
   if (r.filter.odometer.on)
     j["odometer"] = {{"updates", r.aids.odometer_updates}, {"rejected", r.aids.odometer_rejections},
-                     {"before_start", r.odometer_before_start}};
+                     {"before_start", r.odometer_before_start},
+                     {"between_windows", r.aids.odometer_gap_readings}, {"broken_windows", r.aids.odometer_broken_readings}};
   if (r.filter.zupt.on)
     j["stop_detector"] = {{"windows", r.aids.windows}, {"stationary", r.aids.stationary_windows},
                           {"zupt_refused", r.aids.zupt_refusals}};

@@ -6,14 +6,16 @@
 #include <cmath>
 
 #include "nav/attitude.hpp"
+#include "nav/land_aids.hpp"
 #include "nav/odometer.hpp"
 
 namespace {
 
 // A 16-state filter turning at 0.3 rad/s and accelerating forward, 30 samples at 100 Hz in, with
 // a mounting rotation and a lever arm to the rear axle.
-nav::Ekf16 movingFilter() {
+nav::Ekf16 movingFilter(double odometer_window = 0.0) {
   nav::FilterConfig cfg;
+  cfg.odometer.window = odometer_window;
   cfg.imu.gyro_arw.setConstant(1e-3);
   cfg.imu.accel_vrw.setConstant(1e-2);
   cfg.imu.gyro_drift.sigma.setConstant(1e-4);
@@ -108,4 +110,57 @@ TEST(Odometer, GivenIntervalsTheHistoryOrConfigurationCannotServe_ThenTheyAreRef
   EXPECT_EQ(nav::updateOdometer(ekf, c, {-3.0, 0.3, 1.0}).status, nav::Status::kBadInput);  // beyond max_interval
   EXPECT_EQ(ekf.state().v_l, before.v_l);
   EXPECT_EQ(ekf.odometerScale(), 0.0);
+}
+
+TEST(Odometer, GivenAWindow_WhenReadingsArrive_ThenTheySumIntoOneUpdateAndTheReadingAfterItIsLeftOut) {
+  // Given a moving filter whose odometer sums readings over 0.2 s, and readings of 0.1 s that
+  // agree with it to 1 %
+  nav::Ekf16 ekf = movingFilter(0.2);
+  const auto reading = [&](double t0, double t1) {
+    double p = 0.0;
+    Eigen::Matrix<double, 1, 16> H;
+    EXPECT_EQ(nav::odometerMeasurement<16>(ekf, {t0, t1, 0.0}, p, H), nav::Status::kOk);
+    return nav::OdometerMeasurement{t0, t1, 1.01 * p * (t1 - t0)};
+  };
+  const nav::OdometerMeasurement a = reading(0.05, 0.15), b = reading(0.15, 0.25), c = reading(0.25, 0.30);
+  nav::LandVehicleAids<16> aids;
+  nav::OdometerUpdateReport rep;
+  // When the first reading arrives, then nothing is applied yet
+  aids.odometer(ekf, a);
+  EXPECT_EQ(aids.counts().odometer_updates, 0u);
+  EXPECT_FALSE(aids.takeOdometer(rep));
+  // When the second completes the window, then one update over (0.05, 0.25] with the summed
+  // distance
+  const double nu = innovation(ekf, {0.05, 0.25, a.distance + b.distance});
+  aids.odometer(ekf, b);
+  EXPECT_EQ(aids.counts().odometer_updates, 1u);
+  ASSERT_TRUE(aids.takeOdometer(rep));
+  EXPECT_NEAR(rep.innovation, nu, 1e-12);
+  // When the next reading continues it, then it is left out and counted, so the next window
+  // shares no counted end with this one
+  aids.odometer(ekf, c);
+  EXPECT_EQ(aids.counts().odometer_updates, 1u);
+  EXPECT_EQ(aids.counts().odometer_gap_readings, 1u);
+  EXPECT_FALSE(aids.takeOdometer(rep));
+  // And with no window every reading is its own update
+  nav::Ekf16 plain = movingFilter();
+  nav::LandVehicleAids<16> each;
+  for (const nav::OdometerMeasurement& m : {a, b, c}) each.odometer(plain, m);
+  EXPECT_EQ(each.counts().odometer_updates, 3u);
+  EXPECT_EQ(each.counts().odometer_gap_readings, 0u);
+}
+
+TEST(Odometer, GivenAWindowTheRecordBreaksOff_WhenTheNextReadingDoesNotContinueIt_ThenItsReadingsAreCountedAndANewOneStarts) {
+  // Given a window of 0.2 s with one 0.1 s reading in it
+  nav::Ekf16 ekf = movingFilter(0.2);
+  nav::LandVehicleAids<16> aids;
+  aids.odometer(ekf, {0.02, 0.12, 0.9});
+  // When the next reading starts 0.03 s after it ended (a record's gap)
+  aids.odometer(ekf, {0.15, 0.25, 0.9});
+  // Then the broken window's reading is counted, nothing is applied, and the new window completes
+  // with the following reading
+  EXPECT_EQ(aids.counts().odometer_broken_readings, 1u);
+  EXPECT_EQ(aids.counts().odometer_updates + aids.counts().odometer_rejections, 0u);
+  aids.odometer(ekf, {0.25, 0.30, 0.45});
+  EXPECT_EQ(aids.counts().odometer_updates + aids.counts().odometer_rejections, 0u);  // 0.15 s: not yet
 }
