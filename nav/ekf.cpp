@@ -387,14 +387,31 @@ void Ekf<N>::correct(const Vector& dx) {
   // The same correction for the history, each sample at its own time (ekf.hpp).
   const Eigen::Vector3d mpu = earth::metresPerPositionUnit(s.lat, s.h, earth::radii(s.lat));
   const Eigen::Vector3d dv = dx_std.template segment<3>(state::kVel.index);
-  const Eigen::Quaterniond dq = quatFromRotationVector(-dx_std.template segment<3>(state::kAtt.index));
+  const Eigen::Vector3d eps = dx_std.template segment<3>(state::kAtt.index);
+  const Eigen::Quaterniond dq = quatFromRotationVector(-eps);
+  Eigen::Vector3d db_a = Eigen::Vector3d::Zero();
+  if constexpr (StateLayout<N>::kHasBias) db_a = dx.template segment<3>(StateLayout<N>::kAccelBias.index);
+  // The integral of f_l over (t_i, now], as StateHistory::carryIntegral; the bias term with
+  // today's R_lb (its rotation over the history is second order: db_a tau is ~0.1 mm/s).
+  Eigen::Vector3d I_f = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d R_db_a = s.q_lb * db_a;
   for (int i = 0; i < history_.size(); ++i) {
-    NavState& h = history_.fromNewest(i).state;
+    HistorySample& hs = history_.fromNewest(i);
+    NavState& h = hs.state;
     const double tau = s.t - h.t;
+    if (i > 0) {
+      const HistorySample& newer = history_.fromNewest(i - 1);
+      const double dt = newer.state.t - h.t;
+      I_f += newer.f_ib_l * dt;
+    }
     h.lat -= dx_std(0) - dv(state::kPosRowAxis[0]) * tau / mpu(0);
     h.lon -= dx_std(1) - dv(state::kPosRowAxis[1]) * tau / mpu(1);
     h.h -= dx_std(2) - dv(state::kPosRowAxis[2]) * tau;
-    h.v_l -= dv;
+    // The velocity error tau earlier, through the dominant terms of F (error_model.hpp): the
+    // attitude error times the specific force and the accelerometer bias, dv' = -[f_l x] eps +
+    // R_lb db_a (the wheel odometer's mean over its window takes the same carry, odometer.cpp).
+    // Its cost: 64 samples per update, ~0.2 us per NHC update.
+    h.v_l -= dv + I_f.cross(eps) - tau * R_db_a;
     h.q_lb = (dq * h.q_lb).normalized();
   }
   if (history_.size() > 0) history_.fromNewest(0).state = mech_.state();

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "nav/attitude.hpp"
 #include "nav/innovation.hpp"
 #include "nav/nhc.hpp"
 
@@ -40,10 +41,24 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   if (la == HistoryLookup::kTooOld || lb == HistoryLookup::kTooOld) return Status::kFixTooOld;
   if (la == HistoryLookup::kInFuture || lb == HistoryLookup::kInFuture) return Status::kFixInFuture;
   // Trapezoid over t0, the samples strictly inside, t1 (oldest first), of the speed and of its H
-  // row: the error the history carries is the same at every sample (the feedback moves them all),
-  // so the mean's derivative is the mean of the rows.
+  // row, each row carried to the filter's epoch the way the feedback moves the history (ekf.cpp):
+  // a sample at t has the velocity error dv + I_f x eps - (now - t) R_lb db_a, I_f the integral
+  // of f_l over (t, now] (StateHistory::carryIntegral), so the mean's derivative is the mean of
+  // the carried rows. Over a 0.5 s window the carry is not small: a 1 mrad tilt moves the
+  // velocity error by g tau = 5 mm/s against the window's 10 mm/s of noise.
+  const double t_now = hist.newest().state.t;
+  const Eigen::Matrix3d R_lb_now = hist.newest().state.q_lb.toRotationMatrix();
+  const auto carried = [&](double t, double p, Eigen::Matrix<double, 1, N>& H_row) {
+    if constexpr (N >= state::kFull) {
+      const Eigen::RowVector3d H_v = H_row.template segment<3>(state::kVel.index);
+      H_row.template segment<3>(state::kAtt.index) += H_v * skew(hist.carryIntegral(t, tol));
+      H_row.template segment<3>(state::kAccelBias.index) -= (t_now - t) * H_v * R_lb_now;
+    }
+    return p;
+  };
   Eigen::Matrix<double, 1, N> H_prev, H_i, H_area = Eigen::Matrix<double, 1, N>::Zero();
-  double t_prev = m.t0, p_prev = forwardSpeed<N>(frame, a, H_prev), area = 0.0;
+  double t_prev = m.t0, area = 0.0;
+  double p_prev = carried(m.t0, forwardSpeed<N>(frame, a, H_prev), H_prev);
   const auto add = [&](double t, double p) {
     area += 0.5 * (p + p_prev) * (t - t_prev);
     H_area += 0.5 * (H_i + H_prev) * (t - t_prev);
@@ -54,9 +69,9 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   for (int i = hist.size() - 1; i >= 0; --i) {
     const HistorySample& h = hist.fromNewest(i);
     if (h.state.t <= m.t0 + tol || h.state.t >= m.t1 - tol) continue;
-    add(h.state.t, forwardSpeed<N>(frame, h, H_i));
+    add(h.state.t, carried(h.state.t, forwardSpeed<N>(frame, h, H_i), H_i));
   }
-  add(m.t1, forwardSpeed<N>(frame, b, H_i));
+  add(m.t1, carried(m.t1, forwardSpeed<N>(frame, b, H_i), H_i));
   predicted = area / (m.t1 - m.t0);
   H = H_area / (m.t1 - m.t0);
   if constexpr (L::kHasOdoScale) H(L::kOdoScale.index) = -predicted;

@@ -15,6 +15,7 @@
 // Flight code: a fixed-size ring, no heap; K = 64 samples hold 1.28 s at 50 Hz (10 KiB).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -93,6 +94,20 @@ class StateHistory {
       }
     }
     return HistoryLookup::kTooOld;
+  }
+
+  // The integral over (t, newest] of the specific force in l [m/s], each sample's interval (the
+  // one ending at it) at that sample's value: the velocity error at t is the newest's carried
+  // back through the dominant terms of F, dv + I_f x eps - (newest - t) R_lb db_a (the feedback
+  // moves the history so, ekf.cpp, and the odometer's window mean takes it, odometer.cpp).
+  Eigen::Vector3d carryIntegral(double t, double tol) const {
+    Eigen::Vector3d I_f = Eigen::Vector3d::Zero();
+    for (int j = 0; j + 1 < size_; ++j) {
+      const HistorySample& s = fromNewest(j);
+      if (s.state.t <= t + tol) break;
+      I_f += s.f_ib_l * (s.state.t - std::max(t, fromNewest(j + 1).state.t));
+    }
+    return I_f;
   }
 
   // Mean compensated specific force (l and b) and rate over the samples after time t (by more

@@ -61,7 +61,9 @@ TEST(Odometer, GivenAMovingFilter_WhenEachNavigationAndScaleStateIsFedBack_ThenT
   const double nu0 = innovation(ekf, m);
   using L = nav::StateLayout<16>;
   for (int i = 3; i < 16; ++i) {
-    if (i >= L::kGyroDrift.index && i < L::kAccelBias.end()) continue;  // rates: tests/nav/test_nhc.cpp
+    // The gyro states enter through the rates: tests/nav/test_nhc.cpp. The accelerometer bias
+    // enters through the velocity error it carried over the interval (odometer.cpp).
+    if (i >= L::kGyroDrift.index && i < L::kGyroDrift.end()) continue;
     // When
     const double d = 1e-6;
     nav::Ekf16 plus = ekf, minus = ekf;
