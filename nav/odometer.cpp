@@ -45,20 +45,22 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   // a sample at t has the velocity error dv + I_f x eps - (now - t) R_lb db_a, I_f the integral
   // of f_l over (t, now] (StateHistory::carryIntegral), so the mean's derivative is the mean of
   // the carried rows. Over a 0.5 s window the carry is not small: a 1 mrad tilt moves the
-  // velocity error by g tau = 5 mm/s against the window's 10 mm/s of noise.
+  // velocity error by g tau = 5 mm/s against the window's 10 mm/s of noise. I_f is taken once at
+  // t0 and shortened sample by sample (each inner sample's interval ends at it), once at t1.
   const double t_now = hist.newest().state.t;
   const Eigen::Matrix3d R_lb_now = hist.newest().state.q_lb.toRotationMatrix();
-  const auto carried = [&](double t, double p, Eigen::Matrix<double, 1, N>& H_row) {
+  const auto carried = [&](double t, const Eigen::Vector3d& I_f, double p, Eigen::Matrix<double, 1, N>& H_row) {
     if constexpr (N >= state::kFull) {
       const Eigen::RowVector3d H_v = H_row.template segment<3>(state::kVel.index);
-      H_row.template segment<3>(state::kAtt.index) += H_v * skew(hist.carryIntegral(t, tol));
+      H_row.template segment<3>(state::kAtt.index) += H_v * skew(I_f);
       H_row.template segment<3>(state::kAccelBias.index) -= (t_now - t) * H_v * R_lb_now;
     }
     return p;
   };
   Eigen::Matrix<double, 1, N> H_prev, H_i, H_area = Eigen::Matrix<double, 1, N>::Zero();
   double t_prev = m.t0, area = 0.0;
-  double p_prev = carried(m.t0, forwardSpeed<N>(frame, a, H_prev), H_prev);
+  Eigen::Vector3d I_f = hist.carryIntegral(m.t0, tol);
+  double p_prev = carried(m.t0, I_f, forwardSpeed<N>(frame, a, H_prev), H_prev);
   const auto add = [&](double t, double p) {
     area += 0.5 * (p + p_prev) * (t - t_prev);
     H_area += 0.5 * (H_i + H_prev) * (t - t_prev);
@@ -69,9 +71,10 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   for (int i = hist.size() - 1; i >= 0; --i) {
     const HistorySample& h = hist.fromNewest(i);
     if (h.state.t <= m.t0 + tol || h.state.t >= m.t1 - tol) continue;
-    add(h.state.t, carried(h.state.t, forwardSpeed<N>(frame, h, H_i), H_i));
+    I_f -= h.f_ib_l * (h.state.t - t_prev);
+    add(h.state.t, carried(h.state.t, I_f, forwardSpeed<N>(frame, h, H_i), H_i));
   }
-  add(m.t1, carried(m.t1, forwardSpeed<N>(frame, b, H_i), H_i));
+  add(m.t1, carried(m.t1, hist.carryIntegral(m.t1, tol), forwardSpeed<N>(frame, b, H_i), H_i));
   predicted = area / (m.t1 - m.t0);
   H = H_area / (m.t1 - m.t0);
   if constexpr (L::kHasOdoScale) H(L::kOdoScale.index) = -predicted;
