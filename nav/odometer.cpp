@@ -1,6 +1,8 @@
 #include "nav/odometer.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "nav/attitude.hpp"
 #include "nav/innovation.hpp"
@@ -28,6 +30,41 @@ bool validConfig(const OdometerConfig& c) {
 }
 
 }  // namespace
+
+double roundingVariance(double q, double mean, double sigma) {
+  if (!(q > 0.0)) return 0.0;
+  sigma = std::abs(sigma);
+  const double q2 = q * q;
+  if (sigma >= 0.5 * q) {
+    constexpr double kPi = std::numbers::pi;
+    double sum = 0.0;
+    for (int k = 1; k <= 16; ++k) {
+      const double damp = std::exp(-2.0 * std::pow(kPi * k * sigma / q, 2));
+      if (damp < 1e-17) break;
+      sum += std::cos(2.0 * kPi * k * mean / q) * damp / (k * k);
+    }
+    return std::max(0.0, q2 / 6.0 - q2 / (kPi * kPi) * sum);
+  }
+  if (!(sigma > 0.0)) {
+    const double r = mean - q * std::floor(mean / q);
+    return r * (q - r);
+  }
+  // Period j, d in [j q, (j + 1) q): r = c + e with c = mean - j q and e = d - mean, and
+  // r (q - r) = (q c - c^2) + (q - 2 c) e - e^2, whose moments over the period are those of the
+  // normal distribution's pieces: M0 = Phi(b) - Phi(a), M1 = sigma (phi(a) - phi(b)),
+  // M2 = sigma^2 (M0 + a phi(a) - b phi(b)) (a, b the period's ends in sigmas).
+  const auto Phi = [](double z) { return 0.5 * std::erfc(-z / std::numbers::sqrt2); };
+  const auto phi = [](double z) { return std::exp(-0.5 * z * z) / std::sqrt(2.0 * std::numbers::pi); };
+  const double j0 = std::floor((mean - 8.0 * sigma) / q), j1 = std::floor((mean + 8.0 * sigma) / q);
+  double sum = 0.0;
+  for (double j = j0; j <= j1; j += 1.0) {
+    const double a = (j * q - mean) / sigma, b = ((j + 1.0) * q - mean) / sigma, c = mean - j * q;
+    const double M0 = Phi(b) - Phi(a), M1 = sigma * (phi(a) - phi(b));
+    const double M2 = sigma * sigma * (M0 + a * phi(a) - b * phi(b));
+    sum += (q * c - c * c) * M0 + (q - 2.0 * c) * M1 - M2;
+  }
+  return std::max(0.0, sum);
+}
 
 template <int N>
 Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, double& predicted, Eigen::Matrix<double, 1, N>& H) {
@@ -100,12 +137,18 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
   const double one_k = 1.0 + ekf.odometerScale();
   const double z = m.distance / (T * one_k);
   // White speed noise of the nominal interval, averaged over this one and faded at low speed, and
-  // the counter's quantisation at both ends (filter_config.hpp); both divided by the same (1 + k_est).
+  // the counter's rounding at both ends (filter_config.hpp), whose variance depends on the
+  // distance rolled (roundingVariance): taken at the filter's prediction of it with the
+  // uncertainty of its speed and of the slip. Both divided by (1 + k_est). (A stopped car's
+  // rocking, IdleMotionConfig, turns the wheels with it: the counter measures it, no noise.)
   const double sigma = c.sigma_speed * slipFade(predicted, c.slip_fade_speed);
-  const double var = (sigma * sigma * c.nominal_interval / T + c.quantum * c.quantum / (6.0 * T * T)) / (one_k * one_k);
+  const double var_slip = sigma * sigma * c.nominal_interval / T;
+  const double var_speed = (H * ekf.covariance() * H.transpose())(0);
+  const double sigma_d = T * one_k * std::sqrt(std::max(0.0, var_speed) + var_slip);
+  const double var_q = roundingVariance(c.quantum, predicted * T * one_k, sigma_d) / (T * T);
   Eigen::Matrix<double, 1, 1> nu, R;
   nu(0) = predicted - z;
-  R(0) = var;
+  R(0) = (var_slip + var_q) / (one_k * one_k);
   rep.innovation = nu(0);
   Innovation<N, 1> in;
   rep.status = updateInnovation<N, 1>(ekf, H, nu, R, R, c.gate_chi2, in);

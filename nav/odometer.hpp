@@ -45,6 +45,17 @@ struct OdometerUpdateReport {
 template <int N>
 Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, double& predicted, Eigen::Matrix<double, 1, N>& H);
 
+// The variance [m^2] of the counter's rounding of a rolled distance d ~ N(mean, sigma^2) [m] in
+// pulses of quantum q [m] from a uniform phase. Given d, with r = d mod q, the count is off by -r
+// with probability 1 - r / q and by q - r with probability r / q: variance r (q - r), zero for a
+// wheel that did not turn and q^2 / 6 on average over r. The update takes its expectation under
+// the filter's own distribution of the distance (the state-dependent noise's E[R(x)]):
+//   sigma < q / 2: the Gaussian moments of r (q - r) over each period within 8 sigma of the mean;
+//   otherwise its Fourier series q^2 / 6 - (q^2 / pi^2) sum_k cos(2 pi k mean / q)
+//     exp(-2 (pi k sigma / q)^2) / k^2, whose terms beyond the first few are below 1e-17.
+// A stopped car's window then carries no rounding noise, as it does not; at speed it is q^2 / 6.
+double roundingVariance(double q, double mean, double sigma);
+
 // One odometer update at the filter's current epoch (t1 at or before it, t0 within its history):
 // P brought up to date, the chi-square gate at c.gate_chi2, the Joseph update and the feedback.
 // Refused intervals (non-finite, outside [min_interval, max_interval]) are kBadInput; rejected or

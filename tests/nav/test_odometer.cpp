@@ -3,7 +3,9 @@
 // the mean over the state history included), its noise, and its refusals.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "nav/attitude.hpp"
 #include "nav/land_aids.hpp"
@@ -165,4 +167,39 @@ TEST(Odometer, GivenAWindowTheRecordBreaksOff_WhenTheNextReadingDoesNotContinueI
   EXPECT_EQ(aids.counts().odometer_updates + aids.counts().odometer_rejections, 0u);
   aids.odometer(ekf, {0.25, 0.30, 0.45});
   EXPECT_EQ(aids.counts().odometer_updates + aids.counts().odometer_rejections, 0u);  // 0.15 s: not yet
+}
+
+TEST(Odometer, GivenADistanceTheFilterKnowsToSigma_ThenTheRoundingVarianceIsThatOfACounterWithARandomPhase) {
+  // Given a 2 cm pulse and distances from exactly known to spread over many pulses.
+  constexpr double q = 0.02;
+  // Then a known distance rounds by -r or q - r (r = d mod q) with variance r (q - r): none for a
+  // wheel that did not turn, 0.21 q^2 at r = 0.3 q; a spread-out one by q^2 / 6 on average.
+  EXPECT_EQ(nav::roundingVariance(q, 0.0, 0.0), 0.0);
+  EXPECT_NEAR(nav::roundingVariance(q, 5.3 * q, 0.0), 0.21 * q * q, 1e-15);
+  EXPECT_NEAR(nav::roundingVariance(q, -0.7 * q, 0.0), 0.21 * q * q, 1e-15);
+  EXPECT_NEAR(nav::roundingVariance(q, 0.37 * q, 3.0 * q), q * q / 6.0, 1e-15);
+  EXPECT_EQ(nav::roundingVariance(0.0, 0.3, 0.1), 0.0);
+  // And the two ways of computing it meet at sigma = q / 2.
+  for (const double m : {0.0, 0.13 * q, 0.5 * q, 0.91 * q})
+    EXPECT_NEAR(nav::roundingVariance(q, m, 0.5 * q * (1.0 - 1e-12)), nav::roundingVariance(q, m, 0.5 * q), 1e-12 * q * q);
+  // And it is what a counter with a uniform phase does to a normal distance, by Monte Carlo:
+  // 200000 draws each; the sample mean of e^2 has a standard error s(e^2) / sqrt(n) from the draws
+  // themselves, and each case is within 4 of them (a 6e-5 chance per case if the formula is right).
+  std::mt19937_64 rng(2026);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double cases[][2] = {{0.0, 0.05}, {0.3, 0.0}, {0.7, 0.3}, {0.2, 0.49}, {0.2, 0.51}, {4.4, 2.0}, {-0.1, 0.1}};
+  for (const auto& c : cases) {
+    const double mean = c[0] * q, sigma = c[1] * q;
+    constexpr int n = 200000;
+    double s1 = 0.0, s2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double d = mean + sigma * normal(rng), u = uniform(rng);
+      const double e = q * (std::floor(u + d / q) - std::floor(u)) - d;
+      s1 += e * e;
+      s2 += e * e * e * e;
+    }
+    const double m2 = s1 / n, se = std::sqrt(std::max(0.0, s2 / n - m2 * m2) / n);
+    EXPECT_NEAR(nav::roundingVariance(q, mean, sigma), m2, 4.0 * se + 1e-18) << "mean " << c[0] << " q, sigma " << c[1] << " q";
+  }
 }
