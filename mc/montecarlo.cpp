@@ -168,7 +168,7 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       if (nh.present() && !std::isnan(max_hz[i]))
         max_hz[i] = std::isfinite(nh.value) ? std::max(max_hz[i], std::sqrt(nh.value)) : analysis::kNaN;
       if (ep.stop_verdict >= 0) {
-        const bool stood = ep.truth.v_l.norm() < 1e-3;
+        const bool stood = ep.truth_standing;
         if (stood) ++(ep.stop_verdict == 1 ? row.stop_detected : row.stop_missed);
         else if (ep.stop_verdict == 1) ++row.stop_false;
       }

@@ -429,6 +429,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
         rn.filter->takeNhc(ep.nhc_nis, ep.nhc_dof);
         rn.filter->takeOdometer(ep.odo_nis, ep.odo_dof);
         ep.stop_verdict = rn.filter->stopVerdict();
+        ep.truth_standing = shared_truth[k].state.v_l.norm() < 1e-3;
       }
       const nav::NavState& E = ep.estimate;
       ep.error(0) = E.lat - T.lat;

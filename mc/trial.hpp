@@ -101,6 +101,9 @@ struct TrialEpoch {
   // The *_zupt estimators' stop detector (nav/zupt.hpp): the verdict of its last window, 1
   // stationary, 0 moving; -1 without a detector.
   int stop_verdict = -1;
+  // Whether the car stands (its shared truth's speed under 1 mm/s): a stopped car's rocking
+  // (sim/scenario.hpp, idle) moves the trial's truth by millimetres a second, not its wheels.
+  bool truth_standing = false;
 };
 
 struct TrialOptions {

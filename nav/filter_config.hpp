@@ -2,6 +2,7 @@
 // initial covariance. SI throughout; the YAML loaders of the harness convert units at load.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -70,6 +71,34 @@ inline double slipFade(double speed, double fade_speed) {
   if (!(fade_speed > 0.0)) return 1.0;
   return speed * speed / (speed * speed + fade_speed * fade_speed);
 }
+
+// A car standing at a light with its engine running is not still: it rocks on its suspension
+// (sim/scenario.hpp VehicleConfig idle_*). Modelled as a velocity of sigma per vehicle axis,
+// correlated over tau (first-order Gauss-Markov), that grows in as the car slows, scaled by
+// 1 - slipFade(s) = s0^2 / (s^2 + s0^2) with the filter's own forward speed s and s0 = fade_speed
+// (0: none at any speed): at speed the slip and roughness are the car's departure from the
+// constraints, at rest this. The NHC and the ZUPT see it as a measurement error: each adds it to
+// its R, and an update repeated faster than tau weights it as white noise of the same
+// low-frequency power, as the NHC does its slip (NhcConfig). The wheels turn with its forward part,
+// so the odometer measures it. Without it (sigma 0) a stopped car's constraints are exact,
+// and no R > 0 is then consistent: an update of a measurement without error leaves the error
+// r / (x + r) of its prior (x the prior variance, r the assumed R) and a NEES of that ratio.
+struct IdleMotionConfig {
+  double sigma = 0.0;       // [m/s] per vehicle axis (0: a stopped car stands still)
+  double tau = 1.0;         // [s] (> 0)
+  double fade_speed = 0.0;  // [m/s]
+  // The variance of its velocity at forward speed s [m^2/s^2].
+  double variance(double speed) const {
+    if (!(fade_speed > 0.0) || !(sigma > 0.0)) return 0.0;
+    const double a = sigma * (1.0 - slipFade(speed, fade_speed));
+    return a * a;
+  }
+  // The white variance an update dt_u [s] after the last one weights it with: its variance times
+  // max(1, 2 tau / dt_u), the process's zero-frequency power over dt_u (as NhcConfig's slip).
+  double updateVariance(double speed, double dt_u) const {
+    return variance(speed) * std::max(1.0, dt_u > 0.0 ? 2.0 * tau / dt_u : 1.0);
+  }
+};
 
 // The non-holonomic constraint (nhc.hpp: its frames and model). Its noise is a car's departure
 // from the constraint: a lateral velocity of sigma_lateral plus the cornering slip
@@ -226,6 +255,8 @@ struct FilterConfig {
   YawBankConfig yaw_bank;
   // The non-holonomic constraint (nhc.hpp) the harness's *_nhc estimators apply; off by default.
   NhcConfig nhc;
+  // A stopped car's rocking on its suspension, which the NHC, ZUPT and odometer updates see (above).
+  IdleMotionConfig idle;
   // Zero-velocity and zero-rate updates at stops (zupt.hpp) of the *_zupt estimators; off by default.
   ZuptConfig zupt;
   // The wheel odometer (odometer.hpp) of the ekf16_odo* estimators; off by default.

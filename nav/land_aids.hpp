@@ -1,7 +1,7 @@
 // The land-vehicle aids' schedule, shared by the Monte Carlo trial and the replay: after every IMU
 // sample the stop detector takes the sample and, for a window it calls stationary, the zero-velocity
 // and zero-rate update runs (zupt.hpp); every nhc.every_samples samples the non-holonomic constraint
-// (nhc.hpp); the wheel odometer's readings summed over odometer.window and applied as one update,
+// (nhc.hpp), except while the last window's ZUPT holds the velocity; the wheel odometer's readings summed over odometer.window and applied as one update,
 // the reading after each window left out (odometer.hpp, "Windows"). Which of them run is the
 // filter's configuration (nhc.on, zupt.on, odometer.on). What they did is counted, so none is silent,
 // and the last of each is kept for the caller's statistics and solution rows.
@@ -22,6 +22,10 @@ struct LandAidCounts {
   std::uint64_t nhc_updates = 0, nhc_rejections = 0;    // rejected: gated out or refused
   std::uint64_t windows = 0, stationary_windows = 0;    // the stop detector's verdicts
   std::uint64_t zupt_refusals = 0;                      // stationary windows without an update
+  // NHC updates left to the ZUPT: due while the last window was stationary and its update applied
+  // (the ZUPT measures the same lateral and vertical velocity, and a stopped car's rocking is one
+  // error: both updates would count it twice).
+  std::uint64_t nhc_at_stops = 0;
   std::uint64_t odometer_updates = 0, odometer_rejections = 0;
   // Readings between windows (the schedule's, one per window) and readings of a window the
   // counter's record broke off (not contiguous with it: a log's gap), which no update used.
@@ -39,13 +43,19 @@ class LandVehicleAids {
     if (z.on && stops_.add(ekf)) {
       ++counts_.windows;
       stop_verdict_ = stops_.stationary() ? 1 : 0;
+      zupt_holds_ = false;
       if (stops_.stationary()) {
         ++counts_.stationary_windows;
         if (updateZupt(ekf, stops_).status != Status::kOk) ++counts_.zupt_refusals;
+        else zupt_holds_ = true;
       }
     }
     if (c.on && ++nhc_count_ >= c.every_samples) {
       nhc_count_ = 0;
+      if (zupt_holds_) {
+        ++counts_.nhc_at_stops;
+        return;
+      }
       last_nhc_ = updateNhc(ekf, c);
       if (last_nhc_.status == Status::kOk) ++counts_.nhc_updates;
       else ++counts_.nhc_rejections;
@@ -121,6 +131,7 @@ class LandVehicleAids {
   StopDetector stops_;
   int nhc_count_ = 0;
   int stop_verdict_ = -1;
+  bool zupt_holds_ = false;  // the last window was stationary and its ZUPT applied
   NhcUpdateReport last_nhc_;
   OdometerUpdateReport last_odo_;
   bool nhc_new_ = false, odo_new_ = false;

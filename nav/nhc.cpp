@@ -168,6 +168,17 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
     R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
   }
+  // A stopped car rocks on its suspension (IdleMotionConfig), in both rows alike, in either
+  // treatment (the slip states fade out at rest: they do not hold it).
+  {
+    const IdleMotionConfig& idle = ekf.config().idle;
+    const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
+    const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, dt_u);
+    for (int i = 0; i < 2; ++i) {
+      R(i, i) += var_i;
+      R_u(i, i) += var_iu;
+    }
+  }
   // The second-order terms H cannot hold (a Gaussian second-order filter's): the computed vehicle
   // velocity is a^T (I - [eps x] + [eps x]^2 / 2) (v + dv) per row a of R_vb R_bl, whose quadratic
   // part is eps^T [a x] dv (the product of the attitude and velocity errors) plus

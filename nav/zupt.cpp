@@ -86,13 +86,19 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H(3 + i, L::kGyroGSens.index + 3 * i + j) = win.meanForce()(j);
   toFilterCoordinates<N, 6>(ekf, s, H);
+  // The velocity's error is the car's rocking at rest (IdleMotionConfig) plus sigma_velocity; the
+  // windows do not overlap, so the next update comes T later.
+  const double speed = s.v_l.norm();
+  const double var_i = cfg.idle.variance(speed), var_iu = cfg.idle.updateVariance(speed, T);
   Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
   for (int i = 0; i < 3; ++i) {
-    R(i, i) = c.sigma_velocity * c.sigma_velocity;
+    R(i, i) = c.sigma_velocity * c.sigma_velocity + var_i;
     R(3 + i, 3 + i) = cfg.imu.gyro_arw(i) * cfg.imu.gyro_arw(i) / T;
   }
+  Eigen::Matrix<double, 6, 6> R_u = R;
+  for (int i = 0; i < 3; ++i) R_u(i, i) += var_iu - var_i;
   Innovation<N, 6> in;
-  rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R, cfg.gate_chi2_pos_vel, in);
+  rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R_u, cfg.gate_chi2_pos_vel, in);
   rep.nis = in.nis;
   rep.accepted = rep.status == Status::kOk;
   return rep;

@@ -1,5 +1,5 @@
 # tunnel_120s_nhc: the same tunnel in the car of urban_outages_nhc (cornering slip, random slip and
-# roughness, the IMU 1 deg pitched and 2 deg yawed, calibrated) with its wheel odometer: the drift
+# roughness, rocking at rest, the IMU 1 deg pitched and 2 deg yawed, calibrated) with its wheel odometer: the drift
 # at the tunnel exit of the land-vehicle aids (issue 16) beside ekf15_full's.
 # The drive of tunnel_120s: a 120 s tunnel at 20 m/s with a curve and a slow-down inside, and multipath
 # outliers on the GPS. Tests a long outage (2.4 km without GPS; the consumer-MEMS anchor of
@@ -17,6 +17,8 @@ vehicle:
   slip_noise_tau_s: 1
   roughness_mps: 0.03
   roughness_tau_s: 0.2
+  idle_mps: 0.002
+  idle_tau_s: 1
   mounting_error_deg: [0, 1, 2]
 odometer:
   rate_hz: 10

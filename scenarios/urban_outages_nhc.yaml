@@ -1,7 +1,9 @@
 # urban_outages_nhc: the urban_outages drive (same segments, IMU, GPS and outages) in a car that
 # does not obey the non-holonomic constraint exactly (issue 16): its rear axle slides out of the
 # turns with a cornering compliance of 1.5 deg of slip per g, plus 0.03 m/s of random lateral
-# velocity (correlated over 1 s) and 0.03 m/s of vertical velocity from road roughness (0.2 s),
+# velocity (correlated over 1 s) and 0.03 m/s of vertical velocity from road roughness (0.2 s);
+# at its stops it rocks and creeps at 2 mm/s per axis (correlated over 1 s, a few millimetres to a
+# centimetre: so the stops' zero-velocity and constraint updates are not error-free either);
 # and the IMU sits 1 deg pitched and 2 deg yawed against the car. The *_nhc estimators apply the
 # constraint at 10 Hz with the car's mounting as calibrated (filter.nhc.mounting_rpy_deg, the same
 # 1 and 2 deg) and noise from the slip model by the rule of sim::filterConfigOf (README, NHC);
@@ -21,6 +23,8 @@ vehicle:
   slip_noise_tau_s: 1
   roughness_mps: 0.03
   roughness_tau_s: 0.2
+  idle_mps: 0.002
+  idle_tau_s: 1
   mounting_error_deg: [0, 1, 2]
 odometer:
   rate_hz: 10

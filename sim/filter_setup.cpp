@@ -121,7 +121,16 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   c.zupt.false_alarm = z.false_alarm;
   c.zupt.threshold = z.threshold.value_or(bm::quantile(bm::chi_squared(6.0 * W), 1.0 - z.false_alarm) / W);
   c.zupt.max_speed = z.max_speed;
-  c.zupt.sigma_velocity = z.sigma_velocity.value_or(c.imu.accel_vrw.maxCoeff() * std::sqrt(W / sc.imu.rate_hz));
+  // A stopped car's rocking (sim/scenario.hpp vehicle: idle_*, or the filter keys), which every
+  // aid's R then holds at rest (nav::IdleMotionConfig), fading in below the slip's fade speed as
+  // the truth's does. With it the ZUPT's own sigma is only a floor that keeps S conditioned, a
+  // tenth of the VRW rule above (1 % of its variance); without it, a car at rest is exactly
+  // still, no R is consistent (filter_config.hpp), and the VRW rule is the conservative choice.
+  c.idle.sigma = f.idle_sigma.value_or(car.idle_sigma);
+  c.idle.tau = f.idle_tau.value_or(car.idle_tau);
+  c.idle.fade_speed = kSlipFadeSpeed;
+  const double vrw_window = c.imu.accel_vrw.maxCoeff() * std::sqrt(W / sc.imu.rate_hz);
+  c.zupt.sigma_velocity = z.sigma_velocity.value_or(c.idle.sigma > 0.0 ? 0.1 * vrw_window : vrw_window);
   // The wheel odometer (nav/odometer.hpp): the truth's own sensor model (sim/odometer_model.hpp):
   // its speed noise per reading interval, the pulse quantum, the effective-radius sigma as the
   // scale factor's (a random constant). A replay's scenario has no odometer block: the filter keys.

@@ -54,6 +54,10 @@ enum class NoiseSource : std::uint32_t {
   OdometerSlip = 20,
   OdometerPhase = 21,
   OdometerDropout = 22,
+  // A stopped car's rocking on its suspension, per vehicle axis (sim/vehicle_motion.hpp).
+  VehicleIdleLateral = 23,
+  VehicleIdleForward = 24,
+  VehicleIdleUp = 25,
   // The filter's initial-error draws (the harness perturbs the filter's initial state).
   FilterInitialPosition = 32,
   FilterInitialVelocity = 33,

@@ -145,6 +145,10 @@ struct FilterSettings {
   // before it reached the filter (a filter told a wrong latency, or a log of arrival stamps); 0
   // applies each fix as if valid on arrival, as a filter without a state history does.
   std::optional<double> gps_latency;
+  // A stopped car's rocking the NHC, ZUPT and odometer updates allow for (nav::IdleMotionConfig):
+  // sigma per vehicle axis [m/s] and correlation time [s]. Unset: the scenario's vehicle: idle_*
+  // (a replay's: none unless set).
+  std::optional<double> idle_sigma, idle_tau;
   // The receiver's coloured position error the ekf18_gps / ekf24 layouts carry as states: sigma
   // per horizontal axis and vertical [m], correlation time [s]. Unset: the scenario's own gps:
   // Gauss-Markov model (gm_sigma_h_m, gm_sigma_v_m, gm_tau_s), which a replay does not have, so a
@@ -186,9 +190,14 @@ struct FilterSettings {
 //     random lateral velocity, correlated over slip_noise_tau.
 //   - Road roughness: a vertical vehicle-frame velocity of roughness_sigma, correlated over
 //     roughness_tau.
-//   Both random parts are scaled by s^2 / (s^2 + (2 m/s)^2), so a stopped car stands still, and are
-//   sums of sinusoids (smooth, so CVODE integrates them): the truth is one drive shared by every
-//   trial, so these are one realisation per scenario, drawn from the scenario's seed.
+//   Both random parts are scaled by s^2 / (s^2 + (2 m/s)^2), so a stopped car does not slip, and
+//   are smooth sums of sinusoids drawn per trial (sim/vehicle_motion.hpp).
+//   - Idle: a car standing with its engine running is not still: it rocks on its suspension and
+//     creeps against its brakes, a velocity of idle_sigma in each vehicle axis correlated over
+//     idle_tau, scaled by the complement (2 m/s)^2 / (s^2 + (2 m/s)^2): there at rest, gone at
+//     speed. Its forward part turns the wheels (the odometer counts it); it does not turn the car.
+//     Without it a stopped car is exactly still and the zero-velocity update a measurement
+//     without error.
 //   - Mounting error: the IMU's body frame (its axes after the known imu.mounting_rpy) is turned
 //     against the vehicle by this roll, pitch, yaw (mountingRotation's convention: R_vb), which
 //     nothing in the harness tells the filter; the truth of the filter's attitude is the IMU's.
@@ -198,9 +207,11 @@ struct VehicleConfig {
   double slip_noise_tau = 1.0;          // [s]
   double roughness_sigma = 0.0;         // [m/s]
   double roughness_tau = 0.2;           // [s]
+  double idle_sigma = 0.0;              // [m/s] per vehicle axis
+  double idle_tau = 1.0;                // [s]
   Eigen::Vector3d mounting_error_rpy = Eigen::Vector3d::Zero();  // [rad]
   bool any() const {
-    return slip_per_lateral_accel != 0.0 || slip_noise_sigma != 0.0 || roughness_sigma != 0.0 ||
+    return slip_per_lateral_accel != 0.0 || slip_noise_sigma != 0.0 || roughness_sigma != 0.0 || idle_sigma != 0.0 ||
            !mounting_error_rpy.isZero(0.0);
   }
 };

@@ -25,7 +25,7 @@
 //        {gyro,accel}_scale_sigma_ppm, gyro_g_sensitivity_sigma_dph_per_g,
 //        alignment_speed_mps, azimuth (given | gps | unknown: uniform in +-180 deg per trial),
 //        azimuth_sigma_deg, output_rate_hz, p0_{pos_m,vel_mps,att_deg,gyro_bias_dph,accel_bias_mg},
-//        covariance_decimation
+//        covariance_decimation, idle_mps, idle_tau_s
 #include "sim/scenario_io.hpp"
 
 #include <algorithm>
@@ -667,6 +667,9 @@ VehicleConfig readVehicleConfig(MapReader& m) {
   setIf(v.slip_noise_tau, m.number("slip_noise_tau_s", Range::closed(0.05, 100.0)));
   setIf(v.roughness_sigma, m.number("roughness_mps", Range::closed(0.0, 1.0)));
   setIf(v.roughness_tau, m.number("roughness_tau_s", Range::closed(0.05, 100.0)));
+  // A car's rocking at a light: millimetres per second; 0.1 m/s would be a car being pushed.
+  setIf(v.idle_sigma, m.number("idle_mps", Range::closed(0.0, 0.1)));
+  setIf(v.idle_tau, m.number("idle_tau_s", Range::closed(0.05, 100.0)));
   setIf(v.mounting_error_rpy, m.vector3("mounting_error_deg", Range::closed(-10.0, 10.0), kDeg, false));
   return v;
 }
@@ -765,6 +768,8 @@ FilterSettings readFilterSettings(MapReader& m) {
   setIf(f.r_scale_position, m.number("r_scale_position", Range::positive()));
   setIf(f.r_scale_velocity, m.number("r_scale_velocity", Range::positive()));
   setIf(f.gate_probability, m.number("gate_probability", Range::open(0.0, 1.0)));
+  f.idle_sigma = m.number("idle_mps", Range::closed(0.0, 0.1));
+  f.idle_tau = m.number("idle_tau_s", Range::closed(0.05, 100.0));
   setIf(f.gps_reset_after, m.number("gps_reset_after_s", Range::nonNegative()));
   f.gps_min_pos_sigma = m.number("gps_min_pos_sigma_m", Range::closed(0.0, 100.0));
   f.gps_min_vel_sigma = m.number("gps_min_vel_sigma_mps", Range::closed(0.0, 10.0));

@@ -46,18 +46,33 @@ Eigen::Vector2d RandomSlip::rate(double t) const {
   return (velocity(t + h) - velocity(t - h)) / (2.0 * h);
 }
 
-bool hasRandomVehicleMotion(const VehicleConfig& v) { return v.slip_noise_sigma > 0.0 || v.roughness_sigma > 0.0; }
+IdleMotion::IdleMotion(const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial)
+    : sigma_(v.idle_sigma > 0.0 ? v.idle_sigma : 0.0),
+      x_(sigma_ > 0.0 ? v.idle_tau : 1.0, seed, trial, NoiseSource::VehicleIdleLateral),
+      y_(sigma_ > 0.0 ? v.idle_tau : 1.0, seed, trial, NoiseSource::VehicleIdleForward),
+      z_(sigma_ > 0.0 ? v.idle_tau : 1.0, seed, trial, NoiseSource::VehicleIdleUp) {}
+
+Eigen::Vector3d IdleMotion::velocity(double t) const {
+  if (!(sigma_ > 0.0)) return Eigen::Vector3d::Zero();
+  return sigma_ * Eigen::Vector3d(x_.at(t), y_.at(t), z_.at(t));
+}
+
+bool hasRandomVehicleMotion(const VehicleConfig& v) {
+  return v.slip_noise_sigma > 0.0 || v.roughness_sigma > 0.0 || v.idle_sigma > 0.0;
+}
 
 Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial) {
   const RandomSlip random(v, seed, trial);
+  const IdleMotion idle(v, seed, trial);
   const Eigen::Matrix3d& R_vb = shared.R_vb();
   const Eigen::Matrix3d R_bv = R_vb.transpose();
   std::vector<TruthSample> out = shared.samples();
   const auto dvVehicle = [&](std::size_t k) {
     const double s = shared.velocityVehicle(k).y();
     const double fade = nav::slipFade(s, kSlipFadeSpeed);
-    const Eigen::Vector2d u = fade * random.velocity(shared[k].state.t);
-    return Eigen::Vector3d(u(0), 0.0, u(1));
+    const double t = shared[k].state.t;
+    const Eigen::Vector2d u = fade * random.velocity(t);
+    return (Eigen::Vector3d(u(0), 0.0, u(1)) + (1.0 - fade) * idle.velocity(t)).eval();
   };
   const auto toL = [&](std::size_t k, const Eigen::Vector3d& dv_v) {
     return (shared[k].state.q_lb * (R_bv * dv_v)).eval();

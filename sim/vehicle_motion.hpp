@@ -12,7 +12,9 @@
 // stationary signal of unit variance whose autocorrelation approximates exp(-|dt| / tau) (a sum of
 // cosines with frequencies drawn from the Gauss-Markov process's Lorentzian spectrum, truncated at
 // 10 / tau: 94 % of its variance, a bounded derivative), fade(s) = s^2 / (s^2 + (2 m/s)^2) with the
-// shared truth's forward speed s, so a stopped car stands still.
+// shared truth's forward speed s, so a stopped car does not slip. A stopped car rocks instead:
+// dv_v += (1 - fade(s)) idle_sigma [x_1(t), x_2(t), x_3(t)], three more such signals correlated over
+// idle_tau (IdleMotion); its position then moves by their integral, a few millimetres.
 // The perturbed truth: v_l += R_lv dv_v, position += its trapezoidal integral, and each velocity
 // increment += R_bv (dv_v(t_k) - dv_v(t_k-1) + omega_ib_v x dv_v dt) (the rotating vehicle frame,
 // midpoint values) plus the change of the Coriolis, transport-rate and gravity terms between the
@@ -68,6 +70,18 @@ class RandomSlip {
  private:
   double sigma_lat_, sigma_up_;
   SmoothNoise lat_, up_;
+};
+
+// The stopped car's rocking before its fade-in at walking speed, idle_sigma [x_1, x_2, x_3](t)
+// [m/s] in the vehicle frame (zero without idle_sigma).
+class IdleMotion {
+ public:
+  IdleMotion(const VehicleConfig& v, std::uint64_t seed, std::uint32_t trial);
+  Eigen::Vector3d velocity(double t) const;
+
+ private:
+  double sigma_;
+  SmoothNoise x_, y_, z_;
 };
 
 // Whether the vehicle block has a random part (a trial then runs on its own perturbed copy).

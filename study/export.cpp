@@ -233,6 +233,11 @@ std::vector<std::string> configDifferences(const replay::ReplayConfig& loaded, c
     same("odometer.window", c.odometer.window, t.odometer.window);
     same("odometer.gate_chi2", c.odometer.gate_chi2, t.odometer.gate_chi2);
   }
+  if (t.nhc.on || t.zupt.on || t.odometer.on) {
+    same("idle.sigma", c.idle.sigma, t.idle.sigma);
+    same("idle.tau", c.idle.tau, t.idle.tau);
+    same("idle.fade_speed", c.idle.fade_speed, t.idle.fade_speed);
+  }
   same("zupt.on", c.zupt.on, t.zupt.on);
   if (t.zupt.on) {
     same("zupt.window_samples", c.zupt.window_samples, t.zupt.window_samples);
@@ -371,6 +376,10 @@ std::string replayYaml(const ReplayYamlInputs& in, bool rtklib, const std::strin
     y << "  # The scale-factor states' sigmas, body axes.\n"
       << "  gyro_scale_sigma_ppm: " << vec(c.imu.gyro_scale.sigma, 1e-6) << "\n"
       << "  accel_scale_sigma_ppm: " << vec(c.imu.accel_scale.sigma, 1e-6) << "\n";
+  if ((c.nhc.on || c.zupt.on || c.odometer.on) && c.idle.sigma > 0.0)
+    y << "  # The stopped car's rocking the aids allow for (the scenario's vehicle: idle_*).\n"
+      << "  idle_mps: " << num(c.idle.sigma) << "\n"
+      << "  idle_tau_s: " << num(c.idle.tau) << "\n";
   if (c.nhc.on) {
     // The constraint's noise the trial derived from the scenario's vehicle: block, given as keys
     // (a log has no vehicle block), and the vehicle frame.

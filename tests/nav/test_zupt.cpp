@@ -14,6 +14,7 @@
 #include <random>
 
 #include "nav/earth.hpp"
+#include "nav/land_aids.hpp"
 #include "nav/zupt.hpp"
 #include "tests/nav/mpu_filter.hpp"
 
@@ -107,4 +108,34 @@ TEST(Zupt, GivenAFilterAtRestWithVelocityAndDriftErrors_ThenTheVelocityIsRightWi
   // And after the minute the drift is known to its noise.
   EXPECT_GE(updates, 114);  // 120 windows, at most a few called moving at a 1 % false alarm
   EXPECT_LT(std::abs(ekf.gyroDrift().z() - bias.z()), 3.0 * cfg.imu.gyro_arw.z() / std::sqrt(60.0));
+}
+
+TEST(LandAids, GivenNhcAndZuptAtRest_WhenAWindowsZuptHolds_ThenTheNhcLeavesTheVelocityToItUntilAWindowIsCalledMoving) {
+  // Given a filter at rest with both aids, the NHC due every 5 samples (ten times a window).
+  nav::FilterConfig cfg = zuptConfig();
+  cfg.nhc.on = true;
+  cfg.nhc.every_samples = 5;
+  cfg.idle.sigma = 0.002;
+  cfg.idle.fade_speed = 2.0;
+  const nav::NavState s0 = testnav::restState();
+  nav::Ekf15 ekf;
+  ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  nav::LandVehicleAids<15> aids;
+  std::mt19937_64 rng(11);
+  // When 20 s of standing samples go through the schedule.
+  constexpr int kSamples = 1000;
+  for (int k = 1; k <= kSamples; ++k) {
+    ASSERT_EQ(ekf.predict(standing(s0, cfg, k * kDt, rng, 0.0)), nav::Status::kOk);
+    aids.afterImuSample(ekf);
+  }
+  // Then every due NHC update either ran or was left to a holding ZUPT: the 4 before the first
+  // window closed ran (the one due with it comes after its ZUPT), and after it at most the 5 that
+  // follow each window the detector called moving.
+  const nav::LandAidCounts& n = aids.counts();
+  EXPECT_EQ(n.windows, 40u);
+  EXPECT_EQ(n.zupt_refusals, 0u);
+  EXPECT_EQ(n.nhc_updates + n.nhc_rejections + n.nhc_at_stops, static_cast<std::uint64_t>(kSamples / 5));
+  EXPECT_GE(n.nhc_updates, 4u);
+  EXPECT_LE(n.nhc_updates + n.nhc_rejections, 4u + 5u * (n.windows - n.stationary_windows));
+  EXPECT_GE(n.stationary_windows, 37u);
 }

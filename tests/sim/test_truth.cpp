@@ -467,6 +467,48 @@ TEST(TruthVehicle, GivenRandomSlipAndRoughness_ThenEachTrialHasItsOwnAndItsIncre
   }
 }
 
+TEST(TruthVehicle, GivenIdleRocking_ThenAStoppedCarMovesWithItsSigmaInEveryAxisAMovingOneHardlyAndItsIncrementsClose) {
+  // Given the closure drive (about 80 s at rest: its start and two stops) with 3 mm/s of idle
+  // rocking correlated over 1 s and nothing else random.
+  sim::Scenario sc = closureDrive();
+  sc.vehicle.idle_sigma = 0.003;
+  sc.vehicle.idle_tau = 1.0;
+  ASSERT_TRUE(sim::hasRandomVehicleMotion(sc.vehicle));
+  const sim::Trajectory shared = sim::generateTruth(sc);
+  Eigen::Vector3d sum_rest = Eigen::Vector3d::Zero();
+  double sum_fast = 0.0;
+  long n_rest = 0, n_fast = 0;
+  constexpr double kVrw = 400e-6 * 9.80665;
+  // When trials 0 to 9 are drawn.
+  for (std::uint32_t trial = 0; trial < 10; ++trial) {
+    const sim::Trajectory tr = sim::vehicleTruthOfTrial(shared, sc.vehicle, 7, trial);
+    // Then each trial's increments mechanize to its own truth (the bounds of the slip test above).
+    const ClosureErrors e = runClosure(tr);
+    EXPECT_LT(e.vel, 0.1 * kVrw * std::sqrt(tr.duration()));
+    EXPECT_LT(e.horiz, 0.1 * kVrw * std::pow(tr.duration(), 1.5) / std::sqrt(3.0));
+    EXPECT_LT(e.att, 0.01 * kDeg);
+    for (std::size_t k = 0; k < tr.size(); k += 5) {
+      const double s = shared.velocityVehicle(k).y();
+      const Eigen::Vector3d dv_v = tr.velocityVehicle(k) - shared.velocityVehicle(k);
+      if (std::abs(s) < 1e-3) {  // standing: the fade-in is 1 to 3e-7
+        sum_rest += dv_v.cwiseAbs2();
+        ++n_rest;
+      } else if (s > 10.0) {
+        sum_fast += dv_v.squaredNorm();
+        ++n_fast;
+      }
+    }
+  }
+  // And at rest every vehicle axis moves with the configured sigma: 10 trials of about 80 s are
+  // some 400 independent stretches of 2 tau per axis, a relative standard error of the variance of
+  // sqrt(2 / 400) = 7 %, 3.5 % of the sigma; 15 % is four of them.
+  ASSERT_GT(n_rest, 5000);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(std::sqrt(sum_rest(i) / static_cast<double>(n_rest)), 0.003, 0.00045) << "axis " << i;
+  // And above 10 m/s the rocking has faded below 4 % of itself: (2 m/s)^2 / (s^2 + (2 m/s)^2).
+  ASSERT_GT(n_fast, 10000);
+  EXPECT_LT(std::sqrt(sum_fast / static_cast<double>(n_fast)), 0.04 * 0.003 * std::sqrt(3.0));
+}
+
 // --- Validation -------------------------------------------------------------------------------
 
 // Expects generateTruth to throw a runtime_error naming the file, the line and `what`.

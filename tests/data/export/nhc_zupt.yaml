@@ -1,6 +1,7 @@
 # Export closure fixture of the land-vehicle aids (tests/study/test_export.cpp): modelled_outage's
 # drive and sensors in urban_outages_nhc's car (cornering slip, random slip and roughness per trial,
-# the IMU 1 deg pitched and 2 deg yawed, calibrated), with a 10 s stop at the end. The replay of
+# rocking at rest, the IMU 1 deg pitched and 2 deg yawed, calibrated), with a 10 s stop at the
+# end. The replay of
 # an exported trial must run the NHC, the stop detector and the wheel odometer (read from the
 # exported odometer.csv) as the trial did.
 name: export_nhc_zupt
@@ -10,6 +11,8 @@ vehicle:
   slip_noise_tau_s: 1
   roughness_mps: 0.03
   roughness_tau_s: 0.2
+  idle_mps: 0.002
+  idle_tau_s: 1
   mounting_error_deg: [0, 1, 2]
 odometer:
   rate_hz: 10
