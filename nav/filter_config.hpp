@@ -75,9 +75,10 @@ inline double slipFade(double speed, double fade_speed) {
 // A car standing at a light with its engine running is not still: it rocks on its suspension
 // (sim/scenario.hpp VehicleConfig idle_*). Modelled as a velocity of sigma per vehicle axis,
 // correlated over tau (first-order Gauss-Markov), that grows in as the car slows, scaled by
-// 1 - slipFade(s) = s0^2 / (s^2 + s0^2) with the filter's own forward speed s and s0 = fade_speed
-// (0: none at any speed): at speed the slip and roughness are the car's departure from the
-// constraints, at rest this. The NHC and the ZUPT see it as a measurement error: each adds it to
+// (1 - slipFade(s))^2 = (s0^2 / (s^2 + s0^2))^2 with the filter's own forward speed s and
+// s0 = fade_speed (0: none at any speed): at speed the slip and roughness are the car's departure
+// from the constraints, at rest this. (Squared so that it is gone at speed: the complement alone
+// leaves 2.7 % of it at 12 m/s, which the slip layouts' tight R felt.) The NHC and the ZUPT see it as a measurement error: each adds it to
 // its R, and an update repeated faster than tau weights it as white noise of the same
 // low-frequency power, as the NHC does its slip (NhcConfig). The wheels turn with its forward part,
 // so the odometer measures it. Without it (sigma 0) a stopped car's constraints are exact,
@@ -90,7 +91,7 @@ struct IdleMotionConfig {
   // The variance of its velocity at forward speed s [m^2/s^2].
   double variance(double speed) const {
     if (!(fade_speed > 0.0) || !(sigma > 0.0)) return 0.0;
-    const double a = sigma * (1.0 - slipFade(speed, fade_speed));
+    const double c = 1.0 - slipFade(speed, fade_speed), a = sigma * c * c;
     return a * a;
   }
   // The white variance an update dt_u [s] after the last one weights it with: its variance times

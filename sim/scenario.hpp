@@ -194,7 +194,7 @@ struct FilterSettings {
 //   are smooth sums of sinusoids drawn per trial (sim/vehicle_motion.hpp).
 //   - Idle: a car standing with its engine running is not still: it rocks on its suspension and
 //     creeps against its brakes, a velocity of idle_sigma in each vehicle axis correlated over
-//     idle_tau, scaled by the complement (2 m/s)^2 / (s^2 + (2 m/s)^2): there at rest, gone at
+//     idle_tau, scaled by ((2 m/s)^2 / (s^2 + (2 m/s)^2))^2: there at rest, gone at
 //     speed. Its forward part turns the wheels (the odometer counts it); it does not turn the car.
 //     Without it a stopped car is exactly still and the zero-velocity update a measurement
 //     without error.

@@ -72,7 +72,8 @@ Trajectory vehicleTruthOfTrial(const Trajectory& shared, const VehicleConfig& v,
     const double fade = nav::slipFade(s, kSlipFadeSpeed);
     const double t = shared[k].state.t;
     const Eigen::Vector2d u = fade * random.velocity(t);
-    return (Eigen::Vector3d(u(0), 0.0, u(1)) + (1.0 - fade) * idle.velocity(t)).eval();
+    const double rest = (1.0 - fade) * (1.0 - fade);  // nav::IdleMotionConfig: gone at speed
+    return (Eigen::Vector3d(u(0), 0.0, u(1)) + rest * idle.velocity(t)).eval();
   };
   const auto toL = [&](std::size_t k, const Eigen::Vector3d& dv_v) {
     return (shared[k].state.q_lb * (R_bv * dv_v)).eval();

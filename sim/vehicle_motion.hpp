@@ -13,7 +13,7 @@
 // cosines with frequencies drawn from the Gauss-Markov process's Lorentzian spectrum, truncated at
 // 10 / tau: 94 % of its variance, a bounded derivative), fade(s) = s^2 / (s^2 + (2 m/s)^2) with the
 // shared truth's forward speed s, so a stopped car does not slip. A stopped car rocks instead:
-// dv_v += (1 - fade(s)) idle_sigma [x_1(t), x_2(t), x_3(t)], three more such signals correlated over
+// dv_v += (1 - fade(s))^2 idle_sigma [x_1(t), x_2(t), x_3(t)], three more such signals correlated over
 // idle_tau (IdleMotion); its position then moves by their integral, a few millimetres.
 // The perturbed truth: v_l += R_lv dv_v, position += its trapezoidal integral, and each velocity
 // increment += R_bv (dv_v(t_k) - dv_v(t_k-1) + omega_ib_v x dv_v dt) (the rotating vehicle frame,

@@ -504,9 +504,9 @@ TEST(TruthVehicle, GivenIdleRocking_ThenAStoppedCarMovesWithItsSigmaInEveryAxisA
   // sqrt(2 / 400) = 7 %, 3.5 % of the sigma; 15 % is four of them.
   ASSERT_GT(n_rest, 5000);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(std::sqrt(sum_rest(i) / static_cast<double>(n_rest)), 0.003, 0.00045) << "axis " << i;
-  // And above 10 m/s the rocking has faded below 4 % of itself: (2 m/s)^2 / (s^2 + (2 m/s)^2).
+  // And above 10 m/s the rocking has faded below 0.15 % of itself: ((2 m/s)^2 / (s^2 + (2 m/s)^2))^2.
   ASSERT_GT(n_fast, 10000);
-  EXPECT_LT(std::sqrt(sum_fast / static_cast<double>(n_fast)), 0.04 * 0.003 * std::sqrt(3.0));
+  EXPECT_LT(std::sqrt(sum_fast / static_cast<double>(n_fast)), 0.0015 * 0.003 * std::sqrt(3.0));
 }
 
 // --- Validation -------------------------------------------------------------------------------
