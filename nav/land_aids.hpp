@@ -26,6 +26,8 @@ struct LandAidCounts {
   // (the ZUPT measures the same lateral and vertical velocity, and a stopped car's rocking is one
   // error: both updates would count it twice).
   std::uint64_t nhc_at_stops = 0;
+  // Stationary windows whose update had the zero-rate rows only (zupt.hpp, zuptVelocityEvery).
+  std::uint64_t zupt_rate_only = 0;
   std::uint64_t odometer_updates = 0, odometer_rejections = 0;
   // Readings between windows (the schedule's, one per window) and readings of a window the
   // counter's record broke off (not contiguous with it: a log's gap), which no update used.
@@ -46,8 +48,19 @@ class LandVehicleAids {
       zupt_holds_ = false;
       if (stops_.stationary()) {
         ++counts_.stationary_windows;
-        if (updateZupt(ekf, stops_).status != Status::kOk) ++counts_.zupt_refusals;
-        else zupt_holds_ = true;
+        // The velocity rows every zuptVelocityEvery windows of the stop, from its first (zupt.hpp).
+        const int every = zuptVelocityEvery(ekf.config().idle, stops_.duration());
+        const bool velocity = stop_windows_ % every == 0;
+        ++stop_windows_;
+        if (updateZupt(ekf, stops_, velocity, every * stops_.duration()).status != Status::kOk) {
+          ++counts_.zupt_refusals;
+          stop_windows_ = 0;  // the next stationary window starts again with the velocity rows
+        } else {
+          zupt_holds_ = true;
+          if (!velocity) ++counts_.zupt_rate_only;
+        }
+      } else {
+        stop_windows_ = 0;
       }
     }
     if (c.on && ++nhc_count_ >= c.every_samples) {
@@ -132,6 +145,7 @@ class LandVehicleAids {
   int nhc_count_ = 0;
   int stop_verdict_ = -1;
   bool zupt_holds_ = false;  // the last window was stationary and its ZUPT applied
+  int stop_windows_ = 0;     // stationary windows since the stop began (or an update was refused)
   NhcUpdateReport last_nhc_;
   OdometerUpdateReport last_odo_;
   bool nhc_new_ = false, odo_new_ = false;

@@ -52,8 +52,14 @@ bool StopDetector::add(const Ekf<N>& ekf) {
   return true;
 }
 
+int zuptVelocityEvery(const IdleMotionConfig& idle, double window_duration) {
+  if (!(idle.sigma > 0.0) || !(window_duration > 0.0) || !(idle.tau > 0.0)) return 1;
+  const double n = std::ceil(2.0 * idle.tau / window_duration - 1e-9);
+  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+}
+
 template <int N>
-ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
+ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win, bool velocity, double velocity_interval) {
   using L = StateLayout<N>;
   ZuptUpdateReport rep;
   if (!ekf.initialised()) return rep;
@@ -86,10 +92,10 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H(3 + i, L::kGyroGSens.index + 3 * i + j) = win.meanForce()(j);
   toFilterCoordinates<N, 6>(ekf, s, H);
-  // The velocity's error is the car's rocking at rest (IdleMotionConfig) plus sigma_velocity; the
-  // windows do not overlap, so the next update comes T later.
+  // The velocity's error is the car's rocking at rest (IdleMotionConfig) plus sigma_velocity,
+  // weighted for the interval since the last velocity rows (at least a window: they do not overlap).
   const double speed = s.v_l.norm();
-  const double var_i = cfg.idle.variance(speed), var_iu = cfg.idle.updateVariance(speed, T);
+  const double var_i = cfg.idle.variance(speed), var_iu = cfg.idle.updateVariance(speed, std::max(T, velocity_interval));
   Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Zero();
   for (int i = 0; i < 3; ++i) {
     R(i, i) = c.sigma_velocity * c.sigma_velocity + var_i;
@@ -97,16 +103,27 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win) {
   }
   Eigen::Matrix<double, 6, 6> R_u = R;
   for (int i = 0; i < 3; ++i) R_u(i, i) += var_iu - var_i;
-  Innovation<N, 6> in;
-  rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R_u, cfg.gate_chi2_pos_vel, in);
-  rep.nis = in.nis;
+  if (!velocity) {
+    const Eigen::Matrix<double, 3, N> H_w = H.template bottomRows<3>();
+    const Eigen::Vector3d nu_w = nu.tail<3>();
+    const Eigen::Matrix3d R_w = R.template bottomRightCorner<3, 3>();
+    Innovation<N, 3> in;
+    rep.status = updateInnovation<N, 3>(ekf, H_w, nu_w, R_w, R_w, cfg.gate_chi2_pos, in);
+    rep.nis = in.nis;
+    rep.dof = 3;
+  } else {
+    Innovation<N, 6> in;
+    rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R_u, cfg.gate_chi2_pos_vel, in);
+    rep.nis = in.nis;
+    rep.dof = 6;
+  }
   rep.accepted = rep.status == Status::kOk;
   return rep;
 }
 
 #define NAV_ZUPT_INSTANTIATE(N)                                   \
   template bool StopDetector::add<N>(const Ekf<N>&);              \
-  template ZuptUpdateReport updateZupt<N>(Ekf<N>&, const StopDetector&);
+  template ZuptUpdateReport updateZupt<N>(Ekf<N>&, const StopDetector&, bool, double);
 NAV_ZUPT_INSTANTIATE(9)
 NAV_ZUPT_INSTANTIATE(15)
 NAV_ZUPT_INSTANTIATE(18)

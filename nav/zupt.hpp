@@ -62,14 +62,27 @@ class StopDetector {
 
 struct ZuptUpdateReport {
   Status status = Status::kNotInitialised;
-  double nis = 0.0;  // of the 6-row ZUPT + ZARU measurement
+  double nis = 0.0;  // of the 6-row ZUPT + ZARU measurement, or the 3-row ZARU alone
+  int dof = 0;
   bool accepted = false;
 };
 
-// The ZUPT and ZARU of one stationary window (StopDetector), at the filter's current epoch. Refused
-// (kRejectedByGate) when the filter's speed exceeds c.max_speed or the NIS its chi-square gate
-// (gate_chi2_pos_vel, 6 dof).
+// The windows between zero-velocity rows at a stop: a stopped car's rocking (IdleMotionConfig) is
+// one error over its correlation time, so a velocity row carries new information only about once
+// per 2 tau. Applied every ceil(2 tau / T) windows of T seconds with the rocking's own variance as
+// R, the rows' errors are nearly independent (correlation e^-2 = 0.14 or less) and the filter
+// takes the information the process has; applied every window with R inflated to the same
+// low-frequency power (the NHC's treatment of its slip) it takes the same information, but its
+// velocity sits on errors it has already seen, and is pessimistic (README, land-vehicle aiding).
+// 1 without rocking in the model. The zero-rate rows (white ARW) go with every window.
+int zuptVelocityEvery(const IdleMotionConfig& idle, double window_duration);
+
+// The ZUPT and ZARU of one stationary window (StopDetector), at the filter's current epoch; the
+// zero-rate rows alone when velocity is false. The velocity rows' R is the rocking's variance,
+// weighted for updates velocity_interval [s] apart (IdleMotionConfig::updateVariance), plus
+// sigma_velocity. Refused (kRejectedByGate) when the filter's speed exceeds c.max_speed or the NIS
+// its chi-square gate (gate_chi2_pos_vel, 6 dof; the zero-rate rows alone gate_chi2_pos, 3 dof).
 template <int N>
-ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& window);
+ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& window, bool velocity = true, double velocity_interval = 0.0);
 
 }  // namespace nav

@@ -146,14 +146,14 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
     problems["first"].push_back({{"file", e.file}, {"line", e.line}, {"kind", e.kind}, {"message", e.message}});
   j["log_problems"] = problems;
   if (r.filter.nhc.on)
-    j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}};
+    j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}, {"left_to_zupt", r.aids.nhc_at_stops}};
   if (r.filter.odometer.on)
     j["odometer"] = {{"updates", r.aids.odometer_updates}, {"rejected", r.aids.odometer_rejections},
                      {"before_start", r.odometer_before_start},
                      {"between_windows", r.aids.odometer_gap_readings}, {"broken_windows", r.aids.odometer_broken_readings}};
   if (r.filter.zupt.on)
     j["stop_detector"] = {{"windows", r.aids.windows}, {"stationary", r.aids.stationary_windows},
-                          {"zupt_refused", r.aids.zupt_refusals}};
+                          {"zupt_refused", r.aids.zupt_refusals}, {"rate_only", r.aids.zupt_rate_only}};
   if (r.yaw_bank)
     j["yaw_bank"] = {{"resolved", r.yaw_bank_resolved}, {"t_s", jsonNumber(r.yaw_bank_t)},
                      {"heading_reset", r.yaw_bank_reset}, {"disagreement_deg", jsonNumber(r.yaw_bank_disagreement * 180.0 / std::numbers::pi)}};

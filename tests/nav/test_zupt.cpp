@@ -139,3 +139,88 @@ TEST(LandAids, GivenNhcAndZuptAtRest_WhenAWindowsZuptHolds_ThenTheNhcLeavesTheVe
   EXPECT_LE(n.nhc_updates + n.nhc_rejections, 4u + 5u * (n.windows - n.stationary_windows));
   EXPECT_GE(n.stationary_windows, 37u);
 }
+
+TEST(Zupt, GivenTheRockingAsTheScheduleWeightsIt_ThenItsSpacingIsTwoCorrelationTimesInWindows) {
+  nav::IdleMotionConfig idle;
+  idle.fade_speed = 2.0;
+  EXPECT_EQ(nav::zuptVelocityEvery(idle, 0.5), 1);  // no rocking: every window
+  idle.sigma = 0.002;
+  idle.tau = 1.0;
+  EXPECT_EQ(nav::zuptVelocityEvery(idle, 0.5), 4);
+  idle.tau = 0.3;
+  EXPECT_EQ(nav::zuptVelocityEvery(idle, 0.5), 2);
+  idle.tau = 0.25;
+  EXPECT_EQ(nav::zuptVelocityEvery(idle, 0.5), 1);
+}
+
+TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOfManyRunsIsInsideItsChiSquareBounds) {
+  // Given a filter at rest on a car that rocks at 2 mm/s per axis, correlated over 1 s (a
+  // first-order Gauss-Markov velocity, exactly as the filter models it, nav::IdleMotionConfig),
+  // with increments that carry the rocking's accelerations, the white noise and the Gauss-Markov
+  // biases the filter assumes (drawn from its initial sigmas: a truth without the bias wander the
+  // filter's Q has makes it pessimistic between the velocity rows, 2.1 for 3 dof 1.5 s after one).
+  nav::FilterConfig cfg = zuptConfig();
+  cfg.idle.sigma = 0.002;
+  cfg.idle.tau = 1.0;
+  cfg.idle.fade_speed = 2.0;
+  cfg.zupt.sigma_velocity = 0.1 * cfg.zupt.sigma_velocity;  // the floor of sim::filterConfigOf's rule
+  // A Gauss-Markov velocity's acceleration is white, as large per sample as the accelerometer's
+  // noise, and no stance detector would call it standing (the truth's rocking is smooth:
+  // sim/vehicle_motion.hpp). This tests the updates, so every window is called stationary.
+  cfg.zupt.threshold = 1e9;
+  const nav::NavState s0 = testnav::restState();
+  const Eigen::Matrix3d R_bl = s0.q_lb.toRotationMatrix().transpose();
+  const double g = nav::earth::normalGravity(s0.lat, s0.h).g;
+  const double a = std::exp(-kDt / cfg.idle.tau), b = cfg.idle.sigma * std::sqrt(1.0 - a * a);
+  constexpr int kRuns = 200, kSamples = 1500;  // 30 s, 60 windows, the velocity rows in every 4th
+  const int checks[] = {500, 925, 1240, 1500};  // between rows, at one (window 37), inside a window
+  double nees[4] = {0.0, 0.0, 0.0, 0.0};
+  std::mt19937_64 rng(2027);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int run = 0; run < kRuns; ++run) {
+    nav::Ekf15 ekf;
+    ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+    nav::LandVehicleAids<15> aids;
+    Eigen::Vector3d v_l(cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng));
+    Eigen::Vector3d b_g, b_a;
+    for (int i = 0; i < 3; ++i) {
+      b_g(i) = cfg.imu.gyro_drift.sigma(i) * n(rng);
+      b_a(i) = cfg.imu.accel_bias.sigma(i) * n(rng);
+    }
+    int c = 0;
+    // When the samples go through the aids' schedule.
+    for (int k = 1; k <= kSamples; ++k) {
+      const Eigen::Vector3d v_next = a * v_l + b * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      nav::ImuIncrement inc;
+      inc.t = k * kDt;
+      inc.dt = kDt;
+      const Eigen::Vector3d w = R_bl * nav::earth::omegaIeL(s0.lat);
+      const Eigen::Vector3d dv_b = R_bl * (v_next - v_l + Eigen::Vector3d(0.0, 0.0, g) * kDt);
+      for (int i = 0; i < 3; ++i) {
+        inc.dtheta_b(i) = (w(i) + b_g(i)) * kDt + cfg.imu.gyro_arw(i) * std::sqrt(kDt) * n(rng);
+        inc.dvel_b(i) = dv_b(i) + b_a(i) * kDt + cfg.imu.accel_vrw(i) * std::sqrt(kDt) * n(rng);
+        const double ag = std::exp(-kDt / cfg.imu.gyro_drift.tau(i)), aa = std::exp(-kDt / cfg.imu.accel_bias.tau(i));
+        b_g(i) = ag * b_g(i) + cfg.imu.gyro_drift.sigma(i) * std::sqrt(1.0 - ag * ag) * n(rng);
+        b_a(i) = aa * b_a(i) + cfg.imu.accel_bias.sigma(i) * std::sqrt(1.0 - aa * aa) * n(rng);
+      }
+      v_l = v_next;
+      ASSERT_EQ(ekf.predict(inc), nav::Status::kOk);
+      aids.afterImuSample(ekf);
+      if (c < 4 && k == checks[c]) {
+        ekf.flushCovariance();
+        const Eigen::Vector3d e = ekf.state().v_l - v_l;
+        const Eigen::Matrix3d P = ekf.covariance().block<3, 3>(nav::state::kVel.index, nav::state::kVel.index);
+        nees[c++] += e.dot(P.ldlt().solve(e));
+      }
+    }
+    EXPECT_GT(aids.counts().zupt_rate_only, 0u);
+  }
+  // Then at each instant, between velocity rows and right after them, the mean NEES over the runs
+  // is inside the two-sided 99.9 % bounds of chi-square(3 runs) / runs.
+  const boost::math::chi_squared chi(3.0 * kRuns);
+  const double lo = boost::math::quantile(chi, 0.0005) / kRuns, hi = boost::math::quantile(chi, 0.9995) / kRuns;
+  for (int c = 0; c < 4; ++c) {
+    EXPECT_GT(nees[c] / kRuns, lo) << "sample " << checks[c];
+    EXPECT_LT(nees[c] / kRuns, hi) << "sample " << checks[c];
+  }
+}
