@@ -26,6 +26,8 @@ struct LandAidCounts {
   // (the ZUPT measures the same lateral and vertical velocity, and a stopped car's rocking is one
   // error: both updates would count it twice).
   std::uint64_t nhc_at_stops = 0;
+  // Due NHC updates left out at rest to space them by the rocking's correlation (nhcRestEvery).
+  std::uint64_t nhc_rest_spaced = 0;
   // Stationary windows whose update had the zero-rate rows only (zupt.hpp, zuptVelocityEvery).
   std::uint64_t zupt_rate_only = 0;
   std::uint64_t odometer_updates = 0, odometer_rejections = 0;
@@ -69,7 +71,17 @@ class LandVehicleAids {
         ++counts_.nhc_at_stops;
         return;
       }
-      last_nhc_ = updateNhc(ekf, c);
+      // At rest, the due updates spaced by the rocking's correlation (nhc.hpp, nhcRestEvery).
+      const int every = nhcRestEvery(ekf, c);
+      if (every <= 1) {
+        nhc_rest_ = 0;
+      } else if (nhc_rest_++ % every != 0) {
+        ++counts_.nhc_rest_spaced;
+        return;
+      }
+      const double dt = ekf.history().size() >= 2
+                            ? ekf.history().fromNewest(0).state.t - ekf.history().fromNewest(1).state.t : 0.0;
+      last_nhc_ = updateNhc(ekf, c, every * c.every_samples * dt);
       if (last_nhc_.status == Status::kOk) ++counts_.nhc_updates;
       else ++counts_.nhc_rejections;
       nhc_new_ = last_nhc_.status == Status::kOk || last_nhc_.status == Status::kRejectedByGate;
@@ -146,6 +158,7 @@ class LandVehicleAids {
   int stop_verdict_ = -1;
   bool zupt_holds_ = false;  // the last window was stationary and its ZUPT applied
   int stop_windows_ = 0;     // stationary windows since the stop began (or an update was refused)
+  int nhc_rest_ = 0;         // due NHC updates since the car came to rest (nhcRestEvery)
   NhcUpdateReport last_nhc_;
   OdometerUpdateReport last_odo_;
   bool nhc_new_ = false, odo_new_ = false;

@@ -81,7 +81,19 @@ Matrix6d navVelocityAttitudeCovariance(const Ekf<N>& ekf) {
 }  // namespace
 
 template <int N>
-NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
+int nhcRestEvery(const Ekf<N>& ekf, const NhcConfig& c) {
+  const IdleMotionConfig& idle = ekf.config().idle;
+  const auto& h = ekf.history();
+  if (!ekf.initialised() || !(idle.sigma > 0.0) || h.size() < 2 || c.every_samples < 1) return 1;
+  if (!(idle.variance(ekf.state().v_l.norm()) > 0.5 * idle.sigma * idle.sigma)) return 1;
+  const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
+  if (!(dt_u > 0.0) || !(idle.tau > 0.0)) return 1;
+  const double n = std::ceil(2.0 * idle.tau / dt_u * (1.0 - 1e-6));  // a log's rounded stamps
+  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+}
+
+template <int N>
+NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   NhcUpdateReport rep;
   if (!ekf.initialised()) return rep;
   if (!(c.sigma_lateral > 0.0) || !(c.sigma_vertical > 0.0) || !std::isfinite(c.sigma_lateral) ||
@@ -173,7 +185,7 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
   {
     const IdleMotionConfig& idle = ekf.config().idle;
     const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
-    const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, dt_u);
+    const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, std::max(dt_u, interval));
     for (int i = 0; i < 2; ++i) {
       R(i, i) += var_i;
       R_u(i, i) += var_iu;
@@ -214,7 +226,8 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c) {
                                               Eigen::Matrix<double, 3, N>&);                                          \
   template void nhcMeasurement<N>(const NhcConfig&, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&, \
                                   Eigen::Vector2d&, Eigen::Matrix<double, 2, N>&);                               \
-  template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&);
+  template int nhcRestEvery<N>(const Ekf<N>&, const NhcConfig&);                                              \
+  template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&, double);
 NAV_NHC_INSTANTIATE(9)
 NAV_NHC_INSTANTIATE(15)
 NAV_NHC_INSTANTIATE(18)

@@ -61,10 +61,19 @@ template <int N>
 void nhcMeasurement(const NhcConfig& c, const NavState& s, const Eigen::Vector3d& omega_ib_b,
                     const Eigen::Vector3d& f_ib_b, Eigen::Vector2d& predicted, Eigen::Matrix<double, 2, N>& H);
 
+// The due updates between applied ones for a car at rest: where a stopped car's rocking
+// (IdleMotionConfig) has more than half its variance (the filter's speed below 0.87 fade_speed),
+// it is the constraint's error, one error over its correlation time, and the updates are spaced
+// as the ZUPT's velocity rows are (zuptVelocityEvery, zupt.hpp): every ceil(2 tau / dt_u) due
+// updates, the rocking weighted for that interval. 1 in motion and without rocking in the model.
+template <int N>
+int nhcRestEvery(const Ekf<N>& ekf, const NhcConfig& c);
+
 // One constraint update at the filter's current epoch: P brought up to date, the chi-square gate
 // at c.gate_chi2, the Joseph update and the closed-loop feedback. Rejected or failed updates
-// change nothing.
+// change nothing. interval [s]: the time since the last applied update the rocking is weighted
+// for (at least every_samples samples; land_aids.hpp passes nhcRestEvery's).
 template <int N>
-NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c);
+NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval = 0.0);
 
 }  // namespace nav

@@ -146,7 +146,8 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
     problems["first"].push_back({{"file", e.file}, {"line", e.line}, {"kind", e.kind}, {"message", e.message}});
   j["log_problems"] = problems;
   if (r.filter.nhc.on)
-    j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}, {"left_to_zupt", r.aids.nhc_at_stops}};
+    j["nhc"] = {{"updates", r.aids.nhc_updates}, {"rejected", r.aids.nhc_rejections}, {"left_to_zupt", r.aids.nhc_at_stops},
+                {"spaced_at_rest", r.aids.nhc_rest_spaced}};
   if (r.filter.odometer.on)
     j["odometer"] = {{"updates", r.aids.odometer_updates}, {"rejected", r.aids.odometer_rejections},
                      {"before_start", r.odometer_before_start},

@@ -128,15 +128,16 @@ TEST(LandAids, GivenNhcAndZuptAtRest_WhenAWindowsZuptHolds_ThenTheNhcLeavesTheVe
     ASSERT_EQ(ekf.predict(standing(s0, cfg, k * kDt, rng, 0.0)), nav::Status::kOk);
     aids.afterImuSample(ekf);
   }
-  // Then every due NHC update either ran or was left to a holding ZUPT: the 4 before the first
+  // Then every due NHC update either came or was left to a holding ZUPT: the 4 before the first
   // window closed ran (the one due with it comes after its ZUPT), and after it at most the 5 that
   // follow each window the detector called moving.
   const nav::LandAidCounts& n = aids.counts();
   EXPECT_EQ(n.windows, 40u);
   EXPECT_EQ(n.zupt_refusals, 0u);
-  EXPECT_EQ(n.nhc_updates + n.nhc_rejections + n.nhc_at_stops, static_cast<std::uint64_t>(kSamples / 5));
-  EXPECT_GE(n.nhc_updates, 4u);
-  EXPECT_LE(n.nhc_updates + n.nhc_rejections, 4u + 5u * (n.windows - n.stationary_windows));
+  // (Those that ran were themselves spaced at rest, nhcRestEvery: one in 20 due applied.)
+  EXPECT_EQ(n.nhc_updates + n.nhc_rejections + n.nhc_rest_spaced + n.nhc_at_stops, static_cast<std::uint64_t>(kSamples / 5));
+  EXPECT_GE(n.nhc_updates, 1u);
+  EXPECT_LE(n.nhc_updates + n.nhc_rejections + n.nhc_rest_spaced, 4u + 5u * (n.windows - n.stationary_windows));
   EXPECT_GE(n.stationary_windows, 37u);
 }
 
@@ -153,12 +154,14 @@ TEST(Zupt, GivenTheRockingAsTheScheduleWeightsIt_ThenItsSpacingIsTwoCorrelationT
   EXPECT_EQ(nav::zuptVelocityEvery(idle, 0.5), 1);
 }
 
-TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOfManyRunsIsInsideItsChiSquareBounds) {
-  // Given a filter at rest on a car that rocks at 2 mm/s per axis, correlated over 1 s (a
+namespace {
+
+// Given a filter at rest on a car that rocks at 2 mm/s per axis, correlated over 1 s (a
   // first-order Gauss-Markov velocity, exactly as the filter models it, nav::IdleMotionConfig),
   // with increments that carry the rocking's accelerations, the white noise and the Gauss-Markov
   // biases the filter assumes (drawn from its initial sigmas: a truth without the bias wander the
   // filter's Q has makes it pessimistic between the velocity rows, 2.1 for 3 dof 1.5 s after one).
+void expectRestingVelocityNeesInside() {
   nav::FilterConfig cfg = zuptConfig();
   cfg.idle.sigma = 0.002;
   cfg.idle.tau = 1.0;
@@ -178,10 +181,20 @@ TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOf
   std::mt19937_64 rng(2027);
   std::normal_distribution<double> n(0.0, 1.0);
   for (int run = 0; run < kRuns; ++run) {
-    nav::Ekf15 ekf;
-    ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
-    nav::LandVehicleAids<15> aids;
+    // The filter starts with velocity and attitude errors drawn from its initial covariance, its
+    // velocity sigma 5 cm/s (what GPS leaves a car that has just stopped).
     Eigen::Vector3d v_l(cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng));
+    nav::NavState start = s0;
+    nav::Ekf15::Matrix P0 = nav::initialCovariance<15>(cfg, s0);
+    P0.block<3, 3>(nav::state::kVel.index, nav::state::kVel.index) = 0.05 * 0.05 * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d L_v = P0.block<3, 3>(nav::state::kVel.index, nav::state::kVel.index).llt().matrixL();
+    const Eigen::Matrix3d L_a = P0.block<3, 3>(nav::state::kAtt.index, nav::state::kAtt.index).llt().matrixL();
+    start.v_l = v_l + L_v * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    const Eigen::Vector3d eps = L_a * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    start.q_lb = (Eigen::Quaterniond(Eigen::AngleAxisd(eps.norm(), eps.normalized())) * s0.q_lb).normalized();
+    nav::Ekf15 ekf;
+    ASSERT_EQ(ekf.initialise(cfg, start, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
+    nav::LandVehicleAids<15> aids;
     Eigen::Vector3d b_g, b_a;
     for (int i = 0; i < 3; ++i) {
       b_g(i) = cfg.imu.gyro_drift.sigma(i) * n(rng);
@@ -223,4 +236,35 @@ TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOf
     EXPECT_GT(nees[c] / kRuns, lo) << "sample " << checks[c];
     EXPECT_LT(nees[c] / kRuns, hi) << "sample " << checks[c];
   }
+}
+
+}  // namespace
+
+// (The NHC alone at rest has no such test here: without GPS its forward axis drifts with the
+// accelerometer bias, 1.5 m/s in 30 s, and the constraint's second-order term grows with it;
+// urban_outages_nhc measures it with GPS: README.)
+TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOfManyRunsIsInsideItsChiSquareBounds) {
+  expectRestingVelocityNeesInside();
+}
+
+TEST(Nhc, GivenACarAtRestOrMoving_ThenTheConstraintIsSpacedOnlyWhereTheRockingHasMostOfItsVariance) {
+  nav::FilterConfig cfg = zuptConfig();
+  cfg.nhc.every_samples = 5;
+  cfg.idle.fade_speed = 2.0;
+  nav::NavState s = testnav::restState();
+  nav::Ekf15 ekf;
+  const auto run = [&](const nav::NavState& s0) {
+    EXPECT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+    std::mt19937_64 rng(3);
+    for (int k = 1; k <= 3; ++k) ekf.predict(standing(s0, cfg, k * kDt, rng, 0.0));
+    return nav::nhcRestEvery(ekf, cfg.nhc);
+  };
+  EXPECT_EQ(run(s), 1);  // no rocking in the model
+  cfg.idle.sigma = 0.002;
+  cfg.idle.tau = 1.0;
+  EXPECT_EQ(run(s), 20);  // 2 tau over 0.1 s
+  s.v_l = Eigen::Vector3d(0.0, 0.8, 0.0);  // (1 - fade)^4 = 0.57: still more than half
+  EXPECT_EQ(run(s), 20);
+  s.v_l = Eigen::Vector3d(0.0, 1.0, 0.0);  // 0.41
+  EXPECT_EQ(run(s), 1);
 }
