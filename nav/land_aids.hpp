@@ -34,6 +34,8 @@ struct LandAidCounts {
   // Readings between windows (the schedule's, one per window) and readings of a window the
   // counter's record broke off (not contiguous with it: a log's gap), which no update used.
   std::uint64_t odometer_gap_readings = 0, odometer_broken_readings = 0;
+  // Windows left out at rest to space them by the rocking's correlation (odometerRestEvery).
+  std::uint64_t odometer_rest_spaced = 0;
 };
 
 template <int N>
@@ -147,7 +149,17 @@ class LandVehicleAids {
 
  private:
   void apply(Ekf<N>& ekf, const OdometerMeasurement& m) {
-    last_odo_ = updateOdometer(ekf, ekf.config().odometer, m);
+    // At rest, the windows spaced by the rocking's correlation (odometer.hpp, odometerRestEvery).
+    const OdometerConfig& c = ekf.config().odometer;
+    const double dt_u = (m.t1 - m.t0) + (c.window > 0.0 ? c.nominal_interval : 0.0);
+    const int every = odometerRestEvery(ekf.config().idle, ekf.state().v_l.norm(), dt_u);
+    if (every <= 1) {
+      odo_rest_ = 0;
+    } else if (odo_rest_++ % every != 0) {
+      ++counts_.odometer_rest_spaced;
+      return;
+    }
+    last_odo_ = updateOdometer(ekf, c, m, every * dt_u);
     if (last_odo_.status == Status::kOk) ++counts_.odometer_updates;
     else ++counts_.odometer_rejections;
     odo_new_ = last_odo_.status == Status::kOk || last_odo_.status == Status::kRejectedByGate;
@@ -159,6 +171,7 @@ class LandVehicleAids {
   bool zupt_holds_ = false;  // the last window was stationary and its ZUPT applied
   int stop_windows_ = 0;     // stationary windows since the stop began (or an update was refused)
   int nhc_rest_ = 0;         // due NHC updates since the car came to rest (nhcRestEvery)
+  int odo_rest_ = 0;         // odometer windows since the car came to rest (odometerRestEvery)
   NhcUpdateReport last_nhc_;
   OdometerUpdateReport last_odo_;
   bool nhc_new_ = false, odo_new_ = false;

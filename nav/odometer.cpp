@@ -119,8 +119,23 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   return Status::kOk;
 }
 
+namespace {
+
+bool atRest(const IdleMotionConfig& idle, double speed) {
+  return idle.sigma > 0.0 && idle.variance(speed) > 0.5 * idle.sigma * idle.sigma;
+}
+
+}  // namespace
+
+int odometerRestEvery(const IdleMotionConfig& idle, double speed, double dt_u) {
+  if (!atRest(idle, speed) || !(dt_u > 0.0) || !(idle.tau > 0.0)) return 1;
+  const double n = std::ceil(2.0 * idle.tau / dt_u * (1.0 - 1e-6));  // a log's rounded stamps
+  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+}
+
 template <int N>
-OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m) {
+OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m,
+                                    double interval) {
   OdometerUpdateReport rep;
   if (!ekf.initialised()) return rep;
   const double T = m.t1 - m.t0;
@@ -146,12 +161,24 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
   const double var_speed = (H * ekf.covariance() * H.transpose())(0);
   const double sigma_d = T * one_k * std::sqrt(std::max(0.0, var_speed) + var_slip);
   const double var_q = roundingVariance(c.quantum, predicted * T * one_k, sigma_d) / (T * T);
-  Eigen::Matrix<double, 1, 1> nu, R;
+  Eigen::Matrix<double, 1, 1> nu, R, R_u;
   nu(0) = predicted - z;
   R(0) = (var_slip + var_q) / (one_k * one_k);
+  R_u = R;
+  const IdleMotionConfig& idle = ekf.config().idle;
+  if (atRest(idle, predicted)) {
+    // At rest (odometerRestEvery): a zero count's error is the creep, the rocking's mean over the
+    // window (a Gauss-Markov process's, 2 (x - 1 + e^-x) / x^2 of its variance, x = T / tau),
+    // weighted for the interval since the last applied window; an edge crossed, one pulse.
+    const double x = T / idle.tau;
+    const double var_mean = idle.variance(predicted) * (x > 1e-6 ? 2.0 * (x - 1.0 + std::exp(-x)) / (x * x) : 1.0);
+    const double var_count = m.distance == 0.0 ? 0.0 : c.quantum * c.quantum / (T * T);
+    R(0) = (var_slip + var_count) / (one_k * one_k) + var_mean;
+    R_u(0) = R(0) - var_mean + var_mean * std::max(1.0, 2.0 * idle.tau / std::max(T, interval));
+  }
   rep.innovation = nu(0);
   Innovation<N, 1> in;
-  rep.status = updateInnovation<N, 1>(ekf, H, nu, R, R, c.gate_chi2, in);
+  rep.status = updateInnovation<N, 1>(ekf, H, nu, R, R_u, c.gate_chi2, in);
   rep.S = in.S(0);
   rep.nis = in.nis;
   rep.accepted = rep.status == Status::kOk;
@@ -160,7 +187,7 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
 
 #define NAV_ODOMETER_INSTANTIATE(N)                                                                                 \
   template Status odometerMeasurement<N>(const Ekf<N>&, const OdometerMeasurement&, double&, Eigen::Matrix<double, 1, N>&); \
-  template OdometerUpdateReport updateOdometer<N>(Ekf<N>&, const OdometerConfig&, const OdometerMeasurement&);
+  template OdometerUpdateReport updateOdometer<N>(Ekf<N>&, const OdometerConfig&, const OdometerMeasurement&, double);
 NAV_ODOMETER_INSTANTIATE(9)
 NAV_ODOMETER_INSTANTIATE(15)
 NAV_ODOMETER_INSTANTIATE(16)

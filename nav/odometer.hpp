@@ -56,11 +56,22 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
 // A stopped car's window then carries no rounding noise, as it does not; at speed it is q^2 / 6.
 double roundingVariance(double q, double mean, double sigma);
 
+// At rest, where a stopped car's rocking (IdleMotionConfig) has more than half its variance at the
+// filter's speed, the wheel creeps by millimetres against pulses of centimetres: a count of zero
+// then says the wheel rolled less than a pulse, and the reading's error is the creep itself, the
+// rocking's mean over the window, correlated from one window to the next. The update takes that as
+// its R (a nonzero count at rest, an edge crossed, one pulse's worth, (q / T)^2) and the windows
+// are spaced as the NHC's and ZUPT's updates at rest (nhc.hpp): one in every returned number,
+// ceil(2 tau / dt_u) with dt_u [s] between windows. 1 in motion and without rocking in the model.
+int odometerRestEvery(const IdleMotionConfig& idle, double speed, double dt_u);
+
 // One odometer update at the filter's current epoch (t1 at or before it, t0 within its history):
 // P brought up to date, the chi-square gate at c.gate_chi2, the Joseph update and the feedback.
 // Refused intervals (non-finite, outside [min_interval, max_interval]) are kBadInput; rejected or
 // failed updates change nothing.
+// interval [s]: at rest, the time since the last applied window the rocking is weighted for.
 template <int N>
-OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m);
+OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const OdometerMeasurement& m,
+                                    double interval = 0.0);
 
 }  // namespace nav

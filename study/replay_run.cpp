@@ -151,7 +151,8 @@ ReplayOutput runReplayStudy(const fs::path& config_file, const replay::ReplayOpt
   if (r.filter.odometer.on)
     j["odometer"] = {{"updates", r.aids.odometer_updates}, {"rejected", r.aids.odometer_rejections},
                      {"before_start", r.odometer_before_start},
-                     {"between_windows", r.aids.odometer_gap_readings}, {"broken_windows", r.aids.odometer_broken_readings}};
+                     {"between_windows", r.aids.odometer_gap_readings}, {"broken_windows", r.aids.odometer_broken_readings},
+                     {"spaced_at_rest", r.aids.odometer_rest_spaced}};
   if (r.filter.zupt.on)
     j["stop_detector"] = {{"windows", r.aids.windows}, {"stationary", r.aids.stationary_windows},
                           {"zupt_refused", r.aids.zupt_refusals}, {"rate_only", r.aids.zupt_rate_only}};

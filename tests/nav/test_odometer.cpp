@@ -203,3 +203,15 @@ TEST(Odometer, GivenADistanceTheFilterKnowsToSigma_ThenTheRoundingVarianceIsThat
     EXPECT_NEAR(nav::roundingVariance(q, mean, sigma), m2, 4.0 * se + 1e-18) << "mean " << c[0] << " q, sigma " << c[1] << " q";
   }
 }
+
+TEST(Odometer, GivenACarRockingAtRest_ThenItsWindowsAreSpacedByTwoCorrelationTimesAndInMotionNot) {
+  nav::IdleMotionConfig idle;
+  idle.fade_speed = 2.0;
+  EXPECT_EQ(nav::odometerRestEvery(idle, 0.0, 0.6), 1);  // no rocking in the model
+  idle.sigma = 0.002;
+  idle.tau = 1.0;
+  EXPECT_EQ(nav::odometerRestEvery(idle, 0.0, 0.6), 4);  // 2 s over 0.5 s windows a reading apart
+  EXPECT_EQ(nav::odometerRestEvery(idle, 0.0, 0.5), 4);  // exactly 4: not 5 on a rounded stamp
+  EXPECT_EQ(nav::odometerRestEvery(idle, 0.0, 0.5 * (1.0 - 1e-9)), 4);
+  EXPECT_EQ(nav::odometerRestEvery(idle, 1.0, 0.6), 1);  // (1 - fade)^4 = 0.41: in motion
+}
