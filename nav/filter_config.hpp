@@ -78,9 +78,10 @@ inline double slipFade(double speed, double fade_speed) {
 // (1 - slipFade(s))^2 = (s0^2 / (s^2 + s0^2))^2 with the filter's own forward speed s and
 // s0 = fade_speed (0: none at any speed): at speed the slip and roughness are the car's departure
 // from the constraints, at rest this. (Squared so that it is gone at speed: the complement alone
-// leaves 2.7 % of it at 12 m/s, which the slip layouts' tight R felt.) The NHC and the ZUPT see it as a measurement error: each adds it to
-// its R, and an update repeated faster than tau weights it as white noise of the same
-// low-frequency power, as the NHC does its slip (NhcConfig). The wheels turn with its forward part,
+// leaves 2.7 % of it at 12 m/s, which the slip layouts' tight R felt.) The NHC and the ZUPT see
+// it as a measurement error: each adds it to its R, weighted for the interval between applied
+// updates as white noise of the same low-frequency power, as the NHC does its slip (NhcConfig);
+// at rest the updates are spaced by two correlation times (restSpacing). The wheels turn with its forward part,
 // so the odometer measures it. Without it (sigma 0) a stopped car's constraints are exact,
 // and no R > 0 is then consistent: an update of a measurement without error leaves the error
 // r / (x + r) of its prior (x the prior variance, r the assumed R) and a NEES of that ratio.
@@ -98,6 +99,18 @@ struct IdleMotionConfig {
   // max(1, 2 tau / dt_u), the process's zero-frequency power over dt_u (as NhcConfig's slip).
   double updateVariance(double speed, double dt_u) const {
     return variance(speed) * std::max(1.0, dt_u > 0.0 ? 2.0 * tau / dt_u : 1.0);
+  }
+  // At rest for the aids: the rocking holds more than half its variance (speed below 0.87
+  // fade_speed), so it, not the slip, is the constraints' error.
+  bool atRest(double speed) const { return sigma > 0.0 && variance(speed) > 0.5 * sigma * sigma; }
+  // The updates dt_u [s] apart between applied ones at rest: ceil(2 tau / dt_u), two correlation
+  // times, so that the applied ones see nearly independent rocking (the ZUPT's velocity rows, the
+  // NHC's and the odometer's updates alike). Rounded with a relative tolerance: a log's rounded
+  // stamps made 2 tau / dt_u = 20 into 21. 1 without rocking; at most 10^6.
+  int restSpacing(double dt_u) const {
+    if (!(sigma > 0.0) || !(tau > 0.0) || !(dt_u > 0.0)) return 1;
+    const double n = std::ceil(2.0 * tau / dt_u * (1.0 - 1e-6));
+    return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
   }
 };
 

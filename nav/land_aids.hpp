@@ -1,8 +1,10 @@
 // The land-vehicle aids' schedule, shared by the Monte Carlo trial and the replay: after every IMU
 // sample the stop detector takes the sample and, for a window it calls stationary, the zero-velocity
 // and zero-rate update runs (zupt.hpp); every nhc.every_samples samples the non-holonomic constraint
-// (nhc.hpp), except while the last window's ZUPT holds the velocity; the wheel odometer's readings summed over odometer.window and applied as one update,
-// the reading after each window left out (odometer.hpp, "Windows"). Which of them run is the
+// (nhc.hpp), except while the last window's ZUPT holds the velocity; the wheel odometer's readings
+// summed over odometer.window and applied as one update, the reading after each window left out
+// (odometer.hpp, "Windows"). At rest each aid's updates are spaced by the rocking's correlation
+// (IdleMotionConfig::restSpacing, filter_config.hpp). Which of them run is the
 // filter's configuration (nhc.on, zupt.on, odometer.on). What they did is counted, so none is silent,
 // and the last of each is kept for the caller's statistics and solution rows.
 // Flight code: fixed sizes, no heap, no exceptions.

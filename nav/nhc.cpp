@@ -84,12 +84,8 @@ template <int N>
 int nhcRestEvery(const Ekf<N>& ekf, const NhcConfig& c) {
   const IdleMotionConfig& idle = ekf.config().idle;
   const auto& h = ekf.history();
-  if (!ekf.initialised() || !(idle.sigma > 0.0) || h.size() < 2 || c.every_samples < 1) return 1;
-  if (!(idle.variance(ekf.state().v_l.norm()) > 0.5 * idle.sigma * idle.sigma)) return 1;
-  const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
-  if (!(dt_u > 0.0) || !(idle.tau > 0.0)) return 1;
-  const double n = std::ceil(2.0 * idle.tau / dt_u * (1.0 - 1e-6));  // a log's rounded stamps
-  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+  if (!ekf.initialised() || h.size() < 2 || c.every_samples < 1 || !idle.atRest(ekf.state().v_l.norm())) return 1;
+  return idle.restSpacing(c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t));
 }
 
 template <int N>
@@ -111,6 +107,8 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   ekf.flushCovariance();
   const NavState& s = ekf.state();
   const Eigen::Vector3d& f_ib_b = h.fromNewest(0).f_ib_b;
+  const double dt_s = h.fromNewest(0).state.t - h.fromNewest(1).state.t;  // the IMU sample's
+  const double dt_u = c.every_samples * dt_s;                              // the due updates' spacing
   using L = StateLayout<N>;
   const Eigen::Vector3d& omega_ib_b = ekf.lastOmegaIbB();
   Eigen::Vector3d v_v;
@@ -140,7 +138,6 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
     if constexpr (L::kHasScale) H(0, L::kGyroScale.index + 2) -= J_w * w_z;
     if constexpr (L::kHasGSens)
       for (int j = 0; j < 3; ++j) H(0, L::kGyroGSens.index + 6 + j) -= J_w * f_ib_b(j);
-    const double dt_s = h.fromNewest(0).state.t - h.fromNewest(1).state.t;
     const double arw_z = ekf.config().imu.gyro_arw.z();
     if (dt_s > 0.0) var_rate = J_w * J_w * arw_z * arw_z / dt_s;
   }
@@ -175,7 +172,6 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
     }
     R(0, 0) = std::pow(c.sigma_lateral * fade, 2) + slip * slip + floor2;
     R(1, 1) = std::pow(c.sigma_vertical * fade, 2) + floor2;
-    const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
     R_u = R;
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
     R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
@@ -184,7 +180,6 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   // treatment (the slip states fade out at rest: they do not hold it).
   {
     const IdleMotionConfig& idle = ekf.config().idle;
-    const double dt_u = c.every_samples * (h.fromNewest(0).state.t - h.fromNewest(1).state.t);
     const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, std::max(dt_u, interval));
     for (int i = 0; i < 2; ++i) {
       R(i, i) += var_i;

@@ -119,18 +119,8 @@ Status odometerMeasurement(const Ekf<N>& ekf, const OdometerMeasurement& m, doub
   return Status::kOk;
 }
 
-namespace {
-
-bool atRest(const IdleMotionConfig& idle, double speed) {
-  return idle.sigma > 0.0 && idle.variance(speed) > 0.5 * idle.sigma * idle.sigma;
-}
-
-}  // namespace
-
 int odometerRestEvery(const IdleMotionConfig& idle, double speed, double dt_u) {
-  if (!atRest(idle, speed) || !(dt_u > 0.0) || !(idle.tau > 0.0)) return 1;
-  const double n = std::ceil(2.0 * idle.tau / dt_u * (1.0 - 1e-6));  // a log's rounded stamps
-  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+  return idle.atRest(speed) ? idle.restSpacing(dt_u) : 1;
 }
 
 template <int N>
@@ -158,23 +148,25 @@ OdometerUpdateReport updateOdometer(Ekf<N>& ekf, const OdometerConfig& c, const 
   // rocking, IdleMotionConfig, turns the wheels with it: the counter measures it, no noise.)
   const double sigma = c.sigma_speed * slipFade(predicted, c.slip_fade_speed);
   const double var_slip = sigma * sigma * c.nominal_interval / T;
-  const double var_speed = (H * ekf.covariance() * H.transpose())(0);
-  const double sigma_d = T * one_k * std::sqrt(std::max(0.0, var_speed) + var_slip);
-  const double var_q = roundingVariance(c.quantum, predicted * T * one_k, sigma_d) / (T * T);
   Eigen::Matrix<double, 1, 1> nu, R, R_u;
   nu(0) = predicted - z;
-  R(0) = (var_slip + var_q) / (one_k * one_k);
-  R_u = R;
   const IdleMotionConfig& idle = ekf.config().idle;
-  if (atRest(idle, predicted)) {
+  if (idle.atRest(predicted)) {
     // At rest (odometerRestEvery): a zero count's error is the creep, the rocking's mean over the
     // window (a Gauss-Markov process's, 2 (x - 1 + e^-x) / x^2 of its variance, x = T / tau),
     // weighted for the interval since the last applied window; an edge crossed, one pulse.
     const double x = T / idle.tau;
     const double var_mean = idle.variance(predicted) * (x > 1e-6 ? 2.0 * (x - 1.0 + std::exp(-x)) / (x * x) : 1.0);
     const double var_count = m.distance == 0.0 ? 0.0 : c.quantum * c.quantum / (T * T);
-    R(0) = (var_slip + var_count) / (one_k * one_k) + var_mean;
-    R_u(0) = R(0) - var_mean + var_mean * std::max(1.0, 2.0 * idle.tau / std::max(T, interval));
+    const double var_white = (var_slip + var_count) / (one_k * one_k);
+    R(0) = var_white + var_mean;
+    R_u(0) = var_white + var_mean * std::max(1.0, 2.0 * idle.tau / std::max(T, interval));
+  } else {
+    const double var_speed = (H * ekf.covariance() * H.transpose())(0);
+    const double sigma_d = T * one_k * std::sqrt(std::max(0.0, var_speed) + var_slip);
+    const double var_q = roundingVariance(c.quantum, predicted * T * one_k, sigma_d) / (T * T);
+    R(0) = (var_slip + var_q) / (one_k * one_k);
+    R_u = R;
   }
   rep.innovation = nu(0);
   Innovation<N, 1> in;

@@ -53,9 +53,7 @@ bool StopDetector::add(const Ekf<N>& ekf) {
 }
 
 int zuptVelocityEvery(const IdleMotionConfig& idle, double window_duration) {
-  if (!(idle.sigma > 0.0) || !(window_duration > 0.0) || !(idle.tau > 0.0)) return 1;
-  const double n = std::ceil(2.0 * idle.tau / window_duration * (1.0 - 1e-6));  // a log's rounded stamps
-  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+  return idle.restSpacing(window_duration);
 }
 
 template <int N>
