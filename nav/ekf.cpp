@@ -455,6 +455,21 @@ void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Mat
   P_ = 0.5 * (P_ + P_.transpose()).eval();
 }
 
+template <int N>
+template <int M>
+void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
+                          const Eigen::Matrix<double, M, M>& R, const Eigen::Matrix<double, N, M>& C) {
+  // D = (I - K H) C K^T = (C - K (H C)) K^T; the terms are -(D + D^T), symmetric.
+  Eigen::Matrix<double, M, M> HC;
+  HC.noalias() = H.lazyProduct(C);
+  Eigen::Matrix<double, N, M> AC = C;
+  AC.noalias() -= K.lazyProduct(HC);
+  josephUpdate<M>(K, H, R);
+  Matrix D;
+  D.noalias() = AC.lazyProduct(K.transpose());
+  P_ -= D + D.transpose();
+}
+
 #define NAV_EKF_INSTANTIATE(N)                                                                                  \
   template class Ekf<N>;                                                                                       \
   template Eigen::Matrix<double, N, N> initialCovariance<N>(const FilterConfig&, const NavState&);             \
@@ -465,7 +480,11 @@ void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Mat
   template void Ekf<N>::josephUpdate<2>(const Eigen::Matrix<double, N, 2>&, const Eigen::Matrix<double, 2, N>&, \
                                         const Eigen::Matrix<double, 2, 2>&);                                   \
   template void Ekf<N>::josephUpdate<1>(const Eigen::Matrix<double, N, 1>&, const Eigen::Matrix<double, 1, N>&, \
-                                        const Eigen::Matrix<double, 1, 1>&);
+                                        const Eigen::Matrix<double, 1, 1>&);                                   \
+  template void Ekf<N>::josephUpdate<6>(const Eigen::Matrix<double, N, 6>&, const Eigen::Matrix<double, 6, N>&, \
+                                        const Eigen::Matrix<double, 6, 6>&, const Eigen::Matrix<double, N, 6>&); \
+  template void Ekf<N>::josephUpdate<3>(const Eigen::Matrix<double, N, 3>&, const Eigen::Matrix<double, 3, N>&, \
+                                        const Eigen::Matrix<double, 3, 3>&, const Eigen::Matrix<double, N, 3>&);
 NAV_EKF_INSTANTIATE(9)
 NAV_EKF_INSTANTIATE(15)
 NAV_EKF_INSTANTIATE(18)

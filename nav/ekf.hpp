@@ -176,6 +176,12 @@ class Ekf {
   template <int M>
   void josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
                     const Eigen::Matrix<double, M, M>& R);
+  // The same for a measurement whose noise v is correlated with the prior error, C = E[dx v^T]
+  // (nu = H dx + v): the Joseph form's two more terms - (I - K H) C K^T - K C^T (I - K H)^T
+  // (zupt.hpp: the ZARU's window mean carries the rate noise that drove the attitude error).
+  template <int M>
+  void josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Matrix<double, M, N>& H,
+                    const Eigen::Matrix<double, M, M>& R, const Eigen::Matrix<double, N, M>& C);
 
  private:
   void propagatePending(Matrix& P) const;

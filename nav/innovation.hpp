@@ -2,7 +2,8 @@
 // covariance S = H P H^T + R, its Cholesky factor, the NIS nu^T S^-1 nu and the chi-square gate;
 // then, for an accepted innovation, the gain K = P H^T S^-1, the Joseph update of P and the
 // closed-loop feedback. An update may gate with one R (the innovation's own variance) and weight
-// with another (nhc.hpp's white-equivalent R of a correlated error). Flight code: fixed sizes.
+// with another (nhc.hpp's white-equivalent R of a correlated error), and carry a cross-covariance
+// between its noise and the prior error (updateCorrelatedInnovation). Flight code: fixed sizes.
 #pragma once
 
 #include <cmath>
@@ -66,6 +67,39 @@ Status updateInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H, const
                         double gate, Innovation<N, M>& in) {
   const Status st = gateInnovation<N, M>(ekf.covariance(), H, nu, R_gate, gate, in);
   return st == Status::kOk ? applyInnovation<N, M>(ekf, H, nu, R_update, in) : st;
+}
+
+// An update whose noise v is correlated with the prior error, C = E[dx v^T] for nu = H dx + v
+// (zupt.hpp: the ZARU's window mean rate carries the white rate noise that, integrated over the
+// same window, is part of the attitude error). Then the innovation's covariance is
+// S = H P H^T + R + H C + C^T H^T and the gain K = (P H^T + C) S^-1 (the Kalman filter with
+// correlated measurement noise, e.g. Simon, Optimal State Estimation, 7.1); the Joseph form carries
+// C as well. Gated with R_gate, weighted with R_update, as updateInnovation; `in.PHt` holds P H^T + C.
+template <int N, int M>
+Status updateCorrelatedInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H,
+                                  const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& R_gate,
+                                  const Eigen::Matrix<double, M, M>& R_update, const Eigen::Matrix<double, N, M>& C,
+                                  double gate, Innovation<N, M>& in) {
+  in.PHt.noalias() = ekf.covariance() * H.transpose();
+  in.PHt += C;
+  // H (P H^T + C) + C^T H^T = H P H^T + H C + C^T H^T.
+  Eigen::Matrix<double, M, M> HPHt_cross;
+  HPHt_cross.noalias() = H * in.PHt;
+  HPHt_cross.noalias() += C.transpose() * H.transpose();
+  in.S = HPHt_cross + R_gate;
+  in.llt.compute(in.S);
+  if (in.llt.info() != Eigen::Success) return Status::kNumericalError;
+  in.nis = nu.dot(in.llt.solve(nu));
+  if (!std::isfinite(in.nis)) return Status::kNumericalError;
+  if (in.nis > gate) return Status::kRejectedByGate;
+  Eigen::LLT<Eigen::Matrix<double, M, M>> llt_update(HPHt_cross + R_update);
+  if (llt_update.info() != Eigen::Success) return Status::kNumericalError;
+  const Eigen::Matrix<double, N, M> K = llt_update.solve(in.PHt.transpose()).transpose();
+  const Eigen::Matrix<double, N, 1> dx = K * nu;
+  if (!dx.allFinite() || !K.allFinite()) return Status::kNumericalError;
+  ekf.josephUpdate(K, H, R_update, C);
+  ekf.feedback(dx);
+  return Status::kOk;
 }
 
 // H written in the standard error coordinates (error_state.hpp) turned into the filter's own: the

@@ -101,17 +101,37 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win, bool velocity,
   }
   Eigen::Matrix<double, 6, 6> R_u = R;
   for (int i = 0; i < 3; ++i) R_u(i, i) += var_iu - var_i;
+  // The ZARU's noise is the window's mean white rate noise n_bar, and the same samples' noise,
+  // integrated by the mechanization, is part of the attitude error at the window's end:
+  // eps gains R_lb int n dt (F_eps,dw = R_lb, error_model.hpp), so E[eps n_bar^T] = R_lb ARW^2, and
+  // through dv' = -f_l x eps the velocity error E[dv n_bar^T] = -(T / 2) [f_l x] R_lb ARW^2 (the
+  // position's, g T^2 / 6 of it, is left out). Left out of the update, the ZARU looked independent
+  // of an attitude it partly measures, and at the stops of urban_outages_nhc the attitude NEES of
+  // ekf15_zupt fell to 2.5 for 3 dof (inside its band on 87 % of epochs; 98 % with C). The
+  // velocity rows' error is the car's rocking, independent of the IMU's noise: no cross term. A
+  // fix inside the window (which decorrelates part of it) is neglected.
+  Eigen::Matrix<double, N, 6> C = Eigen::Matrix<double, N, 6>::Zero();
+  {
+    const Eigen::Matrix3d R_lb = s.q_lb.toRotationMatrix();
+    const Eigen::Matrix3d C_eps = R_lb * cfg.imu.gyro_arw.cwiseAbs2().asDiagonal();
+    Eigen::Matrix<double, 9, 3> C_nav = Eigen::Matrix<double, 9, 3>::Zero();
+    C_nav.template middleRows<3>(state::kAtt.index) = C_eps;
+    C_nav.template middleRows<3>(state::kVel.index) = -0.5 * T * skew(R_lb * win.meanForce()) * C_eps;
+    if (ekf.invariant()) C_nav = (invariantFromStandard(s) * C_nav).eval();
+    C.template block<9, 3>(0, 3) = C_nav;
+  }
   if (!velocity) {
     const Eigen::Matrix<double, 3, N> H_w = H.template bottomRows<3>();
     const Eigen::Vector3d nu_w = nu.tail<3>();
     const Eigen::Matrix3d R_w = R.template bottomRightCorner<3, 3>();
+    const Eigen::Matrix<double, N, 3> C_w = C.template rightCols<3>();
     Innovation<N, 3> in;
-    rep.status = updateInnovation<N, 3>(ekf, H_w, nu_w, R_w, R_w, cfg.gate_chi2_pos, in);
+    rep.status = updateCorrelatedInnovation<N, 3>(ekf, H_w, nu_w, R_w, R_w, C_w, cfg.gate_chi2_pos, in);
     rep.nis = in.nis;
     rep.dof = 3;
   } else {
     Innovation<N, 6> in;
-    rep.status = updateInnovation<N, 6>(ekf, H, nu, R, R_u, cfg.gate_chi2_pos_vel, in);
+    rep.status = updateCorrelatedInnovation<N, 6>(ekf, H, nu, R, R_u, C, cfg.gate_chi2_pos_vel, in);
     rep.nis = in.nis;
     rep.dof = 6;
   }

@@ -22,7 +22,9 @@
 //   ZUPT  dz = v_l,                                  H_dv = I,  R = sigma_velocity^2 I
 //   ZARU  dz = mean(w_k) - R_lb^T omega_ie_l,        H_dw = I (+ H_eps = -R_lb^T [omega_ie_l x]),
 //         R = ARW^2 / (W dt) I (the window mean's white noise); with scale-factor or g-sensitivity
-//         states their columns diag(mean w) and e_i mean(f)_j, as for the drift.
+//         states their columns diag(mean w) and e_i mean(f)_j, as for the drift. That noise is
+//         the one the mechanization integrated over the window into the attitude error, so the
+//         update carries their cross-covariance (zupt.cpp, nav::updateCorrelatedInnovation).
 // Units SI. Flight code: fixed sizes, no heap, no exceptions.
 #pragma once
 

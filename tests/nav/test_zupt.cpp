@@ -156,12 +156,21 @@ TEST(Zupt, GivenTheRockingAsTheScheduleWeightsIt_ThenItsSpacingIsTwoCorrelationT
 
 namespace {
 
+struct RestingNees {
+  static constexpr int kChecks = 4;
+  int samples[kChecks] = {500, 925, 1240, 1500};  // between rows, at one (window 37), inside a window
+  double velocity[kChecks] = {}, attitude[kChecks] = {};  // mean over the runs, 3 dof each
+};
+
 // Given a filter at rest on a car that rocks at 2 mm/s per axis, correlated over 1 s (a
-  // first-order Gauss-Markov velocity, exactly as the filter models it, nav::IdleMotionConfig),
-  // with increments that carry the rocking's accelerations, the white noise and the Gauss-Markov
-  // biases the filter assumes (drawn from its initial sigmas: a truth without the bias wander the
-  // filter's Q has makes it pessimistic between the velocity rows, 2.1 for 3 dof 1.5 s after one).
-void expectRestingVelocityNeesInside() {
+// first-order Gauss-Markov velocity, exactly as the filter models it, nav::IdleMotionConfig),
+// with increments that carry the rocking's accelerations, the white noise and the Gauss-Markov
+// biases the filter assumes (drawn from its initial sigmas: a truth without the bias wander the
+// filter's Q has makes it pessimistic between the velocity rows, 2.1 for 3 dof 1.5 s after one).
+// With coast_s > 0 the attitude and gyro-drift errors start correlated as coast_s seconds of
+// free inertial navigation leave them, the attitude error grown by the drift error times coast_s
+// (what a GPS outage or a drive hands to the stop), from 0.1 deg per axis and the drift's sigma.
+RestingNees restingNees(double coast_s) {
   nav::FilterConfig cfg = zuptConfig();
   cfg.idle.sigma = 0.002;
   cfg.idle.tau = 1.0;
@@ -172,34 +181,45 @@ void expectRestingVelocityNeesInside() {
   // sim/vehicle_motion.hpp). This tests the updates, so every window is called stationary.
   cfg.zupt.threshold = 1e9;
   const nav::NavState s0 = testnav::restState();
-  const Eigen::Matrix3d R_bl = s0.q_lb.toRotationMatrix().transpose();
+  const Eigen::Matrix3d R_lb = s0.q_lb.toRotationMatrix(), R_bl = R_lb.transpose();
   const double g = nav::earth::normalGravity(s0.lat, s0.h).g;
   const double a = std::exp(-kDt / cfg.idle.tau), b = cfg.idle.sigma * std::sqrt(1.0 - a * a);
   constexpr int kRuns = 200, kSamples = 1500;  // 30 s, 60 windows, the velocity rows in every 4th
-  const int checks[] = {500, 925, 1240, 1500};  // between rows, at one (window 37), inside a window
-  double nees[4] = {0.0, 0.0, 0.0, 0.0};
+  constexpr int A = nav::state::kAtt.index, G = nav::state::kGyroDrift.index, V = nav::state::kVel.index;
+  RestingNees out;
   std::mt19937_64 rng(2027);
   std::normal_distribution<double> n(0.0, 1.0);
+  // The filter's velocity sigma 5 cm/s (what GPS leaves a car that has just stopped).
+  nav::Ekf15::Matrix P0 = nav::initialCovariance<15>(cfg, s0);
+  P0.block<3, 3>(V, V) = 0.05 * 0.05 * Eigen::Matrix3d::Identity();
+  if (coast_s > 0.0) {
+    // eps = eps_0 + R_lb dw coast_s (error_model.hpp: F_eps,dw = R_lb).
+    const Eigen::Matrix3d P_w = P0.block<3, 3>(G, G);
+    const Eigen::Matrix3d M = R_lb * coast_s;
+    P0.block<3, 3>(A, A) = std::pow(0.1 * testnav::kDeg, 2) * Eigen::Matrix3d::Identity() + M * P_w * M.transpose();
+    P0.block<3, 3>(A, G) = M * P_w;
+    P0.block<3, 3>(G, A) = P0.block<3, 3>(A, G).transpose();
+  }
+  Eigen::Matrix<double, 6, 6> P_aw;
+  P_aw << P0.block<3, 3>(A, A), P0.block<3, 3>(A, G), P0.block<3, 3>(G, A), P0.block<3, 3>(G, G);
+  const Eigen::Matrix<double, 6, 6> L_aw = P_aw.llt().matrixL();
+  const Eigen::Matrix3d L_v = P0.block<3, 3>(V, V).llt().matrixL();
   for (int run = 0; run < kRuns; ++run) {
-    // The filter starts with velocity and attitude errors drawn from its initial covariance, its
-    // velocity sigma 5 cm/s (what GPS leaves a car that has just stopped).
+    // The filter starts with velocity, attitude and drift errors drawn from its initial covariance.
     Eigen::Vector3d v_l(cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng), cfg.idle.sigma * n(rng));
     nav::NavState start = s0;
-    nav::Ekf15::Matrix P0 = nav::initialCovariance<15>(cfg, s0);
-    P0.block<3, 3>(nav::state::kVel.index, nav::state::kVel.index) = 0.05 * 0.05 * Eigen::Matrix3d::Identity();
-    const Eigen::Matrix3d L_v = P0.block<3, 3>(nav::state::kVel.index, nav::state::kVel.index).llt().matrixL();
-    const Eigen::Matrix3d L_a = P0.block<3, 3>(nav::state::kAtt.index, nav::state::kAtt.index).llt().matrixL();
     start.v_l = v_l + L_v * Eigen::Vector3d(n(rng), n(rng), n(rng));
-    const Eigen::Vector3d eps = L_a * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    Eigen::Matrix<double, 6, 1> z;
+    for (int i = 0; i < 6; ++i) z(i) = n(rng);
+    const Eigen::Matrix<double, 6, 1> e_aw = L_aw * z;
+    const Eigen::Vector3d eps = e_aw.head<3>();
     start.q_lb = (Eigen::Quaterniond(Eigen::AngleAxisd(eps.norm(), eps.normalized())) * s0.q_lb).normalized();
     nav::Ekf15 ekf;
-    ASSERT_EQ(ekf.initialise(cfg, start, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
+    EXPECT_EQ(ekf.initialise(cfg, start, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), P0), nav::Status::kOk);
     nav::LandVehicleAids<15> aids;
-    Eigen::Vector3d b_g, b_a;
-    for (int i = 0; i < 3; ++i) {
-      b_g(i) = cfg.imu.gyro_drift.sigma(i) * n(rng);
-      b_a(i) = cfg.imu.accel_bias.sigma(i) * n(rng);
-    }
+    // The estimate is zero, so the drift error (true minus estimate) is the true drift.
+    Eigen::Vector3d b_g = e_aw.tail<3>(), b_a;
+    for (int i = 0; i < 3; ++i) b_a(i) = cfg.imu.accel_bias.sigma(i) * n(rng);
     int c = 0;
     // When the samples go through the aids' schedule.
     for (int k = 1; k <= kSamples; ++k) {
@@ -217,24 +237,35 @@ void expectRestingVelocityNeesInside() {
         b_a(i) = aa * b_a(i) + cfg.imu.accel_bias.sigma(i) * std::sqrt(1.0 - aa * aa) * n(rng);
       }
       v_l = v_next;
-      ASSERT_EQ(ekf.predict(inc), nav::Status::kOk);
+      EXPECT_EQ(ekf.predict(inc), nav::Status::kOk);
       aids.afterImuSample(ekf);
-      if (c < 4 && k == checks[c]) {
+      if (c < RestingNees::kChecks && k == out.samples[c]) {
         ekf.flushCovariance();
-        const Eigen::Vector3d e = ekf.state().v_l - v_l;
-        const Eigen::Matrix3d P = ekf.covariance().block<3, 3>(nav::state::kVel.index, nav::state::kVel.index);
-        nees[c++] += e.dot(P.ldlt().solve(e));
+        const Eigen::Vector3d e_v = ekf.state().v_l - v_l;
+        const Eigen::Matrix3d P_v = ekf.covariance().block<3, 3>(V, V);
+        // eps from R_lb_computed = exp([eps x]) R_lb_true (error_state.hpp).
+        const Eigen::AngleAxisd d(ekf.state().q_lb.toRotationMatrix() * R_bl);
+        const Eigen::Vector3d e_a = d.angle() * d.axis();
+        const Eigen::Matrix3d P_a = ekf.covariance().block<3, 3>(A, A);
+        out.velocity[c] += e_v.dot(P_v.ldlt().solve(e_v)) / kRuns;
+        out.attitude[c] += e_a.dot(P_a.ldlt().solve(e_a)) / kRuns;
+        ++c;
       }
     }
     EXPECT_GT(aids.counts().zupt_rate_only, 0u);
   }
-  // Then at each instant, between velocity rows and right after them, the mean NEES over the runs
-  // is inside the two-sided 99.9 % bounds of chi-square(3 runs) / runs.
+  return out;
+}
+
+// Then at each instant, between velocity rows and right after them, the mean NEES over the runs is
+// inside the two-sided 99.9 % bounds of chi-square(3 runs) / runs.
+void expectInside(const double (&nees)[RestingNees::kChecks], const RestingNees& r, const char* what) {
+  constexpr int kRuns = 200;
   const boost::math::chi_squared chi(3.0 * kRuns);
   const double lo = boost::math::quantile(chi, 0.0005) / kRuns, hi = boost::math::quantile(chi, 0.9995) / kRuns;
-  for (int c = 0; c < 4; ++c) {
-    EXPECT_GT(nees[c] / kRuns, lo) << "sample " << checks[c];
-    EXPECT_LT(nees[c] / kRuns, hi) << "sample " << checks[c];
+  for (int c = 0; c < RestingNees::kChecks; ++c) {
+    EXPECT_GT(nees[c], lo) << what << " at sample " << r.samples[c];
+    EXPECT_LT(nees[c], hi) << what << " at sample " << r.samples[c];
   }
 }
 
@@ -244,7 +275,19 @@ void expectRestingVelocityNeesInside() {
 // accelerometer bias, 1.5 m/s in 30 s, and the constraint's second-order term grows with it;
 // urban_outages_nhc measures it with GPS: README.)
 TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOfManyRunsIsInsideItsChiSquareBounds) {
-  expectRestingVelocityNeesInside();
+  const RestingNees r = restingNees(0.0);
+  expectInside(r.velocity, r, "velocity");
+  expectInside(r.attitude, r, "attitude");
+}
+
+// The ZARU's window mean carries the rate noise the mechanization integrated into the attitude
+// over the same window (zupt.cpp). Where the attitude error is correlated with the drift error, as
+// after a coast, an update that ignores that cross-covariance corrects the attitude more than it
+// accounts for: the attitude NEES of 200 such runs fell below its band (urban_outages_nhc's stops).
+TEST(Zupt, GivenAttitudeAndDriftErrorsCorrelatedByACoast_WhenTheZaruRunsAtRest_ThenTheAttitudeNeesIsInsideItsBounds) {
+  const RestingNees r = restingNees(60.0);
+  expectInside(r.velocity, r, "velocity");
+  expectInside(r.attitude, r, "attitude");
 }
 
 TEST(Nhc, GivenACarAtRestOrMoving_ThenTheConstraintIsSpacedOnlyWhereTheRockingHasMostOfItsVariance) {
