@@ -170,8 +170,11 @@ struct RestingNees {
 // With coast_s > 0 the attitude and gyro-drift errors start correlated as coast_s seconds of
 // free inertial navigation leave them, the attitude error grown by the drift error times coast_s
 // (what a GPS outage or a drive hands to the stop), from 0.1 deg per axis and the drift's sigma.
-RestingNees restingNees(double coast_s) {
+// `model` picks the standard or the invariant error (whose P the NEES takes in the standard
+// coordinates, Ekf::standardCovariance).
+RestingNees restingNees(double coast_s, nav::ErrorModel model = nav::ErrorModel::kFull) {
   nav::FilterConfig cfg = zuptConfig();
+  cfg.model = model;
   cfg.idle.sigma = 0.002;
   cfg.idle.tau = 1.0;
   cfg.idle.fade_speed = 2.0;
@@ -241,12 +244,13 @@ RestingNees restingNees(double coast_s) {
       aids.afterImuSample(ekf);
       if (c < RestingNees::kChecks && k == out.samples[c]) {
         ekf.flushCovariance();
+        const nav::Ekf15::Matrix P = ekf.standardCovariance();
         const Eigen::Vector3d e_v = ekf.state().v_l - v_l;
-        const Eigen::Matrix3d P_v = ekf.covariance().block<3, 3>(V, V);
+        const Eigen::Matrix3d P_v = P.block<3, 3>(V, V);
         // eps from R_lb_computed = exp([eps x]) R_lb_true (error_state.hpp).
         const Eigen::AngleAxisd d(ekf.state().q_lb.toRotationMatrix() * R_bl);
         const Eigen::Vector3d e_a = d.angle() * d.axis();
-        const Eigen::Matrix3d P_a = ekf.covariance().block<3, 3>(A, A);
+        const Eigen::Matrix3d P_a = P.block<3, 3>(A, A);
         out.velocity[c] += e_v.dot(P_v.ldlt().solve(e_v)) / kRuns;
         out.attitude[c] += e_a.dot(P_a.ldlt().solve(e_a)) / kRuns;
         ++c;
@@ -286,6 +290,15 @@ TEST(Zupt, GivenACarRockingAtRest_WhenTheScheduleUpdatesIt_ThenTheVelocityNeesOf
 // accounts for: the attitude NEES of 200 such runs fell below its band (urban_outages_nhc's stops).
 TEST(Zupt, GivenAttitudeAndDriftErrorsCorrelatedByACoast_WhenTheZaruRunsAtRest_ThenTheAttitudeNeesIsInsideItsBounds) {
   const RestingNees r = restingNees(60.0);
+  expectInside(r.velocity, r, "velocity");
+  expectInside(r.attitude, r, "attitude");
+}
+
+// The same with the invariant filter, which carries the cross-covariance into its own error
+// (zupt.cpp). Without C it fails as the standard one does; at rest the map itself is close to the
+// identity on the rows C fills (the velocity is zero), so this checks the path, not the map.
+TEST(Zupt, GivenTheInvariantFilterAfterACoast_WhenTheZaruRunsAtRest_ThenItsAttitudeNeesIsInsideItsBoundsToo) {
+  const RestingNees r = restingNees(60.0, nav::ErrorModel::kInvariant);
   expectInside(r.velocity, r, "velocity");
   expectInside(r.attitude, r, "attitude");
 }
