@@ -484,7 +484,11 @@ void Ekf<N>::josephUpdate(const Eigen::Matrix<double, N, M>& K, const Eigen::Mat
   template void Ekf<N>::josephUpdate<6>(const Eigen::Matrix<double, N, 6>&, const Eigen::Matrix<double, 6, N>&, \
                                         const Eigen::Matrix<double, 6, 6>&, const Eigen::Matrix<double, N, 6>&); \
   template void Ekf<N>::josephUpdate<3>(const Eigen::Matrix<double, N, 3>&, const Eigen::Matrix<double, 3, N>&, \
-                                        const Eigen::Matrix<double, 3, 3>&, const Eigen::Matrix<double, N, 3>&);
+                                        const Eigen::Matrix<double, 3, 3>&, const Eigen::Matrix<double, N, 3>&); \
+  template void Ekf<N>::josephUpdate<2>(const Eigen::Matrix<double, N, 2>&, const Eigen::Matrix<double, 2, N>&, \
+                                        const Eigen::Matrix<double, 2, 2>&, const Eigen::Matrix<double, N, 2>&); \
+  template void Ekf<N>::josephUpdate<1>(const Eigen::Matrix<double, N, 1>&, const Eigen::Matrix<double, 1, N>&, \
+                                        const Eigen::Matrix<double, 1, 1>&, const Eigen::Matrix<double, N, 1>&);
 NAV_EKF_INSTANTIATE(9)
 NAV_EKF_INSTANTIATE(15)
 NAV_EKF_INSTANTIATE(18)

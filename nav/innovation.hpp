@@ -24,13 +24,12 @@ struct Innovation {
   double nis = 0.0;
 };
 
-// S, its factor and the NIS for P, H, nu and R. kNumericalError if S is not positive definite or
-// the NIS not finite, kRejectedByGate above `gate`, else kOk.
+// S = H in.PHt + R from the P H^T already in `in` (plus C for a correlated update, R then
+// carrying C^T H^T), its factor, the NIS and the gate: the step gateInnovation and
+// updateCorrelatedInnovation share.
 template <int N, int M>
-Status gateInnovation(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, M, N>& H,
-                      const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& R, double gate,
-                      Innovation<N, M>& in) {
-  in.PHt.noalias() = P * H.transpose();
+Status gatePrepared(const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, 1>& nu,
+                    const Eigen::Matrix<double, M, M>& R, double gate, Innovation<N, M>& in) {
   in.S.noalias() = H * in.PHt;
   in.S += R;
   in.llt.compute(in.S);
@@ -40,22 +39,37 @@ Status gateInnovation(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<
   return in.nis > gate ? Status::kRejectedByGate : Status::kOk;
 }
 
+// S, its factor and the NIS for P, H, nu and R. kNumericalError if S is not positive definite or
+// the NIS not finite, kRejectedByGate above `gate`, else kOk.
+template <int N, int M>
+Status gateInnovation(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, M, N>& H,
+                      const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& R, double gate,
+                      Innovation<N, M>& in) {
+  in.PHt.noalias() = P * H.transpose();
+  return gatePrepared<N, M>(H, nu, R, gate, in);
+}
+
 // The update of a gated innovation with noise R_update (the R it was gated with, or another
 // weighting): K from H P H^T + R_update, the Joseph update and the feedback. kNumericalError
-// (nothing changed) if that matrix is not positive definite or the gain not finite.
+// (nothing changed) if that matrix is not positive definite or the gain not finite. With C (a
+// noise correlated with the prior error, updateCorrelatedInnovation; in.PHt then holds P H^T + C)
+// the matrix gains H C + C^T H^T and the Joseph form its cross terms.
 template <int N, int M>
 Status applyInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, 1>& nu,
-                       const Eigen::Matrix<double, M, M>& R_update, Innovation<N, M>& in) {
+                       const Eigen::Matrix<double, M, M>& R_update, Innovation<N, M>& in,
+                       const Eigen::Matrix<double, N, M>* C = nullptr) {
   Eigen::Matrix<double, M, M> S_update;
   S_update.noalias() = H * in.PHt;
   S_update += R_update;
+  if (C) S_update.noalias() += C->transpose() * H.transpose();
   in.llt.compute(S_update);
   if (in.llt.info() != Eigen::Success) return Status::kNumericalError;
   // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
   const Eigen::Matrix<double, N, M> K = in.llt.solve(in.PHt.transpose()).transpose();
   const Eigen::Matrix<double, N, 1> dx = K * nu;
   if (!dx.allFinite() || !K.allFinite()) return Status::kNumericalError;
-  ekf.josephUpdate(K, H, R_update);
+  if (C) ekf.josephUpdate(K, H, R_update, *C);
+  else ekf.josephUpdate(K, H, R_update);
   ekf.feedback(dx);
   return Status::kOk;
 }
@@ -82,24 +96,11 @@ Status updateCorrelatedInnovation(Ekf<N>& ekf, const Eigen::Matrix<double, M, N>
                                   double gate, Innovation<N, M>& in) {
   in.PHt.noalias() = ekf.covariance() * H.transpose();
   in.PHt += C;
-  // H (P H^T + C) + C^T H^T = H P H^T + H C + C^T H^T.
-  Eigen::Matrix<double, M, M> HPHt_cross;
-  HPHt_cross.noalias() = H * in.PHt;
-  HPHt_cross.noalias() += C.transpose() * H.transpose();
-  in.S = HPHt_cross + R_gate;
-  in.llt.compute(in.S);
-  if (in.llt.info() != Eigen::Success) return Status::kNumericalError;
-  in.nis = nu.dot(in.llt.solve(nu));
-  if (!std::isfinite(in.nis)) return Status::kNumericalError;
-  if (in.nis > gate) return Status::kRejectedByGate;
-  Eigen::LLT<Eigen::Matrix<double, M, M>> llt_update(HPHt_cross + R_update);
-  if (llt_update.info() != Eigen::Success) return Status::kNumericalError;
-  const Eigen::Matrix<double, N, M> K = llt_update.solve(in.PHt.transpose()).transpose();
-  const Eigen::Matrix<double, N, 1> dx = K * nu;
-  if (!dx.allFinite() || !K.allFinite()) return Status::kNumericalError;
-  ekf.josephUpdate(K, H, R_update, C);
-  ekf.feedback(dx);
-  return Status::kOk;
+  // H (P H^T + C) + (R + C^T H^T) = H P H^T + H C + C^T H^T + R.
+  Eigen::Matrix<double, M, M> R_gate_cross = R_gate;
+  R_gate_cross.noalias() += C.transpose() * H.transpose();
+  const Status st = gatePrepared<N, M>(H, nu, R_gate_cross, gate, in);
+  return st == Status::kOk ? applyInnovation<N, M>(ekf, H, nu, R_update, in, &C) : st;
 }
 
 // H written in the standard error coordinates (error_state.hpp) turned into the filter's own: the
