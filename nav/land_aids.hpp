@@ -83,9 +83,7 @@ class LandVehicleAids {
         ++counts_.nhc_rest_spaced;
         return;
       }
-      const double dt = ekf.history().size() >= 2
-                            ? ekf.history().fromNewest(0).state.t - ekf.history().fromNewest(1).state.t : 0.0;
-      last_nhc_ = updateNhc(ekf, c, every * c.every_samples * dt);
+      last_nhc_ = updateNhc(ekf, c, every);
       if (last_nhc_.status == Status::kOk) ++counts_.nhc_updates;
       else ++counts_.nhc_rejections;
       nhc_new_ = last_nhc_.status == Status::kOk || last_nhc_.status == Status::kRejectedByGate;

@@ -89,7 +89,7 @@ int nhcRestEvery(const Ekf<N>& ekf, const NhcConfig& c) {
 }
 
 template <int N>
-NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
+NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
   NhcUpdateReport rep;
   if (!ekf.initialised()) return rep;
   if (!(c.sigma_lateral > 0.0) || !(c.sigma_vertical > 0.0) || !std::isfinite(c.sigma_lateral) ||
@@ -109,6 +109,7 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   const Eigen::Vector3d& f_ib_b = h.fromNewest(0).f_ib_b;
   const double dt_s = h.fromNewest(0).state.t - h.fromNewest(1).state.t;  // the IMU sample's
   const double dt_u = c.every_samples * dt_s;                              // the due updates' spacing
+  const double interval = (std::max(spacing, 1) * c.every_samples) * dt_s;  // since the last applied one
   using L = StateLayout<N>;
   const Eigen::Vector3d& omega_ib_b = ekf.lastOmegaIbB();
   Eigen::Vector3d v_v;
@@ -180,7 +181,7 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   // treatment (the slip states fade out at rest: they do not hold it).
   {
     const IdleMotionConfig& idle = ekf.config().idle;
-    const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, std::max(dt_u, interval));
+    const double var_i = idle.variance(sp), var_iu = idle.updateVariance(sp, interval);
     for (int i = 0; i < 2; ++i) {
       R(i, i) += var_i;
       R_u(i, i) += var_iu;
@@ -222,7 +223,7 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval) {
   template void nhcMeasurement<N>(const NhcConfig&, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&, \
                                   Eigen::Vector2d&, Eigen::Matrix<double, 2, N>&);                               \
   template int nhcRestEvery<N>(const Ekf<N>&, const NhcConfig&);                                              \
-  template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&, double);
+  template NhcUpdateReport updateNhc<N>(Ekf<N>&, const NhcConfig&, int);
 NAV_NHC_INSTANTIATE(9)
 NAV_NHC_INSTANTIATE(15)
 NAV_NHC_INSTANTIATE(18)

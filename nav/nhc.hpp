@@ -71,9 +71,9 @@ int nhcRestEvery(const Ekf<N>& ekf, const NhcConfig& c);
 
 // One constraint update at the filter's current epoch: P brought up to date, the chi-square gate
 // at c.gate_chi2, the Joseph update and the closed-loop feedback. Rejected or failed updates
-// change nothing. interval [s]: the time since the last applied update the rocking is weighted
-// for (at least every_samples samples; land_aids.hpp passes nhcRestEvery's).
+// change nothing. spacing: the due updates since the last applied one (land_aids.hpp passes
+// nhcRestEvery's), so the rocking is weighted for spacing * every_samples IMU samples (at least 1).
 template <int N>
-NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, double interval = 0.0);
+NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing = 1);
 
 }  // namespace nav
