@@ -114,10 +114,11 @@ struct IdleMotionConfig {
   }
 };
 
-// The non-holonomic constraint (nhc.hpp: its frames and model). Its noise is a car's departure
-// from the constraint: a lateral velocity of sigma_lateral plus the cornering slip
-// slip_per_lateral_accel s a_lat (with the filter's own forward speed s and lateral acceleration
-// a_lat = s omega_z), and a vertical velocity of sigma_vertical, each correlated over its tau.
+// The non-holonomic constraint (nhc.hpp: its frames and model). A car departs from it by the
+// cornering slip slip_per_lateral_accel s a_lat (with the filter's own forward speed s and lateral
+// acceleration a_lat = s omega_z), which every layout takes off the measurement as its known mean,
+// and by random lateral and vertical velocities of sigma_lateral and sigma_vertical, each
+// correlated over its tau, which are the noise.
 // Updates every_samples apart (interval dt_u) then carry correlated errors; the update weights them
 // as white noise of equal low-frequency power, R_u = sigma^2 max(1, 2 tau / dt_u) (a first-order
 // Gauss-Markov process has PSD 2 sigma^2 tau at zero frequency, white samples dt_u apart R_u dt_u),

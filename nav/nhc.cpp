@@ -121,27 +121,23 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
   H.row(1) = H_v.row(2);
   // The cornering slip K s^2 omega_z (the truth's: sim/truth_profile.cpp; the rear axle slides out
   // of a left turn, omega_z > 0, to the right) at the filter's forward speed s and last compensated
-  // rate. The white-noise treatment counts it as noise; the slip layouts take it off as the known
-  // mean, and then it is part of the prediction: its Jacobian (s through the forward row, omega_z
-  // through the gyro states) joins H and the rate sample's white noise joins R. In a turn at 6 m/s
-  // the speed term alone is 0.4 mm/s per 0.05 m/s of speed error, more than their floor of R.
+  // rate. It is known from the same model the noise comes from, and it holds with one sign through
+  // a whole turn, so every layout takes it off as the known mean: its Jacobian (s through the
+  // forward row, omega_z through the gyro states) joins H and the rate sample's white noise joins R.
+  // (Counted as noise instead, as the white-noise layouts did until this change, its mean went into
+  // the corrections turn after turn: a mean height error of -0.12 m on urban_outages_nhc.) In a turn
+  // at 6 m/s the speed term alone is 0.4 mm/s per 0.05 m/s of speed error, more than the floor of R.
   const double K = c.slip_per_lateral_accel, sp = v_v.y(), w_z = omega_ib_b.z();
   const double slip = K * sp * sp * w_z;
   const double J_w = K * sp * sp;  // d slip / d omega_z
-  double var_rate = 0.0;
-  if constexpr (L::kHasSlip) {
-    H.row(0) -= (2.0 * K * sp * w_z) * H_v.row(1);
-    // (The slip applied, fade(s) u below, also changes with the forward speed, u fade'(s), but that
-    // term is bilinear in two uncertain quantities: linearised at the estimate u it would tell the
-    // filter its speed through a slip it does not know. It stays out of H: 7e-6 m/s at 12 m/s for
-    // 0.05 m/s of speed error and a 0.03 m/s slip, a twentieth of the floor of R.)
-    if constexpr (L::kHasBias) H(0, L::kGyroDrift.index + 2) -= J_w;
-    if constexpr (L::kHasScale) H(0, L::kGyroScale.index + 2) -= J_w * w_z;
-    if constexpr (L::kHasGSens)
-      for (int j = 0; j < 3; ++j) H(0, L::kGyroGSens.index + 6 + j) -= J_w * f_ib_b(j);
-    const double arw_z = ekf.config().imu.gyro_arw.z();
-    if (dt_s > 0.0) var_rate = J_w * J_w * arw_z * arw_z / dt_s;
-  }
+  const double arw_z = ekf.config().imu.gyro_arw.z();
+  const double var_rate = dt_s > 0.0 ? J_w * J_w * arw_z * arw_z / dt_s : 0.0;
+  nu(0) -= slip;
+  H.row(0) -= (2.0 * K * sp * w_z) * H_v.row(1);
+  if constexpr (L::kHasBias) H(0, L::kGyroDrift.index + 2) -= J_w;
+  if constexpr (L::kHasScale) H(0, L::kGyroScale.index + 2) -= J_w * w_z;
+  if constexpr (L::kHasGSens)
+    for (int j = 0; j < 3; ++j) H(0, L::kGyroGSens.index + 6 + j) -= J_w * f_ib_b(j);
   toFilterCoordinates<N, 2>(ekf, s, H);
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero(), R_u;
   if constexpr (L::kHasSlip) {
@@ -153,10 +149,14 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
     }
     // The car's velocity carries the slip process u faded by its speed, fade(s) u (the truth's
     // model, sim/vehicle_motion.hpp): H = -fade on the slip columns. At rest the slip is then
-    // unobserved, as it is: a standing car does not show it.
+    // unobserved, as it is: a standing car does not show it. (fade(s) u also changes with the
+    // forward speed, u fade'(s), but that term is bilinear in two uncertain quantities: linearised
+    // at the estimate u it would tell the filter its speed through a slip it does not know. It
+    // stays out of H: 7e-6 m/s at 12 m/s for 0.05 m/s of speed error and a 0.03 m/s slip, a
+    // twentieth of the floor of R.)
     const double fade = nav::slipFade(sp, c.fade_speed);
     const Eigen::Vector2d& u = ekf.slipVelocity();
-    nu(0) -= slip + fade * u(0);
+    nu(0) -= fade * u(0);
     nu(1) -= fade * u(1);
     H(0, L::kSlip.index) = -fade;
     H(1, L::kSlip.index + 1) = -fade;
@@ -171,11 +171,13 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
       rep.status = Status::kBadInput;
       return rep;
     }
-    R(0, 0) = std::pow(c.sigma_lateral * fade, 2) + slip * slip + floor2;
+    R(0, 0) = std::pow(c.sigma_lateral * fade, 2) + floor2;
     R(1, 1) = std::pow(c.sigma_vertical * fade, 2) + floor2;
     R_u = R;
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
     R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
+    R(0, 0) += var_rate;  // white per sample: not a correlated error
+    R_u(0, 0) += var_rate;
   }
   // A stopped car rocks on its suspension (IdleMotionConfig), in both rows alike, in either
   // treatment (the slip states fade out at rest: they do not hold it).

@@ -143,6 +143,70 @@ TEST(Nhc, GivenTheSameState_ThenTheVehicleVelocityJacobianIsNumericalInEveryRowA
   EXPECT_GT((H.block<1, 3>(1, nav::state::kAtt.index).norm()), 5.0);
 }
 
+// The cornering slip K s^2 omega_z is known from the model the NHC's noise comes from, and it keeps
+// one sign through a whole turn: every layout takes it off as the known mean. Counted as zero-mean
+// noise instead (the white-noise layouts until they were changed), each turn's slip went into the
+// corrections with the same sign: a mean height error of -0.12 m on urban_outages_nhc.
+struct TurnUpdate {
+  nav::NhcUpdateReport report;
+  Eigen::Vector3d dv_l;  // the update's velocity correction [m/s]
+};
+
+TurnUpdate nhcInALeftTurn(double slip_per_lateral_accel, double lateral_mps) {
+  // A 15-state filter heading north at 6 m/s in a left turn at 0.4 rad/s (2.4 m/s^2 to the left,
+  // the specific force that keeps its velocity turning with the body), its velocity carrying
+  // lateral_mps to the right.
+  constexpr double kSpeed = 6.0, kRate = 0.4, kDt = 0.01;
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-3);
+  cfg.imu.accel_vrw.setConstant(1e-2);
+  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
+  cfg.imu.accel_bias.sigma.setConstant(1e-2);
+  cfg.nhc.on = true;
+  cfg.nhc.sigma_lateral = 0.03;
+  cfg.nhc.sigma_vertical = 0.03;
+  cfg.nhc.tau_lateral = 1.0;
+  cfg.nhc.slip_per_lateral_accel = slip_per_lateral_accel;
+  nav::NavState s0;
+  s0.lat = 0.5;
+  s0.v_l = Eigen::Vector3d(lateral_mps, kSpeed, 0.0);
+  nav::Ekf<15> ekf;
+  EXPECT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  EXPECT_EQ(ekf.predict(nav::incrementFromRates(kDt, kDt, Eigen::Vector3d(0, 0, kRate),
+                                                Eigen::Vector3d(-kSpeed * kRate, 0, 9.8))),
+            nav::Status::kOk);
+  const Eigen::Vector3d v_before = ekf.state().v_l;
+  TurnUpdate u;
+  u.report = nav::updateNhc(ekf, cfg.nhc);
+  u.dv_l = ekf.state().v_l - v_before;
+  return u;
+}
+
+TEST(Nhc, GivenACarSlidingOutOfATurnByItsCorneringSlip_WhenTheNhcUpdates_ThenItTakesTheSlipOffAsTheKnownMean) {
+  // Given: 1.5 deg of slip per g, so 0.038 m/s to the right at 6 m/s and 0.4 rad/s
+  const double K = 1.5 * M_PI / 180.0 / 9.80665;
+  const double slip = K * 6.0 * 6.0 * 0.4;
+  ASSERT_NEAR(slip, 0.0385, 5e-4);
+  // When the filter's velocity carries exactly that slip
+  const TurnUpdate known = nhcInALeftTurn(K, slip);
+  const TurnUpdate exact = nhcInALeftTurn(0.0, 0.0);  // a car with no cornering slip, on the same turn
+  // Then the innovation is what it is for a car without slip (the 0.01 s step's own lateral
+  // velocity, about 0.1 mm/s), and the update moves the velocity no more than it does there
+  ASSERT_EQ(known.report.status, nav::Status::kOk);
+  ASSERT_EQ(exact.report.status, nav::Status::kOk);
+  EXPECT_NEAR(known.report.innovation(0), exact.report.innovation(0), 2e-4);
+  EXPECT_LT(std::abs(exact.report.innovation(0)), 1e-3);
+  EXPECT_LT((known.dv_l - exact.dv_l).norm(), 2e-4);
+  // and its innovation variance carries the random slip, not the cornering slip's square (1.5e-3
+  // m^2/s^2, twice the random part): only the rate sample's noise through the cornering term, K s^2
+  // ARW, and the speed's share through H are added.
+  EXPECT_NEAR(known.report.S(0, 0), exact.report.S(0, 0), 0.02 * exact.report.S(0, 0));
+  // And a car that does not slide (lateral velocity zero) gives the slip as its innovation, with
+  // the sign of the truth's model: the rear axle slides out of a left turn to the right.
+  const TurnUpdate none = nhcInALeftTurn(K, 0.0);
+  EXPECT_NEAR(none.report.innovation(0), -slip, 1e-3);
+}
+
 // The 17- and 19-state layouts carry the car's random slip as states (nav/error_state.hpp, estimate
 // minus truth; first order, and second order with the slip's rate): the update compares the
 // constrained point's velocity with the slip estimate plus the cornering mean, H = -I on the slip
