@@ -155,6 +155,7 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   odo_scale_ = 0.0;
   slip_v_.setZero();
   slip_a_.setZero();
+  decay_ = MeanDecay{};  // the configuration's correlation times may differ from the last run's
   pending_dt_ = 0.0;
   pending_dvel_l_.setZero();
   pending_dtheta_b_.setZero();
@@ -213,10 +214,48 @@ template <int N>
 Status Ekf<N>::predict(const ImuIncrement& imu) {
   if (!initialised_) return Status::kNotInitialised;
   if (!(imu.dt > 0.0) || !imu.dtheta_b.allFinite() || !imu.dvel_b.allFinite()) return Status::kBadInput;
+  using L = StateLayout<N>;
+  // Every sensor state is a Gauss-Markov process about the value it was initialised with (zero,
+  // or the bias the static alignment measured: error_model.cpp has F = -1 / tau on its error).
+  // That error model holds only if the estimate follows the process's conditional mean,
+  // b' = -(b - b0) / tau, between updates: held constant, as it was, the true error e = b - b_hat
+  // gains the forcing -(b_hat - b0) / tau that P does not carry. On highway_1h's 1450 s straight
+  // the z-gyro error grew to 148 deg/h RMS against the filter's 129-134 (the held estimate
+  // predicts 149, the decayed one 137), and the heading with it.
+  if (imu.dt != decay_.dt) {  // a log's jittering clock recomputes them, so only the layout's own
+    const auto e = [&](const Eigen::Vector3d& tau) { return (-imu.dt / tau.array()).exp().matrix().eval(); };
+    const ImuNoiseModel& m = cfg_.imu;
+    decay_.dt = imu.dt;
+    if constexpr (L::kHasBias) {
+      decay_.gyro_drift = e(m.gyro_drift.tau);
+      decay_.accel_bias = e(m.accel_bias.tau);
+    }
+    if constexpr (L::kHasScale) {
+      decay_.gyro_scale = e(m.gyro_scale.tau);
+      decay_.accel_scale = e(m.accel_scale.tau);
+    }
+    if constexpr (L::kHasGpsError) decay_.gps_error = e(cfg_.gps_pos_error.tau);
+    if constexpr (L::kHasGSens) decay_.gyro_g_sens = std::exp(-imu.dt / m.gyro_g_sensitivity_tau);
+    if constexpr (L::kHasOdoScale) decay_.odo_scale = std::exp(-imu.dt / cfg_.odometer.scale_tau);
+    if constexpr (L::kSlipOrder == 1) {
+      decay_.slip_lateral = std::exp(-imu.dt / cfg_.nhc.state_tau_lateral);
+      decay_.slip_vertical = std::exp(-imu.dt / cfg_.nhc.state_tau_vertical);
+    }
+  }
+  if constexpr (L::kHasBias) {
+    gyro_drift_b_ = gyro_drift0_b_ + (gyro_drift_b_ - gyro_drift0_b_).cwiseProduct(decay_.gyro_drift);
+    accel_bias_b_ = accel_bias0_b_ + (accel_bias_b_ - accel_bias0_b_).cwiseProduct(decay_.accel_bias);
+  }
+  if constexpr (L::kHasScale) {
+    gyro_scale_b_ = gyro_scale_b_.cwiseProduct(decay_.gyro_scale);
+    accel_scale_b_ = accel_scale_b_.cwiseProduct(decay_.accel_scale);
+  }
+  if constexpr (L::kHasGSens) gyro_g_sens_b_ *= decay_.gyro_g_sens;
+  if constexpr (L::kHasOdoScale) odo_scale_ *= decay_.odo_scale;
+  if constexpr (L::kHasGpsError) gps_error_enu_ = gps_error_enu_.cwiseProduct(decay_.gps_error);
   ImuIncrement c = imu;
   c.dtheta_b -= gyro_drift_b_ * imu.dt;
   c.dvel_b -= accel_bias_b_ * imu.dt;
-  using L = StateLayout<N>;
   if constexpr (L::kHasScale) {
     // measured = (1 + s) true + b: the bias first, then the scale.
     c.dtheta_b = c.dtheta_b.cwiseQuotient(Eigen::Vector3d::Ones() + gyro_scale_b_);
@@ -224,13 +263,9 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
   }
   // The g-sensitivity acts on the specific force the gyro feels: w = w_meas - G f, f compensated.
   if constexpr (L::kHasGSens) c.dtheta_b -= gyro_g_sens_b_ * c.dvel_b;
-  if constexpr (L::kHasGpsError) {
-    // The estimate follows its Gauss-Markov mean, e' = -e / tau.
-    for (int i = 0; i < 3; ++i) gps_error_enu_(i) *= std::exp(-imu.dt / cfg_.gps_pos_error.tau(i));
-  }
   if constexpr (L::kSlipOrder == 1) {
-    slip_v_(0) *= std::exp(-imu.dt / cfg_.nhc.state_tau_lateral);
-    slip_v_(1) *= std::exp(-imu.dt / cfg_.nhc.state_tau_vertical);
+    slip_v_(0) *= decay_.slip_lateral;
+    slip_v_(1) *= decay_.slip_vertical;
   } else if constexpr (L::kSlipOrder == 2) {
     // The pair's mean follows its own dynamics (error_model.hpp), exactly over the sample.
     for (int i = 0; i < 2; ++i) {

@@ -243,6 +243,14 @@ class Ekf {
   double odo_scale_ = 0.0;
   Eigen::Vector2d slip_v_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d slip_a_ = Eigen::Vector2d::Zero();
+  // exp(-dt / tau) of each Gauss-Markov estimate for the last sample interval dt (predict():
+  // the estimates follow their conditional mean), recomputed only when dt changes.
+  struct MeanDecay {
+    double dt = -1.0;
+    Eigen::Vector3d gyro_drift, accel_bias, gyro_scale, accel_scale, gps_error;
+    double gyro_g_sens = 1.0, odo_scale = 1.0, slip_lateral = 1.0, slip_vertical = 1.0;
+  };
+  MeanDecay decay_;
   // Covariance propagation pending since the last flush: time, and the compensated increments
   // in l (specific force) and b (rate and specific force, for the scale-factor blocks).
   double pending_dt_ = 0.0;

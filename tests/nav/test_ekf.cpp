@@ -2,6 +2,7 @@
 // the innovation gate, feedback and reset, the ekf9 state set, and alignment.
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/chi_squared.hpp>
 #include <numbers>
 #include <random>
 
@@ -257,4 +258,70 @@ TEST(Ekf, BadInputIsAStatusNotACrash) {
   nav::GpsFix f = fixAt(restState(), 0, 0, 0, Eigen::Vector3d::Zero());
   f.pos_std_enu.x() = 0.0;
   EXPECT_EQ(ekf.updateGps(testnav::validNow(f, ekf)).status, nav::Status::kBadInput);
+}
+
+// The sensor states are Gauss-Markov processes about their initial value (here zero; F = -1 / tau
+// on their errors, error_model.cpp); that model is only true of the error if the estimate follows
+// the process's conditional mean, b_hat' = -(b_hat - b0) / tau, between updates. Given 400 filters
+// initialised at zero whose gyro and accelerometer bias estimates the feedback then moved where a
+// converged filter would leave them (estimate drawn from the stationary process's sigma^2 - P0,
+// the truth within P0 of it), when each coasts one
+// correlation time with no update while its truth evolves as the exact discrete Gauss-Markov
+// process, then the bias blocks' NEES (3 dof each) averaged over the filters is inside the
+// chi-square 99.9 % bounds. An estimate held constant leaves an error of variance
+// P0 e^-2 + (sigma^2 - P0)(1 - e^-1)^2 + sigma^2 (1 - e^-2) against P's P0 e^-2 + sigma^2 (1 - e^-2):
+// NEES 1.43 per dof here, far outside.
+TEST(Ekf, GivenBiasEstimatesAndNoUpdates_WhenCoastingOneCorrelationTime_ThenTheBiasErrorsMatchTheirCovariance) {
+  constexpr int kFilters = 400;
+  constexpr double kTau = 20.0, kDt = 0.02;
+  constexpr int kSteps = static_cast<int>(kTau / kDt);
+  nav::FilterConfig cfg = mpuConfig();
+  const Eigen::Vector3d sigma_g = Eigen::Vector3d::Constant(0.05 * kDeg);
+  const Eigen::Vector3d sigma_a = Eigen::Vector3d::Constant(1e-3 * 9.80665);
+  cfg.imu.gyro_drift = {sigma_g, Eigen::Vector3d::Constant(kTau)};
+  cfg.imu.accel_bias = {sigma_a, Eigen::Vector3d::Constant(kTau)};
+  cfg.p0.gyro_drift = sigma_g / 4.0;
+  cfg.p0.accel_bias = sigma_a / 4.0;
+  std::mt19937_64 rng(20261224);
+  std::normal_distribution<double> n01;
+  const auto draw = [&](const Eigen::Vector3d& s) { return Eigen::Vector3d(s(0) * n01(rng), s(1) * n01(rng), s(2) * n01(rng)); };
+  const double phi = std::exp(-kDt / kTau);
+  double nees_g = 0.0, nees_a = 0.0;
+  for (int k = 0; k < kFilters; ++k) {
+    // Given
+    const Eigen::Vector3d bg_hat = draw((sigma_g.array().square() - (sigma_g / 4.0).array().square()).sqrt().matrix());
+    const Eigen::Vector3d ba_hat = draw((sigma_a.array().square() - (sigma_a / 4.0).array().square()).sqrt().matrix());
+    Eigen::Vector3d bg = bg_hat + draw(sigma_g / 4.0), ba = ba_hat + draw(sigma_a / 4.0);
+    nav::NavState s0 = restState();
+    nav::Ekf<15> ekf;
+    ASSERT_EQ(ekf.initialise(cfg, s0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+    nav::Ekf<15>::Vector dx = nav::Ekf<15>::Vector::Zero();
+    dx.segment<3>(nav::StateLayout<15>::kGyroDrift.index) = bg_hat;
+    dx.segment<3>(nav::StateLayout<15>::kAccelBias.index) = ba_hat;
+    ekf.feedback(dx);
+    ASSERT_TRUE(ekf.gyroDrift().isApprox(bg_hat, 1e-12));
+    // When: a resting IMU's measurements carry the true biases
+    const Eigen::Matrix3d R_bl = s0.q_lb.toRotationMatrix().transpose();
+    const Eigen::Vector3d w_b = R_bl * nav::earth::omegaIeL(s0.lat);
+    const Eigen::Vector3d f_b = R_bl * Eigen::Vector3d(0, 0, 9.79);
+    for (int i = 1; i <= kSteps; ++i) {
+      ASSERT_EQ(ekf.predict(nav::incrementFromRates(i * kDt, kDt, w_b + bg, f_b + ba)), nav::Status::kOk);
+      bg = phi * bg + draw(sigma_g * std::sqrt(1.0 - phi * phi));
+      ba = phi * ba + draw(sigma_a * std::sqrt(1.0 - phi * phi));
+    }
+    ekf.flushCovariance();
+    // Then: error = truth - estimate for the sensor states (error_state.hpp)
+    using L = nav::StateLayout<15>;
+    const Eigen::Matrix3d Pg = ekf.covariance().block<3, 3>(L::kGyroDrift.index, L::kGyroDrift.index);
+    const Eigen::Matrix3d Pa = ekf.covariance().block<3, 3>(L::kAccelBias.index, L::kAccelBias.index);
+    const Eigen::Vector3d eg = bg - ekf.gyroDrift(), ea = ba - ekf.accelBias();
+    nees_g += eg.dot(Pg.ldlt().solve(eg));
+    nees_a += ea.dot(Pa.ldlt().solve(ea));
+  }
+  const boost::math::chi_squared chi(3.0 * kFilters);
+  const double lo = boost::math::quantile(chi, 0.0005) / kFilters, hi = boost::math::quantile(chi, 0.9995) / kFilters;
+  EXPECT_GT(nees_g / kFilters, lo);
+  EXPECT_LT(nees_g / kFilters, hi);
+  EXPECT_GT(nees_a / kFilters, lo);
+  EXPECT_LT(nees_a / kFilters, hi);
 }
