@@ -16,12 +16,11 @@
 #   issue 15).
 # - highway_1h_heading: highway_1h.yaml (issue 15), an hour of 850 s straights: the heading NEES
 #   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
-#   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose heading-column threshold takes its own tilt
-#   sigma (nav/filter_config.hpp), has no trial beyond 5 sigma (largest 4.49) and a trial-mean
-#   heading NEES of 1.11 +- 0.06, but its heading NEES is inside on 81.6 % of epochs: it climbs to
-#   1.21-1.24 against an upper bound of 1.205 over the straights after each curve (seeds 1, 2, 3:
-#   77.0, 97.7, 92.3 %; seed 3 has one trial that diverges at the first curve, entered 3.2 sigma
-#   off). iekf15 5.6 %: the invariant filter's own false heading information (README).
+#   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose bias estimates follow their Gauss-Markov
+#   mean (nav/ekf.cpp; held constant they made it 81.6 %), is inside on 97.1 % of epochs
+#   (invariant.yaml checks it) with a trial-mean heading NEES of 1.06 +- 0.06, but trial 51 ends
+#   5.10 sigma off (4.49 with the estimates held): a z-gyro error of about 8 sigma after the last
+#   curve. iekf15 5.6 %: the invariant filter's own false heading information (README).
 # - unknown_heading_ekf15: unknown_heading.yaml (issue 15). ekf15_full without the yaw bank
 #   converges within 60 s on 134 of 200 trials (the flipped basin), against the 99 % asked; with
 #   it (ekf15_gsf, iekf15_gsf) on 200 of 200, which invariant.yaml checks.
