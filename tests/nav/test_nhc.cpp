@@ -143,6 +143,19 @@ TEST(Nhc, GivenTheSameState_ThenTheVehicleVelocityJacobianIsNumericalInEveryRowA
   EXPECT_GT((H.block<1, 3>(1, nav::state::kAtt.index).norm()), 5.0);
 }
 
+// A filter's sensor noise for these update tests, with the constraint on at the given sigmas.
+nav::FilterConfig nhcTestConfig(double sigma_lateral, double sigma_vertical) {
+  nav::FilterConfig cfg;
+  cfg.imu.gyro_arw.setConstant(1e-3);
+  cfg.imu.accel_vrw.setConstant(1e-2);
+  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
+  cfg.imu.accel_bias.sigma.setConstant(1e-2);
+  cfg.nhc.on = true;
+  cfg.nhc.sigma_lateral = sigma_lateral;
+  cfg.nhc.sigma_vertical = sigma_vertical;
+  return cfg;
+}
+
 // The cornering slip K s^2 omega_z is known from the model the NHC's noise comes from, and it keeps
 // one sign through a whole turn: every layout takes it off as the known mean. Counted as zero-mean
 // noise instead (the white-noise layouts until they were changed), each turn's slip went into the
@@ -157,14 +170,7 @@ TurnUpdate nhcInALeftTurn(double slip_per_lateral_accel, double lateral_mps) {
   // the specific force that keeps its velocity turning with the body), its velocity carrying
   // lateral_mps to the right.
   constexpr double kSpeed = 6.0, kRate = 0.4, kDt = 0.01;
-  nav::FilterConfig cfg;
-  cfg.imu.gyro_arw.setConstant(1e-3);
-  cfg.imu.accel_vrw.setConstant(1e-2);
-  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
-  cfg.imu.accel_bias.sigma.setConstant(1e-2);
-  cfg.nhc.on = true;
-  cfg.nhc.sigma_lateral = 0.03;
-  cfg.nhc.sigma_vertical = 0.03;
+  nav::FilterConfig cfg = nhcTestConfig(0.03, 0.03);
   cfg.nhc.tau_lateral = 1.0;
   cfg.nhc.slip_per_lateral_accel = slip_per_lateral_accel;
   nav::NavState s0;
@@ -214,14 +220,7 @@ TEST(Nhc, GivenACarSlidingOutOfATurnByItsCorneringSlip_WhenTheNhcUpdates_ThenItT
 template <int N>
 void slipStatesSplitTheInnovation() {
   // Given: a filter driving north at 10 m/s whose computed velocity has 0.05 m/s sideways
-  nav::FilterConfig cfg;
-  cfg.imu.gyro_arw.setConstant(1e-3);
-  cfg.imu.accel_vrw.setConstant(1e-2);
-  cfg.imu.gyro_drift.sigma.setConstant(1e-4);
-  cfg.imu.accel_bias.sigma.setConstant(1e-2);
-  cfg.nhc.on = true;
-  cfg.nhc.sigma_lateral = 0.05;
-  cfg.nhc.sigma_vertical = 0.03;
+  nav::FilterConfig cfg = nhcTestConfig(0.05, 0.03);
   cfg.nhc.state_tau_lateral = 1.0;
   cfg.nhc.state_tau_vertical = 0.2;
   cfg.nhc.pair_tau_lateral = {0.87, 0.2};
