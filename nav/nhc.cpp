@@ -161,7 +161,6 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
     H(0, L::kSlip.index) = -fade;
     H(1, L::kSlip.index + 1) = -fade;
     R = Eigen::Matrix2d::Identity() * (c.residual_sigma * c.residual_sigma);
-    R(0, 0) += var_rate;
     R_u = R;
   } else {
     // The random slip faded by the filter's own speed as the truth's (a car at rest obeys the
@@ -176,9 +175,11 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
     R_u = R;
     R_u(0, 0) *= std::max(1.0, 2.0 * c.tau_lateral / dt_u);
     R_u(1, 1) *= std::max(1.0, 2.0 * c.tau_vertical / dt_u);
-    R(0, 0) += var_rate;  // white per sample: not a correlated error
-    R_u(0, 0) += var_rate;
   }
+  // The rate sample's noise through the cornering mean, in either treatment: white per sample, so
+  // the update weights it as it is.
+  R(0, 0) += var_rate;
+  R_u(0, 0) += var_rate;
   // A stopped car rocks on its suspension (IdleMotionConfig), in both rows alike, in either
   // treatment (the slip states fade out at rest: they do not hold it).
   {
