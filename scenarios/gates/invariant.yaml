@@ -19,8 +19,9 @@
 #   (nav/ekf.cpp): issue 15's per-epoch figure, the heading NEES inside its band on at least 90 %
 #   of epochs (97.1 %; 81.6 % with the estimates held), and the trial-mean heading NEES within
 #   0.05 of 1 by the t test (1.06 +- 0.06; the bound and its statistics are ci.yaml's). Issue 15's
-#   "no trial beyond 5 sigma" is not met since that change (trial 51: 5.10, 4.49 before; its z-gyro
-#   error after the last curve is about 8 sigma in both) and stays in targets.yaml.
+#   "no trial beyond 5 sigma" is not met since that change (trial 51: 5.10, 4.49 before; its true
+#   z bias climbs 4 sigma of its increment over the last straight, which no estimate follows there,
+#   README) and stays in targets.yaml.
 name: invariant
 bootstrap: {resamples: 2000, seed: 20261214}
 checks:

@@ -19,8 +19,10 @@
 #   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose bias estimates follow their Gauss-Markov
 #   mean (nav/ekf.cpp; held constant they made it 81.6 %), is inside on 97.1 % of epochs
 #   (invariant.yaml checks it) with a trial-mean heading NEES of 1.06 +- 0.06, but trial 51 ends
-#   5.10 sigma off (4.49 with the estimates held): a z-gyro error of about 8 sigma after the last
-#   curve. iekf15 5.6 %: the invariant filter's own false heading information (README).
+#   5.10 sigma off (4.49 with the estimates held): its true z bias climbs 4 sigma of its increment
+#   over the last straight, where the heading tells the filter nothing; three trials exceed 4.3
+#   sigma, more than a consistent filter shows (README). iekf15 5.6 %: the invariant filter's own
+#   false heading information (README).
 # - unknown_heading_ekf15: unknown_heading.yaml (issue 15). ekf15_full without the yaw bank
 #   converges within 60 s on 134 of 200 trials (the flipped basin), against the 99 % asked; with
 #   it (ekf15_gsf, iekf15_gsf) on 200 of 200, which invariant.yaml checks.

@@ -265,10 +265,9 @@ TEST(Ekf, BadInputIsAStatusNotACrash) {
 // the process's conditional mean, b_hat' = -(b_hat - b0) / tau, between updates. Given 400 filters
 // initialised at zero whose gyro and accelerometer bias estimates the feedback then moved where a
 // converged filter would leave them (estimate drawn from the stationary process's sigma^2 - P0,
-// the truth within P0 of it), when each coasts one
-// correlation time with no update while its truth evolves as the exact discrete Gauss-Markov
-// process, then the bias blocks' NEES (3 dof each) averaged over the filters is inside the
-// chi-square 99.9 % bounds. An estimate held constant leaves an error of variance
+// the truth within P0 of it), when each coasts one correlation time with no update while its
+// truth evolves as the exact discrete Gauss-Markov process, then the bias blocks' NEES (3 dof
+// each) averaged over the filters is inside the chi-square 99.9 % bounds. An estimate held constant leaves an error of variance
 // P0 e^-2 + (sigma^2 - P0)(1 - e^-1)^2 + sigma^2 (1 - e^-2) against P's P0 e^-2 + sigma^2 (1 - e^-2):
 // NEES 1.43 per dof here, far outside.
 TEST(Ekf, GivenBiasEstimatesAndNoUpdates_WhenCoastingOneCorrelationTime_ThenTheBiasErrorsMatchTheirCovariance) {
