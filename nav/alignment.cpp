@@ -112,6 +112,8 @@ void Aligner::addImu(const ImuIncrement& imu) {
     }
   }
   q_b0b_ = (q_b0b_ * quatFromRotationVector(imu.dtheta_b - static_rate_b_ * imu.dt)).normalized();
+  wait_dtheta_b_ += imu.dtheta_b;
+  wait_dvel_b_ += imu.dvel_b;
 }
 
 AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azimuth, AlignedStart& out) const {
@@ -183,6 +185,12 @@ AlignWait Aligner::tryStart(const GpsFix& fix_in, double t_now, double given_azi
   out.azimuth_sigma = azimuth_sigma;
   out.course_speed = s_.azimuth_given ? 0.0 : std::hypot(v_l.x(), v_l.y());
   out.wait_s = wait;
+  out.R_lb_level = al.R_lb_level;
+  out.wait_dtheta_b = wait_dtheta_b_;
+  out.wait_dvel_b = wait_dvel_b_;
+  out.f_static_b = s_.level_s > 0.0 ? leveller_.meanSpecificForceB() : Eigen::Vector3d::Zero();
+  out.omega_static_b = static_rate_b_;
+  out.tilt_from_levelling = s_.level_s > 0.0;
   return AlignWait::kNone;
 }
 
@@ -258,10 +266,12 @@ Eigen::Matrix<double, 15, 15> alignmentCovariance(const FilterConfig& cfg, const
   Patt(0, 0) += tilt_noise_sigma * tilt_noise_sigma;
   Patt(1, 1) += tilt_noise_sigma * tilt_noise_sigma;
   Patt(2, 2) += azimuth_sigma * azimuth_sigma;
-  // d(eps)/d(b_g): only the tilt when the azimuth is taken from the course at the end of the wait,
-  // which absorbs any rotation the gyros integrated about the vertical.
+  // d(eps)/d(b_g): only the tilt. The azimuth, the course's or a given one, is the forward axis'
+  // at the start, the end of the wait, which absorbs any rotation the gyros integrated about the
+  // vertical. (A given azimuth kept the vertical here before: a heading variance and a
+  // heading-drift correlation the truth does not have.)
   Eigen::Matrix3d Jg = s.q_lb.toRotationMatrix() * wait_s;
-  if (azimuth_from_velocity) Jg.row(2).setZero();
+  Jg.row(2).setZero();
   Patt += Jg * Pg * Jg.transpose();
   Patt += (cfg.imu.gyro_arw.cwiseProduct(cfg.imu.gyro_arw) * wait_s).asDiagonal();
   P.block<3, 3>(6, 6) = Patt;
@@ -319,6 +329,35 @@ Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const Align
       const double c_m2 = -std::min(P0(g, g), var_pos_m2);
       P0(i, g) = P0(g, i) = c_m2 / mpu(i);
     }
+  }
+  if constexpr (L::kHasGSens || L::kHasScale) {
+    // The motion-scaled sensor errors in the start (header): x_start = T x, P0 -> T P0 T^T.
+    constexpr int A = state::kAtt.index, G = state::kGyroDrift.index;
+    Eigen::Matrix3d J_eps_w = st.state.q_lb.toRotationMatrix();  // tilt of the wait per rate error
+    J_eps_w.row(2).setZero();  // the azimuth is the one at the start (alignmentCovariance)
+    const double g = earth::normalGravity(st.state.lat, st.state.h).g;
+    const Eigen::Matrix3d J_eps_fa = st.tilt_from_levelling
+                                         ? Eigen::Matrix3d(-(1.0 / g) * skew(Eigen::Vector3d::UnitZ()) * st.R_lb_level)
+                                         : Eigen::Matrix3d::Zero();
+    // What the wait integrated beyond the static mean rate taken out (all of it when none was).
+    const bool from_static = !st.omega_static_b.isZero(0.0);
+    const Eigen::Vector3d f_int = st.wait_dvel_b - (from_static ? Eigen::Vector3d(st.f_static_b * st.wait_s) : Eigen::Vector3d::Zero());
+    const Eigen::Vector3d w_int = st.wait_dtheta_b - st.omega_static_b * st.wait_s;
+    Eigen::Matrix<double, N, N> T = Eigen::Matrix<double, N, N>::Identity();
+    if constexpr (L::kHasGSens)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const int k = L::kGyroGSens.index + 3 * i + j;
+          T.template block<3, 1>(A, k) = J_eps_w.col(i) * f_int(j);
+          if (from_static) T(G + i, k) = -st.f_static_b(j);
+        }
+    if constexpr (L::kHasScale)
+      for (int i = 0; i < 3; ++i) {
+        T.template block<3, 1>(A, L::kGyroScale.index + i) = J_eps_w.col(i) * w_int(i);
+        if (from_static) T(G + i, L::kGyroScale.index + i) = -st.omega_static_b(i);
+        T.template block<3, 1>(A, L::kAccelScale.index + i) = J_eps_fa.col(i) * st.f_static_b(i);
+      }
+    P0 = (T * P0 * T.transpose()).eval();
   }
   return P0;
 }

@@ -104,6 +104,15 @@ struct AlignedStart {
   double azimuth_sigma = 0.0;                // [rad] the given one, or the course's from the GPS error
   double course_speed = 0.0;                 // horizontal speed of the course's fix [m/s]; 0: azimuth given
   double wait_s = 0.0;                       // from the end of levelling to the start [s]
+  // What the layouts with scale-factor or g-sensitivity states need to correlate those states with
+  // the start (startCovariance): the errors that scale with the motion moved the attitude during
+  // the wait and entered the levelling and the static mean rate too.
+  Eigen::Matrix3d R_lb_level = Eigen::Matrix3d::Identity();  // the levelled attitude turned to the azimuth
+  Eigen::Vector3d wait_dtheta_b = Eigen::Vector3d::Zero();   // sum of the rate increments over the wait [rad]
+  Eigen::Vector3d wait_dvel_b = Eigen::Vector3d::Zero();     // sum of the velocity increments over the wait [m/s]
+  Eigen::Vector3d f_static_b = Eigen::Vector3d::Zero();      // levelling's mean specific force [m/s^2]; 0: given
+  Eigen::Vector3d omega_static_b = Eigen::Vector3d::Zero();  // static mean rate taken out [rad/s]; 0: none
+  bool tilt_from_levelling = false;
 };
 
 // The initial covariance of an N-state filter (error_state.hpp layouts) from an aligned start: the
@@ -115,6 +124,16 @@ struct AlignedStart {
 // for an error of its own and spends minutes (several times tau) unlearning it (position NEES 5
 // against 3 for the first 200 s of paper_drive). Clamped to the position variance when a p0_pos
 // smaller than sigma_gps was given, so P stays positive semidefinite.
+// The layouts with gyro g-sensitivity G or scale-factor states: the start's errors also hold those
+// errors, which the alignment's 15-state covariance leaves to the bias sigmas. Over the wait the
+// gyros turned the attitude by R_lb (G int f dt + diag(int w dt) s_g) (R_lb held at its start value,
+// as for the drift; the tilt only: the azimuth, given or the course, is the start's); a static mean rate
+// taken as the drift holds G f_s + diag(w_s) s_g, which the drift state then carries with the
+// opposite sign and the wait no longer sees; the levelling took the horizontal part of
+// diag(f_s) s_a for gravity like the accelerometer bias. x_start = T x with T = I plus those
+// columns, P0 -> T P0 T^T. Without it the tilt of the wait told the filter the drift alone
+// (urban_outages_full_errors: x/y drift sigma 87-96 deg/h against an error of 330-380, the
+// g-sensitivity's own 360 deg/h it never learnt). A user's p0_att rescales the alignment's part only.
 template <int N>
 Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const AlignedStart& st);
 
@@ -150,6 +169,8 @@ class Aligner {
   double tilt_noise_sigma_ = 0.0;
   Eigen::Vector3d static_rate_b_ = Eigen::Vector3d::Zero();  // taken out during the wait
   Eigen::Quaterniond q_b0b_ = Eigen::Quaterniond::Identity();  // body rotation since levelling
+  Eigen::Vector3d wait_dtheta_b_ = Eigen::Vector3d::Zero();     // increments summed since levelling
+  Eigen::Vector3d wait_dvel_b_ = Eigen::Vector3d::Zero();
 };
 
 // The levelled attitude `tilt` followed by the body rotation since levelling q_b0b, turned about

@@ -1,11 +1,15 @@
 // The alignment (nav/alignment.hpp) on exact data at rest: the attitude carried between levelling
 // and the start is the attitude against the local frame, whether the static mean rate is taken
 // out (gyro_bias_from_static) or the local frame's rotation is applied at the start; and the
-// static mean rate minus the Earth's rate is the gyro-bias estimate.
+// static mean rate minus the Earth's rate is the gyro-bias estimate; and the start covariance of the
+// layouts with g-sensitivity and scale-factor states holds what those errors did before the start.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
+#include <random>
+
+#include <boost/math/distributions/chi_squared.hpp>
 
 #include <Eigen/Cholesky>
 
@@ -240,6 +244,103 @@ TEST(Alignment, GivenACarThatSlips_WhenTheAzimuthComesFromTheCourse_ThenTheSlipA
   Eigen::Matrix<double, 15, 15> d = P_car - P_plain;
   d(8, 8) = 0.0;
   EXPECT_EQ(d.cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The start of the 33-state layout (bias, scale factor and g-sensitivity states) over many draws of
+// the sensor errors at rest: the start errors of the attitude and the sensor states against
+// startCovariance<33>. bias_from_static: the static mean rate is the gyro-drift estimate.
+double meanStartNees(bool bias_from_static, int draws) {
+  using L = nav::StateLayout<33>;
+  // A short wait and a small drift keep the wait's rotation (0.15 deg) first order against the
+  // angle random walk that the start covariance must also hold.
+  constexpr double dt = 0.02, level_s = 60.0, wait_s = 1.0, g = 9.79;
+  const double arw = 0.005 * kDeg, vrw = 400e-6 * g, sigma_A = 1e-3;
+  const double sigma_b = 0.05 * kDeg, sigma_G = 0.1 * kDeg / g, sigma_sg = 2e-3, sigma_a = 0.01, sigma_sa = 1e-3;
+  nav::AlignmentSettings s;
+  s.level_s = level_s;
+  s.azimuth_given = true;
+  s.azimuth_sigma = sigma_A;
+  s.gyro_bias_from_static = bias_from_static;
+  nav::FilterConfig cfg;
+  cfg.imu.accel_vrw.setConstant(vrw);
+  cfg.imu.gyro_arw.setConstant(arw);
+  cfg.imu.gyro_drift.sigma.setConstant(sigma_b);
+  cfg.imu.gyro_drift.tau.setConstant(1e9);
+  cfg.imu.accel_bias.sigma.setConstant(sigma_a);
+  cfg.imu.accel_bias.tau.setConstant(1e9);
+  cfg.imu.gyro_scale.sigma.setConstant(sigma_sg);
+  cfg.imu.accel_scale.sigma.setConstant(sigma_sa);
+  cfg.imu.gyro_g_sensitivity_sigma.setConstant(sigma_G);
+  cfg.gps_pos_error.sigma.setConstant(1.0);
+  // The static mean measured the bias to its noise (the g-sensitivity's part it took for bias).
+  if (bias_from_static) cfg.p0.gyro_drift.setConstant(arw / std::sqrt(level_s));
+  const nav::EulerAngles att{2.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg};
+  const Eigen::Quaterniond q_true = nav::quatLbFromEuler(att);
+  const Eigen::Matrix3d R_bl = q_true.toRotationMatrix().transpose();
+  const Eigen::Vector3d w_b = R_bl * nav::earth::omegaIeL(kLat);
+  const Eigen::Vector3d f_b = R_bl * Eigen::Vector3d(0.0, 0.0, nav::earth::normalGravity(kLat, kH).g);
+  std::mt19937_64 rng(20261224);
+  std::normal_distribution<double> n01;
+  const auto draw = [&](double sigma) { return Eigen::Vector3d(sigma * n01(rng), sigma * n01(rng), sigma * n01(rng)); };
+  int idx[24], m = 0;
+  for (const nav::StateBlock b : {L::kAtt, L::kGyroDrift, L::kAccelBias, L::kGyroScale, L::kAccelScale, L::kGyroGSens})
+    for (int k = 0; k < b.dof; ++k) idx[m++] = b.index + k;
+  double sum = 0.0;
+  for (int d = 0; d < draws; ++d) {
+    const Eigen::Vector3d b = draw(sigma_b), ba = draw(sigma_a), sg = draw(sigma_sg), sa = draw(sigma_sa);
+    Eigen::Matrix3d G;
+    for (int i = 0; i < 3; ++i) G.row(i) = draw(sigma_G).transpose();
+    nav::Aligner a;
+    EXPECT_EQ(a.configure(s, cfg), nav::Status::kOk);
+    const auto n = static_cast<int>(std::lround((level_s + wait_s) / dt));
+    const Eigen::Vector3d w_meas = w_b + sg.cwiseProduct(w_b) + b + G * f_b, f_meas = f_b + sa.cwiseProduct(f_b) + ba;
+    for (int k = 1; k <= n; ++k) {
+      nav::ImuIncrement inc = nav::incrementFromRates(k * dt, dt, w_meas, f_meas);
+      inc.dtheta_b += draw(arw * std::sqrt(dt));
+      inc.dvel_b += draw(vrw * std::sqrt(dt));
+      a.addImu(inc);
+    }
+    nav::AlignedStart st;
+    EXPECT_EQ(a.tryStart(fixAtRest(n * dt), n * dt, att.azimuth + sigma_A * n01(rng), st), nav::AlignWait::kNone);
+    const Eigen::Matrix<double, 33, 33> P0 = nav::startCovariance<33>(cfg, st);
+    // Errors as error_state.hpp defines them: the attitude computed against true, the sensor
+    // states true minus the filter's initial estimate (the drift's: st.gyro_drift0_b).
+    Eigen::Matrix<double, 33, 1> e = Eigen::Matrix<double, 33, 1>::Zero();
+    const Eigen::AngleAxisd eps(st.state.q_lb * q_true.conjugate());
+    e.segment<3>(L::kAtt.index) = eps.angle() * eps.axis();
+    e.segment<3>(L::kGyroDrift.index) = b - st.gyro_drift0_b;
+    e.segment<3>(L::kAccelBias.index) = ba;
+    e.segment<3>(L::kGyroScale.index) = sg;
+    e.segment<3>(L::kAccelScale.index) = sa;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) e(L::kGyroGSens.index + 3 * i + j) = G(i, j);
+    Eigen::Matrix<double, 24, 24> Ps;
+    Eigen::Matrix<double, 24, 1> es;
+    for (int i = 0; i < 24; ++i) {
+      es(i) = e(idx[i]);
+      for (int j = 0; j < 24; ++j) Ps(i, j) = P0(idx[i], idx[j]);
+    }
+    sum += es.dot(Ps.ldlt().solve(es));
+  }
+  return sum / draws;
+}
+
+TEST(Alignment, GivenScaleAndGSensitivityStates_WhenTheFilterStartsAfterAWaitAtRest_ThenTheStartCovarianceHoldsWhatTheyDid) {
+  // Given an IMU at rest whose gyros also see g-sensitivity G f and scale factors, and whose
+  // accelerometers see biases and scale factors, drawn from the filter's own sigmas
+  constexpr int kDraws = 400;
+  const boost::math::chi_squared chi(24.0 * kDraws);
+  const double lo = boost::math::quantile(chi, 0.0005) / kDraws, hi = boost::math::quantile(chi, 0.9995) / kDraws;
+  for (const bool from_static : {false, true}) {
+    // When it levels for 60 s, waits 1 s (the gyros turning the attitude by (b + G f) 1 s) and
+    // starts, with the static mean rate as the drift estimate or not
+    const double nees = meanStartNees(from_static, kDraws);
+    // Then the start errors of attitude and sensor states are chi-square distributed with 24 dof
+    // under startCovariance<33> (99.9 % bounds of the mean): without the g-sensitivity's part the
+    // wait's tilt or the static drift estimate (0.1 deg/s of G g) is far outside them
+    EXPECT_GT(nees, lo) << "bias from static " << from_static;
+    EXPECT_LT(nees, hi) << "bias from static " << from_static;
+  }
 }
 
 }  // namespace
