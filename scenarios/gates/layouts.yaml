@@ -84,3 +84,17 @@ checks:
       - {outage: 1, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 60, max_m: 187}
+  # The gyro states of the largest layout where the truth has what they stand for: on
+  # urban_outages_full_errors (g-sensitivity, scale factor, the 0.16 deg/s turn-on) ekf33's drift,
+  # scale-factor and g-sensitivity blocks inside their band on the binomial limit of their epochs.
+  # Before the start covariance held the g-sensitivity (nav::startCovariance) the drift block was
+  # inside on 0.5 % of epochs (the x/y drift sigma 87-96 deg/h against an error of 330-380); now
+  # 100 / 100 / 92.8 %. The velocity and attitude blocks of this scenario are targets.yaml's.
+  - name: full_errors_ekf33_gyro_states
+    scenario: ../urban_outages_full_errors.yaml
+    trials: 200
+    seed: 4
+    estimator: ekf33
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anees_groups: [gyro, gyro_scale, gyro_gsens]

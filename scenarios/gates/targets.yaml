@@ -12,8 +12,9 @@
 #   trials and seeds: the position, velocity and attitude block ANEES each inside its 95 % band on
 #   at least 90 % of epochs, the ANIS on at least 90 %, the horizontal RMS within 15 % of its
 #   sigma. Today paper_drive misses on the velocity block alone (88.3 %; 94.7-98.8 % on seeds 1-6),
-#   urban_outages_full_errors on velocity and attitude (67 and 80 %, the 0.16 deg/s gyro bias of
-#   issue 15).
+#   urban_outages_full_errors on velocity and attitude (66.6 and 81.1 %). Both below the band:
+#   the drift state holds the turn-on constant and the in-run wander as one random walk, and the
+#   misalignments are white noise; without those truth errors 98 / 92 % (README, layouts).
 # - highway_1h_heading: highway_1h.yaml (issue 15), an hour of 850 s straights: the heading NEES
 #   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
 #   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose bias estimates follow their Gauss-Markov
