@@ -39,7 +39,7 @@ static_assert(sizeof(MomentSums) == 3 * 8 && sizeof(ChiSquareSums) == 4 * 8,
               "the sums must be padding-free so that their bytes are their value");
 static_assert(sizeof(EpochSums) == 2 * 8 + 2 * kChannels * sizeof(MomentSums) + (kNeesGroups + 3) * sizeof(ChiSquareSums),
               "EpochSums must be padding-free; update the memory figure in consistency.hpp if it changes");
-static_assert(sizeof(EpochSums) == 2192, "the memory figure in consistency.hpp's file comment says 2,192 bytes");
+static_assert(sizeof(EpochSums) == 2288, "the memory figure in consistency.hpp's file comment says 2,288 bytes");
 static_assert(sizeof(QuantileSketch) + (QuantileSketch::kBins + 2) * sizeof(std::int64_t) == 40'704,
               "the memory figure in consistency.hpp's file comment says 40,704 bytes per QuantileSketch");
 
@@ -266,6 +266,9 @@ const char* toString(NeesGroup g) {
     case NeesGroup::kAccelScale: return "accel_scale";
     case NeesGroup::kGyroGSens: return "gyro_gsens";
     case NeesGroup::kHeading: return "heading";
+    case NeesGroup::kGyroMisalign: return "gyro_misalign";
+    case NeesGroup::kAccelMisalign: return "accel_misalign";
+    case NeesGroup::kGyroWander: return "gyro_wander";
   }
   return "unknown";
 }
@@ -344,16 +347,17 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
 
   const auto value = [](const NeesResult& res, int dof) { return ChiSquareValue{res.ok() ? res.value : kNaN, dof}; };
   const int n = static_cast<int>(e.size());
-  // An optional block given zero sigma (a scenario without that error) is a set of known
-  // constants: zero variance, and for a filter that is right, zero error. Such states carry no
-  // degree of freedom and leave the whole-state NEES (its dof too); a zero-variance state with a
-  // non-zero error makes it +inf (the filter claims to know a value it has wrong). The core's
-  // states are not treated so: a zero variance there is a failed solve, as before.
+  // A sensor state given zero sigma (a scenario without that error: an optional block, or the
+  // 48-state layout's drift when the truth has neither turn-on constant nor rate random walk) is a
+  // known constant: zero variance, and for a filter that is right, zero error. Such states carry
+  // no degree of freedom and leave the whole-state NEES (its dof too); a zero-variance state with
+  // a non-zero error makes it +inf (the filter claims to know a value it has wrong). The
+  // navigation states are not treated so: a zero variance there is a failed solve, as before.
   Eigen::Index kept = 0;
   bool deterministic_wrong = false;
   Eigen::VectorXi idx(n);
   for (int i = 0; i < n; ++i) {
-    if (i >= nav::state::kFull && P(i, i) == 0.0) {
+    if (i >= nav::state::kNav && P(i, i) == 0.0) {
       deterministic_wrong = deterministic_wrong || e(i) != 0.0;
       continue;
     }
@@ -378,11 +382,13 @@ void setErrorsFromState(EpochRecord& r, const Eigen::Ref<const Eigen::VectorXd>&
       {NeesGroup::kAccel, L.accel_bias},          {NeesGroup::kGpsError, L.gps_error},
       {NeesGroup::kGyroScale, L.gyro_scale},      {NeesGroup::kAccelScale, L.accel_scale},
       {NeesGroup::kGyroGSens, L.gyro_g_sensitivity},
-      {NeesGroup::kHeading, nav::StateBlock{nav::state::kAtt.index + 2, 1}}};
+      {NeesGroup::kHeading, nav::StateBlock{nav::state::kAtt.index + 2, 1}},
+      {NeesGroup::kGyroMisalign, L.gyro_misalign}, {NeesGroup::kAccelMisalign, L.accel_misalign},
+      {NeesGroup::kGyroWander, L.gyro_wander}};
   for (const auto& [g, b] : blocks) {
     if (b.dof == 0 || b.index + b.dof > n) continue;
     // An optional block at zero sigma throughout is not estimated: its group stays absent.
-    if (b.index >= nav::state::kFull && (P.diagonal().segment(b.index, b.dof).array() == 0.0).all() &&
+    if (b.index >= nav::state::kNav && (P.diagonal().segment(b.index, b.dof).array() == 0.0).all() &&
         (e.segment(b.index, b.dof).array() == 0.0).all())
       continue;
     r.nees[index(g)] = value(nees(e.segment(b.index, b.dof), P.block(b.index, b.index, b.dof, b.dof)), b.dof);

@@ -16,7 +16,7 @@
 // increasing trial index and, within a trial, in increasing time (the engine runs a block of
 // trials in parallel and folds their records in trial order); add() enforces that order, so the
 // floating-point sums, and every result, are bit-identical for any thread count. EpochStatistics
-// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,192 bytes; 3600 epochs = 7.9 MB)
+// holds a fixed-size block of sums per epoch (sizeof(EpochSums) = 2,288 bytes; 3600 epochs = 8.2 MB)
 // and nothing per trial. OutageStatistics keeps no per-trial values either: each checkpoint holds
 // two fixed-size QuantileSketch histograms (horizontal, vertical) of 5081 int64 bin counts plus
 // the exact count, min, max and sum (40,704 bytes each), 81,424 bytes per checkpoint with its
@@ -105,11 +105,13 @@ Eigen::VectorXd errorStateToMetresScale(int n, double lat, double h);
 // kHeading is the up component of the attitude error alone (1 dof): for a land vehicle near level,
 // minus its azimuth error, the state a straight drive at constant speed does not observe.
 enum class NeesGroup : int {
-  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale, kGyroGSens, kHeading
+  kState = 0, kPosition, kVelocity, kAttitude, kGyro, kAccel, kGpsError, kGyroScale, kAccelScale, kGyroGSens, kHeading,
+  kGyroMisalign, kAccelMisalign, kGyroWander
 };
-inline constexpr std::size_t kNeesGroups = 11;
+inline constexpr std::size_t kNeesGroups = 14;
 // "state", "position", "velocity", "attitude", "gyro", "accel", "gps_error", "gyro_scale", "accel_scale",
-// "gyro_gsens" (9 dof), "heading" (1 dof)
+// "gyro_gsens" (9 dof), "heading" (1 dof), "gyro_misalign", "accel_misalign" (6 dof each), "gyro_wander"
+// (summary.json; epochs.csv has the ANEES columns of the groups up to heading)
 const char* toString(NeesGroup g);
 
 // A chi-square statistic of one run; dof == 0 means absent (no covariance, no update).

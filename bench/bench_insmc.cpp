@@ -217,6 +217,9 @@ void layoutEpochs(benchmark::State& state, nav::ErrorModel model, bool heading_c
   cfg.imu.gyro_scale.sigma.setConstant(2e-3);
   cfg.imu.accel_scale.sigma.setConstant(1e-3);
   cfg.imu.gyro_g_sensitivity_sigma.setConstant(1.8e-4);
+  cfg.imu.gyro_misalign_sigma = 1e-3;
+  cfg.imu.accel_misalign_sigma = 1e-3;
+  cfg.imu.gyro_wander = {Eigen::Vector3d::Constant(7e-5), Eigen::Vector3d::Constant(100.0)};
   nav::Ekf<N> ekf;
   ekf.initialise(cfg, u.truth[0].state, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   std::size_t k = 0;
@@ -260,6 +263,7 @@ void BM_HeadingConstrainedEpoch(benchmark::State& state) {
 }
 BENCHMARK(BM_InvariantEpoch<15>);
 BENCHMARK(BM_InvariantEpoch<33>);
+BENCHMARK(BM_InvariantEpoch<48>);
 // ekf15_nhc: the non-holonomic constraint every 5 IMU epochs (10 Hz) on top (nav/nhc.hpp).
 void BM_NhcEpoch(benchmark::State& state) {
   layoutEpochs<15>(state, nav::ErrorModel::kFull, false, true);
@@ -283,6 +287,7 @@ BENCHMARK(BM_LayoutEpoch<21>);
 BENCHMARK(BM_LayoutEpoch<24>);
 BENCHMARK(BM_LayoutEpoch<27>);
 BENCHMARK(BM_LayoutEpoch<33>);
+BENCHMARK(BM_LayoutEpoch<48>);
 
 // A whole trial of urban_outages with one ekf15_full, written out by hand: IMU synthesis, the
 // mounting rotation, predict at every IMU epoch and the 1 Hz GPS fixes from GpsSynthesizer. The

@@ -28,6 +28,7 @@ int EstimatorSpec::states() const {
     case EstimatorKind::kEkf24: return nav::state::kAll;
     case EstimatorKind::kEkf27GSens: return nav::state::kGpsGSens;
     case EstimatorKind::kEkf33: return nav::state::kEvery;
+    case EstimatorKind::kEkf48: return nav::state::kComplete;
     case EstimatorKind::kEkf16Odo: return nav::state::kOdo;
     case EstimatorKind::kEkf17Slip: return nav::state::kSlip;
     case EstimatorKind::kEkf19Slip: return nav::state::kSlip2;
@@ -54,6 +55,7 @@ std::vector<EstimatorSpec> estimatorsOf(const sim::Scenario& sc) {
     else if (n == "ekf24") k = EstimatorKind::kEkf24;
     else if (n == "ekf27_gs") k = EstimatorKind::kEkf27GSens;
     else if (n == "ekf33") k = EstimatorKind::kEkf33;
+    else if (n == "ekf48") k = EstimatorKind::kEkf48;
     else if (n == "ekf16_odo") k = EstimatorKind::kEkf16Odo;
     else if (n == "ekf17") k = EstimatorKind::kEkf17Slip;
     else if (n == "ekf19") k = EstimatorKind::kEkf19Slip;
@@ -85,6 +87,11 @@ struct SensorTruth {
   Eigen::Vector3d gps_error_enu;                      // the receiver's Gauss-Markov error [m]
   Eigen::Vector3d gyro_no_g_b, gyro_no_scale_g_b;     // gyro bias states with g-sensitivity states
   Eigen::Matrix3d gyro_g_sensitivity_b;               // [rad/s per m/s^2]
+  // The 48-state layout (sim::ImuErrorState): its bias states' truth, the misalignments and the
+  // gyro's in-run drift.
+  Eigen::Vector3d gyro_complete_b, accel_complete_b;
+  Eigen::Matrix3d gyro_misalign_b, accel_misalign_b;
+  Eigen::Vector3d gyro_wander_b;
   double odometer_scale = 0.0;                        // the wheel odometer's k [-]
   Eigen::Vector2d slip_v = Eigen::Vector2d::Zero();   // the car's random lateral, vertical velocity [m/s]
   Eigen::Vector2d slip_a = Eigen::Vector2d::Zero();   // its rate of change [m/s^2]
@@ -162,10 +169,11 @@ class LayoutFilter final : public Filter {
     ep.estimate = ekf_.state();
     ep.gyro_drift_est = ekf_.gyroDrift();
     ep.accel_bias_est = ekf_.accelBias();
-    ep.gyro_drift_true = L::kHasGSens ? (L::kHasScale ? tr.gyro_no_scale_g_b : tr.gyro_no_g_b)
+    ep.gyro_drift_true = L::kHasMisalign ? tr.gyro_complete_b
+                         : L::kHasGSens ? (L::kHasScale ? tr.gyro_no_scale_g_b : tr.gyro_no_g_b)
                          : L::kHasScale ? tr.gyro_no_scale_b
                                         : tr.gyro_b;
-    ep.accel_bias_true = L::kHasScale ? tr.accel_no_scale_b : tr.accel_b;
+    ep.accel_bias_true = L::kHasMisalign ? tr.accel_complete_b : L::kHasScale ? tr.accel_no_scale_b : tr.accel_b;
     ep.states = N;
     ep.P.template topLeftCorner<N, N>() = ekf_.currentCovariance();
     if constexpr (L::kHasBias) {
@@ -181,6 +189,14 @@ class LayoutFilter final : public Filter {
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
           ep.error(L::kGyroGSens.index + 3 * i + j) = tr.gyro_g_sensitivity_b(i, j) - ekf_.gyroGSensitivity()(i, j);
+    if constexpr (L::kHasMisalign)
+      for (int k = 0; k < 6; ++k) {
+        const int i = nav::state::kMisalignRow[k], j = nav::state::kMisalignCol[k];
+        ep.error(L::kGyroMisalign.index + k) = tr.gyro_misalign_b(i, j) - ekf_.gyroMisalignment()(i, j);
+        ep.error(L::kAccelMisalign.index + k) = tr.accel_misalign_b(i, j) - ekf_.accelMisalignment()(i, j);
+      }
+    if constexpr (L::kHasGyroWander)
+      ep.error.template segment<3>(L::kGyroWander.index) = tr.gyro_wander_b - ekf_.gyroWander();
     if constexpr (L::kHasOdoScale) ep.error(L::kOdoScale.index) = tr.odometer_scale - ekf_.odometerScale();
     if constexpr (L::kHasSlip) ep.error.template segment<2>(L::kSlip.index) = ekf_.slipVelocity() - tr.slip_v;
     if constexpr (L::kSlipOrder == 2) ep.error.template segment<2>(L::kSlip.index + 2) = ekf_.slipAcceleration() - tr.slip_a;
@@ -223,7 +239,8 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
   nav::FilterConfig cfg_scale = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kScale);
   nav::FilterConfig cfg_gsens = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kGpsGSens);
   nav::FilterConfig cfg_every = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kEvery);
-  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper, &cfg_scale, &cfg_gsens, &cfg_every}) {
+  nav::FilterConfig cfg_complete = sim::filterConfigOf(sc, nav::ErrorModel::kFull, motion, 0.0, nav::state::kComplete);
+  for (nav::FilterConfig* c : {&cfg_full, &cfg_paper, &cfg_scale, &cfg_gsens, &cfg_every, &cfg_complete}) {
     if (opt.covariance_decimation > 0) c->covariance_decimation = opt.covariance_decimation;
     c->q_scale_velocity *= opt.fault_q_scale;
     c->q_scale_attitude *= opt.fault_q_scale;
@@ -241,6 +258,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
   result.config_scale = cfg_scale;
   result.config_gsens = cfg_gsens;
   result.config_every = cfg_every;
+  result.config_complete = cfg_complete;
   result.alignment = sim::alignmentSettingsOf(sc);
   // The layouts with scale-factor or g-sensitivity states have their own noise (the rule leaves
   // those terms out of the biases), so their own initial covariance too (the alignment's tilt and
@@ -252,14 +270,16 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     nav::Aligner aligner;
     nav::AlignedStart st;
   };
-  enum { kVarFull, kVarScale, kVarGSens, kVarEvery, kVariants };
-  Variant variants[kVariants] = {{&cfg_full, false, {}, {}}, {&cfg_scale, false, {}, {}}, {&cfg_gsens, false, {}, {}}, {&cfg_every, false, {}, {}}};
+  enum { kVarFull, kVarScale, kVarGSens, kVarEvery, kVarComplete, kVariants };
+  Variant variants[kVariants] = {{&cfg_full, false, {}, {}},  {&cfg_scale, false, {}, {}},   {&cfg_gsens, false, {}, {}},
+                                 {&cfg_every, false, {}, {}}, {&cfg_complete, false, {}, {}}};
   const auto variantOf = [](EstimatorKind kind) {
     switch (kind) {
       case EstimatorKind::kEkf21Scale:
       case EstimatorKind::kEkf24: return kVarScale;
       case EstimatorKind::kEkf27GSens: return kVarGSens;
       case EstimatorKind::kEkf33: return kVarEvery;
+      case EstimatorKind::kEkf48: return kVarComplete;
       default: return kVarFull;
     }
   };
@@ -291,6 +311,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
         case nav::state::kAll: rn.filter = std::make_unique<LayoutFilter<24>>(cfg, v.st, sc.source_path); break;
         case nav::state::kGpsGSens: rn.filter = std::make_unique<LayoutFilter<27>>(cfg, v.st, sc.source_path); break;
         case nav::state::kEvery: rn.filter = std::make_unique<LayoutFilter<33>>(cfg, v.st, sc.source_path); break;
+        case nav::state::kComplete: rn.filter = std::make_unique<LayoutFilter<48>>(cfg, v.st, sc.source_path); break;
         case nav::state::kOdo: rn.filter = std::make_unique<LayoutFilter<16>>(cfg, v.st, sc.source_path); break;
         case nav::state::kSlip: rn.filter = std::make_unique<LayoutFilter<17>>(cfg, v.st, sc.source_path); break;
         case nav::state::kSlip2: rn.filter = std::make_unique<LayoutFilter<19>>(cfg, v.st, sc.source_path); break;
@@ -398,7 +419,10 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
     const SensorTruth sensor_truth{es.gyro_error_b,  es.accel_error_b, es.gyro_error_without_scale_b,
                                    es.accel_error_without_scale_b, es.gyro_scale_b, es.accel_scale_b,
                                    gps.gaussMarkovErrorAt(t), es.gyro_error_without_g_b,
-                                   es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b, odometer.scaleFactor(),
+                                   es.gyro_error_without_scale_g_b, es.gyro_g_sensitivity_b,
+                                   es.gyro_error_complete_b,       es.accel_error_complete_b,
+                                   es.gyro_misalign_b,             es.accel_misalign_b,
+                                   es.gyro_wander_b,               odometer.scaleFactor(),
                                    slip_v, slip_a};
     for (std::size_t i = 0; i < runners.size(); ++i) {
       Runner& rn = runners[i];

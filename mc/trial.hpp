@@ -46,6 +46,7 @@ namespace mc {
 //   kEkf27GSens (ekf27_gs): + the GPS error and the gyro g-sensitivity (9 states, each element the
 //              IMU truth's sigma, random constants; the noise rule leaves G out of bias and noise);
 //   kEkf33     (ekf33): every optional block;
+//   kEkf48     (ekf48): ekf33 + gyro and accelerometer misalignment + the gyro's in-run drift;
 //   kEkf16Odo  (ekf16_odo): + the wheel odometer's scale factor, its sigma the truth odometer's
 //              (a random constant), with the odometer update on (nav/odometer.hpp);
 //   kEkf17Slip (ekf17_nhc): + the car's random lateral and vertical velocity as Gauss-Markov
@@ -53,7 +54,7 @@ namespace mc {
 //   kEkf19Slip (ekf19_nhc): the same velocities as second-order processes with their rates
 //              (nav/error_model.hpp: the slip pair; sim::filterConfigOf: its poles).
 enum class EstimatorKind {
-  kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33,
+  kInsOnly, kGpsOnly, kEkf15Full, kEkf15Paper, kEkf9Paper, kEkf9Full, kEkf18Gps, kEkf21Scale, kEkf24, kEkf27GSens, kEkf33, kEkf48,
   kEkf16Odo, kEkf17Slip, kEkf19Slip
 };
 
@@ -82,7 +83,7 @@ struct TrialEpoch {
   // Error state in nav/error_state.hpp conventions and the estimator's own layout order (computed
   // minus true for navigation states and the GPS error, true minus estimate for the sensor
   // states), first `states` entries valid; P likewise.
-  static constexpr int kMaxStates = nav::state::kEvery;
+  static constexpr int kMaxStates = nav::state::kComplete;
   Eigen::Matrix<double, kMaxStates, 1> error = Eigen::Matrix<double, kMaxStates, 1>::Zero();
   Eigen::Matrix<double, kMaxStates, kMaxStates> P = Eigen::Matrix<double, kMaxStates, kMaxStates>::Zero();
   int states = 0;      // the layout size (9, 15, 18, 21, 24), 6 (gps_only: position and velocity) or 0
@@ -160,8 +161,8 @@ struct TrialRun {
   // configurations of the two error models (sim::filterConfigOf after the decimation override and
   // the fault scale), the alignment settings, and the azimuth the start took when filter.azimuth is
   // `given` (the truth's plus its drawn error [rad]; NaN otherwise or when not started).
-  // config_scale: ekf21_sf and ekf24; config_gsens: ekf27_gs; config_every: ekf33.
-  nav::FilterConfig config_full, config_paper, config_scale, config_gsens, config_every;
+  // config_scale: ekf21_sf and ekf24; config_gsens: ekf27_gs; config_every: ekf33; config_complete: ekf48.
+  nav::FilterConfig config_full, config_paper, config_scale, config_gsens, config_every, config_complete;
   nav::AlignmentSettings alignment;
   double given_azimuth = std::numeric_limits<double>::quiet_NaN();
   double start_fix_t = std::numeric_limits<double>::quiet_NaN();  // time of validity of the fix it started on [s]

@@ -330,7 +330,7 @@ Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const Align
       P0(i, g) = P0(g, i) = c_m2 / mpu(i);
     }
   }
-  if constexpr (L::kHasGSens || L::kHasScale) {
+  if constexpr (L::kHasGSens || L::kHasScale || L::kHasMisalign || L::kHasGyroWander) {
     // The motion-scaled sensor errors in the start (header): x_start = T x, P0 -> T P0 T^T.
     constexpr int A = state::kAtt.index, G = state::kGyroDrift.index;
     Eigen::Matrix3d J_eps_w = st.state.q_lb.toRotationMatrix();  // tilt of the wait per rate error
@@ -357,6 +357,19 @@ Eigen::Matrix<double, N, N> startCovariance(const FilterConfig& cfg, const Align
         if (from_static) T(G + i, L::kGyroScale.index + i) = -st.omega_static_b(i);
         T.template block<3, 1>(A, L::kAccelScale.index + i) = J_eps_fa.col(i) * st.f_static_b(i);
       }
+    if constexpr (L::kHasMisalign)
+      for (int k = 0; k < 6; ++k) {
+        const int i = state::kMisalignRow[k], j = state::kMisalignCol[k];
+        T.template block<3, 1>(A, L::kGyroMisalign.index + k) = J_eps_w.col(i) * w_int(j);
+        if (from_static) T(G + i, L::kGyroMisalign.index + k) = -st.omega_static_b(j);
+        T.template block<3, 1>(A, L::kAccelMisalign.index + k) = J_eps_fa.col(i) * st.f_static_b(j);
+      }
+    if constexpr (L::kHasGyroWander)
+      for (int i = 0; i < 3; ++i) {
+        // Like the drift: the wait integrates it unless the static mean took it out.
+        if (from_static) T(G + i, L::kGyroWander.index + i) = -1.0;
+        else T.template block<3, 1>(A, L::kGyroWander.index + i) = J_eps_w.col(i) * st.wait_s;
+      }
     P0 = (T * P0 * T.transpose()).eval();
   }
   return P0;
@@ -369,6 +382,7 @@ template Eigen::Matrix<double, 21, 21> startCovariance<21>(const FilterConfig&, 
 template Eigen::Matrix<double, 24, 24> startCovariance<24>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 27, 27> startCovariance<27>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 33, 33> startCovariance<33>(const FilterConfig&, const AlignedStart&);
+template Eigen::Matrix<double, 48, 48> startCovariance<48>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 16, 16> startCovariance<16>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 17, 17> startCovariance<17>(const FilterConfig&, const AlignedStart&);
 template Eigen::Matrix<double, 19, 19> startCovariance<19>(const FilterConfig&, const AlignedStart&);

@@ -117,6 +117,7 @@ extern template class CovarianceGuard<state::kScale>;
 extern template class CovarianceGuard<state::kAll>;
 extern template class CovarianceGuard<state::kGpsGSens>;
 extern template class CovarianceGuard<state::kEvery>;
+extern template class CovarianceGuard<state::kComplete>;
 extern template class CovarianceGuard<state::kOdo>;
 extern template class CovarianceGuard<state::kSlip>;
 extern template class CovarianceGuard<state::kSlip2>;

@@ -61,6 +61,11 @@ Eigen::Matrix<double, N, N> initialCovariance(const FilterConfig& cfg, const Nav
       for (int j = 0; j < 3; ++j)
         sd(L::kGyroGSens.index + 3 * i + j) = cfg.p0.gyro_g_sensitivity(i, j) > 0.0 ? cfg.p0.gyro_g_sensitivity(i, j)
                                                                                     : cfg.imu.gyro_g_sensitivity_sigma(i, j);
+  if constexpr (L::kHasMisalign) {
+    sd.template segment<6>(L::kGyroMisalign.index).setConstant(cfg.imu.gyro_misalign_sigma);
+    sd.template segment<6>(L::kAccelMisalign.index).setConstant(cfg.imu.accel_misalign_sigma);
+  }
+  if constexpr (L::kHasGyroWander) sd.template segment<3>(L::kGyroWander.index) = cfg.imu.gyro_wander.sigma;
   if constexpr (L::kHasOdoScale) sd(L::kOdoScale.index) = cfg.odometer.scale_sigma;
   if constexpr (L::kHasSlip) {
     // The slip process's stationary sigma (before the fade at walking speed, which the NHC's
@@ -112,6 +117,12 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
     if (!(m.gyro_g_sensitivity_tau > 0.0) || !std::isfinite(m.gyro_g_sensitivity_tau) ||
         !m.gyro_g_sensitivity_sigma.allFinite() || (m.gyro_g_sensitivity_sigma.array() < 0.0).any())
       return Status::kBadInput;
+  if constexpr (L::kHasMisalign)
+    if (!(m.gyro_misalign_sigma >= 0.0) || !std::isfinite(m.gyro_misalign_sigma) || !(m.accel_misalign_sigma >= 0.0) ||
+        !std::isfinite(m.accel_misalign_sigma))
+      return Status::kBadInput;
+  if constexpr (L::kHasGyroWander)
+    if (!positive(m.gyro_wander.tau) || !nonNegative(m.gyro_wander.sigma)) return Status::kBadInput;
   if constexpr (L::kHasOdoScale)
     if (!(cfg.odometer.scale_sigma >= 0.0) || !std::isfinite(cfg.odometer.scale_sigma) || !(cfg.odometer.scale_tau > 0.0) ||
         !std::isfinite(cfg.odometer.scale_tau))
@@ -152,6 +163,9 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
   gyro_scale_b_.setZero();
   accel_scale_b_.setZero();
   gyro_g_sens_b_.setZero();
+  gyro_misalign_b_.setZero();
+  accel_misalign_b_.setZero();
+  gyro_wander_b_.setZero();
   odo_scale_ = 0.0;
   slip_v_.setZero();
   slip_a_.setZero();
@@ -185,6 +199,14 @@ Status Ekf<N>::initialise(const FilterConfig& cfg, const NavState& s0, const Eig
         double& s = sensor_sigma(L::kGyroGSens.index + 3 * i + j);
         s = std::max({s, cfg.imu.gyro_g_sensitivity_sigma(i, j), cfg.p0.gyro_g_sensitivity(i, j)});
       }
+  if constexpr (L::kHasMisalign)
+    for (int k = 0; k < 6; ++k) {
+      double& sg = sensor_sigma(L::kGyroMisalign.index + k);
+      sg = std::max(sg, cfg.imu.gyro_misalign_sigma);
+      double& sa = sensor_sigma(L::kAccelMisalign.index + k);
+      sa = std::max(sa, cfg.imu.accel_misalign_sigma);
+    }
+  if constexpr (L::kHasGyroWander) atLeast(L::kGyroWander, cfg.imu.gyro_wander.sigma, Eigen::Vector3d::Zero());
   if constexpr (L::kHasOdoScale) {
     double& s = sensor_sigma(L::kOdoScale.index);
     s = std::max(s, cfg.odometer.scale_sigma);
@@ -237,6 +259,7 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
     if constexpr (L::kHasGpsError) decay_.gps_error = e(cfg_.gps_pos_error.tau);
     if constexpr (L::kHasGSens) decay_.gyro_g_sens = std::exp(-imu.dt / m.gyro_g_sensitivity_tau);
     if constexpr (L::kHasOdoScale) decay_.odo_scale = std::exp(-imu.dt / cfg_.odometer.scale_tau);
+    if constexpr (L::kHasGyroWander) decay_.gyro_wander = e(m.gyro_wander.tau);
     if constexpr (L::kSlipOrder == 1) {
       decay_.slip_lateral = std::exp(-imu.dt / cfg_.nhc.state_tau_lateral);
       decay_.slip_vertical = std::exp(-imu.dt / cfg_.nhc.state_tau_vertical);
@@ -251,15 +274,24 @@ Status Ekf<N>::predict(const ImuIncrement& imu) {
     accel_scale_b_ = accel_scale_b_.cwiseProduct(decay_.accel_scale);
   }
   if constexpr (L::kHasGSens) gyro_g_sens_b_ *= decay_.gyro_g_sens;
+  // The misalignments are random constants: nothing to decay. The in-run drift's mean is zero.
+  if constexpr (L::kHasGyroWander) gyro_wander_b_ = gyro_wander_b_.cwiseProduct(decay_.gyro_wander);
   if constexpr (L::kHasOdoScale) odo_scale_ *= decay_.odo_scale;
   if constexpr (L::kHasGpsError) gps_error_enu_ = gps_error_enu_.cwiseProduct(decay_.gps_error);
   ImuIncrement c = imu;
   c.dtheta_b -= gyro_drift_b_ * imu.dt;
   c.dvel_b -= accel_bias_b_ * imu.dt;
+  if constexpr (L::kHasGyroWander) c.dtheta_b -= gyro_wander_b_ * imu.dt;
   if constexpr (L::kHasScale) {
     // measured = (1 + s) true + b: the bias first, then the scale.
     c.dtheta_b = c.dtheta_b.cwiseQuotient(Eigen::Vector3d::Ones() + gyro_scale_b_);
     c.dvel_b = c.dvel_b.cwiseQuotient(Eigen::Vector3d::Ones() + accel_scale_b_);
+  }
+  // measured = (I + S + M) true: the cross-axis coupling of the scale-compensated increment, to
+  // first order (M ~ 1e-3); the accelerometer's before the g-sensitivity uses the force.
+  if constexpr (L::kHasMisalign) {
+    c.dtheta_b -= gyro_misalign_b_ * c.dtheta_b;
+    c.dvel_b -= accel_misalign_b_ * c.dvel_b;
   }
   // The g-sensitivity acts on the specific force the gyro feels: w = w_meas - G f, f compensated.
   if constexpr (L::kHasGSens) c.dtheta_b -= gyro_g_sens_b_ * c.dvel_b;
@@ -465,6 +497,12 @@ void Ekf<N>::correct(const Vector& dx) {
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) gyro_g_sens_b_(i, j) += dx(L::kGyroGSens.index + 3 * i + j);
+  if constexpr (L::kHasMisalign)
+    for (int k = 0; k < 6; ++k) {
+      gyro_misalign_b_(state::kMisalignRow[k], state::kMisalignCol[k]) += dx(L::kGyroMisalign.index + k);
+      accel_misalign_b_(state::kMisalignRow[k], state::kMisalignCol[k]) += dx(L::kAccelMisalign.index + k);
+    }
+  if constexpr (L::kHasGyroWander) gyro_wander_b_ += dx.template segment<3>(L::kGyroWander.index);
   if constexpr (L::kHasOdoScale) odo_scale_ += dx(L::kOdoScale.index);
   // The slip state is estimate minus truth, like the GPS error.
   if constexpr (L::kHasSlip) slip_v_ -= dx.template segment<2>(L::kSlip.index);
@@ -531,6 +569,7 @@ NAV_EKF_INSTANTIATE(21)
 NAV_EKF_INSTANTIATE(24)
 NAV_EKF_INSTANTIATE(27)
 NAV_EKF_INSTANTIATE(33)
+NAV_EKF_INSTANTIATE(48)
 NAV_EKF_INSTANTIATE(16)
 NAV_EKF_INSTANTIATE(17)
 NAV_EKF_INSTANTIATE(19)

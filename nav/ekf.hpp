@@ -130,6 +130,10 @@ class Ekf {
   const Eigen::Vector3d& accelScale() const { return accel_scale_b_; }
   // Gyro g-sensitivity estimate, body axes [rad/s per m/s^2] (zero in layouts without it).
   const Eigen::Matrix3d& gyroGSensitivity() const { return gyro_g_sens_b_; }
+  // The 48-state layout's misalignments (zero diagonal) and the gyro's in-run drift estimate.
+  const Eigen::Matrix3d& gyroMisalignment() const { return gyro_misalign_b_; }
+  const Eigen::Matrix3d& accelMisalignment() const { return accel_misalign_b_; }
+  const Eigen::Vector3d& gyroWander() const { return gyro_wander_b_; }
   // Wheel-odometer scale factor estimate k [-] (zero in layouts without it; odometer.hpp).
   double odometerScale() const { return odo_scale_; }
   // The car's random lateral and vertical velocity estimate, vehicle x and z [m/s], before its fade
@@ -240,6 +244,9 @@ class Ekf {
   Eigen::Vector3d gyro_scale_b_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_scale_b_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d gyro_g_sens_b_ = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d gyro_misalign_b_ = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d accel_misalign_b_ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gyro_wander_b_ = Eigen::Vector3d::Zero();
   double odo_scale_ = 0.0;
   Eigen::Vector2d slip_v_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d slip_a_ = Eigen::Vector2d::Zero();
@@ -247,7 +254,7 @@ class Ekf {
   // the estimates follow their conditional mean), recomputed only when dt changes.
   struct MeanDecay {
     double dt = -1.0;
-    Eigen::Vector3d gyro_drift, accel_bias, gyro_scale, accel_scale, gps_error;
+    Eigen::Vector3d gyro_drift, accel_bias, gyro_scale, accel_scale, gps_error, gyro_wander;
     double gyro_g_sens = 1.0, odo_scale = 1.0, slip_lateral = 1.0, slip_vertical = 1.0;
   };
   MeanDecay decay_;
@@ -287,6 +294,7 @@ using Ekf21 = Ekf<state::kScale>;
 using Ekf24 = Ekf<state::kAll>;
 using Ekf27 = Ekf<state::kGpsGSens>;
 using Ekf33 = Ekf<state::kEvery>;
+using Ekf48 = Ekf<state::kComplete>;
 using Ekf16 = Ekf<state::kOdo>;
 using Ekf17 = Ekf<state::kSlip>;
 using Ekf19 = Ekf<state::kSlip2>;
@@ -298,6 +306,7 @@ extern template class Ekf<state::kScale>;
 extern template class Ekf<state::kAll>;
 extern template class Ekf<state::kGpsGSens>;
 extern template class Ekf<state::kEvery>;
+extern template class Ekf<state::kComplete>;
 extern template class Ekf<state::kOdo>;
 extern template class Ekf<state::kSlip>;
 extern template class Ekf<state::kSlip2>;

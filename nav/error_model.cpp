@@ -13,6 +13,8 @@ constexpr int V = state::kVel.index;
 constexpr int A = state::kAtt.index;
 constexpr int G = state::kGyroDrift.index;
 constexpr int B = state::kAccelBias.index;
+// The misalignment states are random constants (a mounting and a manufacturing error).
+constexpr double kMisalignTau = 1e12;  // [s]
 }  // namespace
 
 Matrix15d continuousF(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l, const ImuNoiseModel& imu) {
@@ -168,6 +170,23 @@ void layoutModel(ErrorModel model, const NavState& s, const Eigen::Vector3d& f_l
         F.template block<3, 1>(A, k) = R_lb.col(i) * f_ib_b(j);
       }
   }
+  if constexpr (L::kHasMisalign) {
+    // dM_ij w_j (f_j) adds to axis i what a drift (bias) residual there does; random constants.
+    for (int k = 0; k < 6; ++k) {
+      const int i = state::kMisalignRow[k], j = state::kMisalignCol[k];
+      const int kg = L::kGyroMisalign.index + k, ka = L::kAccelMisalign.index + k;
+      F(kg, kg) = -1.0 / kMisalignTau;
+      F(ka, ka) = -1.0 / kMisalignTau;
+      Qc(kg, kg) = 2.0 * cfg.imu.gyro_misalign_sigma * cfg.imu.gyro_misalign_sigma / kMisalignTau;
+      Qc(ka, ka) = 2.0 * cfg.imu.accel_misalign_sigma * cfg.imu.accel_misalign_sigma / kMisalignTau;
+      F.template block<3, 1>(A, kg) = R_lb.col(i) * omega_ib_b(j);
+      F.template block<3, 1>(V, ka) = R_lb.col(i) * f_ib_b(j);
+    }
+  }
+  if constexpr (L::kHasGyroWander) {
+    gaussMarkov(L::kGyroWander, cfg.imu.gyro_wander, cfg.q_scale_gyro);
+    F.template block<3, 3>(A, L::kGyroWander.index) = R_lb;  // as the drift (identity for the invariant error)
+  }
   if constexpr (L::kHasOdoScale) {
     // A random constant (tau large) or slow Gauss-Markov; it drives nothing, only the odometer sees it.
     const OdometerConfig& o = cfg.odometer;
@@ -228,6 +247,9 @@ template void layoutModel<19>(ErrorModel, const NavState&, const Eigen::Vector3d
 template void layoutModel<33>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
                               const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 33, 33>&,
                               Eigen::Matrix<double, 33, 33>&);
+template void layoutModel<48>(ErrorModel, const NavState&, const Eigen::Vector3d&, const Eigen::Vector3d&,
+                              const Eigen::Vector3d&, const FilterConfig&, Eigen::Matrix<double, 48, 48>&,
+                              Eigen::Matrix<double, 48, 48>&);
 
 // The Gauss-Markov coefficients (error_model.hpp). Below |z| = kSeriesBelow each is its Taylor
 // series, summed until the next term no longer changes it; above, its closed form from expm1,
@@ -345,8 +367,8 @@ constexpr int drivenBlock(int j) {
   using L = StateLayout<N>;
   const int i = 9 + j;
   const auto in = [i](StateBlock b) { return i >= b.index && i < b.end(); };
-  if (in(L::kGyroDrift) || in(L::kGyroScale) || in(L::kGyroGSens)) return A;
-  if (in(L::kAccelBias) || in(L::kAccelScale)) return V;
+  if (in(L::kGyroDrift) || in(L::kGyroScale) || in(L::kGyroGSens) || in(L::kGyroMisalign) || in(L::kGyroWander)) return A;
+  if (in(L::kAccelBias) || in(L::kAccelScale) || in(L::kAccelMisalign)) return V;
   return -1;
 }
 
@@ -594,6 +616,7 @@ NAV_ERROR_MODEL_INSTANTIATE(21)
 NAV_ERROR_MODEL_INSTANTIATE(24)
 NAV_ERROR_MODEL_INSTANTIATE(27)
 NAV_ERROR_MODEL_INSTANTIATE(33)
+NAV_ERROR_MODEL_INSTANTIATE(48)
 NAV_ERROR_MODEL_INSTANTIATE(16)
 NAV_ERROR_MODEL_INSTANTIATE(17)
 NAV_ERROR_MODEL_INSTANTIATE(19)

@@ -164,7 +164,7 @@ GaussMarkovCoefficients gaussMarkovCoefficients(double z);
 // seen: a filter whose propagation interval and correlation times do not change (the usual case)
 // computes them once.
 struct GaussMarkovCache {
-  static constexpr int kMaxStates = state::kEvery - 9;
+  static constexpr int kMaxStates = state::kComplete - 9;
   Eigen::Matrix<double, kMaxStates, 1> z =
       Eigen::Matrix<double, kMaxStates, 1>::Constant(std::numeric_limits<double>::quiet_NaN());
   GaussMarkovCoefficients c[kMaxStates] = {};

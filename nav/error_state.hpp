@@ -25,6 +25,15 @@
 //   dG [rad/s per m/s^2] (body): residual gyro g-sensitivity, true minus estimate, the 3 x 3 matrix
 //                                row by row (state 3 i + j is G_ij: gyro axis i, force axis j); the
 //                                compensated rate is then w - G f, so a residual dG leaves dG f in it;
+//   dM_g, dM_a [-] (body):      residual gyro and accelerometer misalignment (cross-axis coupling), true
+//                                minus estimate, the off-diagonal elements of the 3 x 3 matrix M in
+//                                the order (0,1), (0,2), (1,0), (1,2), (2,0), (2,1) (axis i, input axis
+//                                j); the compensated rate is w - M w (force f - M f) after the scale,
+//                                so a residual dM leaves dM w (dM f) in it;
+//   dd_g [rad/s] (body):         the gyro's in-run drift (bias instability) as a first-order Gauss-Markov
+//                                state of its own, true minus estimate, beside the drift state, which
+//                                then holds only the turn-on constant and the rate random walk: one
+//                                state cannot be both a random constant and a bounded wander (README);
 //   dk_odo [-]:                  residual wheel-odometer scale factor, true minus estimate: the
 //                                odometer reads (1 + k) times the distance rolled, the filter divides
 //                                by (1 + k_est), so a residual dk leaves dk * v_forward in its speed;
@@ -36,7 +45,7 @@
 //                                estimate minus truth (error_model.hpp: why, and the pair's dynamics).
 // A filter is an instantiation of one layout, named by its size: 9 (nav core), 15 (+ biases),
 // 18 (+ GPS error), 21 (+ scale factors), 24 (+ GPS error and scale factors), 27 (+ GPS error and
-// g-sensitivity), 33 (all), 16 (+ odometer scale factor: the land-vehicle filter of nav/odometer.hpp),
+// g-sensitivity), 33 (all), 48 (all, the misalignments and the gyro's in-run drift), 16 (+ odometer scale factor: the land-vehicle filter of nav/odometer.hpp),
 // 17 (+ the car's random slip and roughness, for the NHC: nav/nhc.hpp), 19 (the same slip and
 // roughness as second-order processes: their velocities and rates). Every block has a constexpr {index, dof}; an absent block has dof 0, so
 // per-block code is written once with `if constexpr (L::kX.dof)`.
@@ -66,6 +75,10 @@ inline constexpr int kEvery = 33;     // ekf33: + GPS error, scale factors and g
 inline constexpr int kOdo = 16;       // ekf16_odo: + wheel-odometer scale factor
 inline constexpr int kSlip = 17;      // ekf17_nhc: + the car's lateral and vertical slip velocity
 inline constexpr int kSlip2 = 19;     // ekf19_nhc: + the same slip velocity and its rate (second order)
+inline constexpr int kComplete = 48;  // ekf48: ekf33 + gyro and accelerometer misalignment + the gyro's in-run drift
+// The off-diagonal element k (0..5) of a misalignment block: row i, column j (error_state.hpp).
+inline constexpr int kMisalignRow[6] = {0, 0, 1, 1, 2, 2};
+inline constexpr int kMisalignCol[6] = {1, 2, 0, 2, 0, 1};
 // The position rows are lat, lon, h; the ENU axis each stands for (lat <- N, lon <- E, h <- U),
 // to pair them with the blocks kept in E, N, U (velocity, GPS error).
 inline constexpr int kPosRowAxis[3] = {1, 0, 2};
@@ -76,12 +89,15 @@ template <int N>
 struct StateLayout {
   static_assert(N == state::kNav || N == state::kFull || N == state::kGps || N == state::kScale || N == state::kAll ||
                     N == state::kGpsGSens || N == state::kEvery || N == state::kOdo || N == state::kSlip ||
-                    N == state::kSlip2,
-                "a filter's size names its layout: 9, 15, 16, 17, 18, 19, 21, 24, 27 or 33 states");
+                    N == state::kSlip2 || N == state::kComplete,
+                "a filter's size names its layout: 9, 15, 16, 17, 18, 19, 21, 24, 27, 33 or 48 states");
   static constexpr bool kHasBias = N >= state::kFull;
-  static constexpr bool kHasGpsError = N == state::kGps || N == state::kAll || N == state::kGpsGSens || N == state::kEvery;
-  static constexpr bool kHasScale = N == state::kScale || N == state::kAll || N == state::kEvery;
-  static constexpr bool kHasGSens = N == state::kGpsGSens || N == state::kEvery;
+  static constexpr bool kHasGpsError =
+      N == state::kGps || N == state::kAll || N == state::kGpsGSens || N == state::kEvery || N == state::kComplete;
+  static constexpr bool kHasScale = N == state::kScale || N == state::kAll || N == state::kEvery || N == state::kComplete;
+  static constexpr bool kHasGSens = N == state::kGpsGSens || N == state::kEvery || N == state::kComplete;
+  static constexpr bool kHasMisalign = N == state::kComplete;
+  static constexpr bool kHasGyroWander = N == state::kComplete;
   static constexpr bool kHasOdoScale = N == state::kOdo;
   static constexpr bool kHasSlip = N == state::kSlip || N == state::kSlip2;
   // 1: the slip velocities are first-order Gauss-Markov; 2: a second-order pair with their rates
@@ -96,7 +112,10 @@ struct StateLayout {
   static constexpr StateBlock kGyroScale{kGpsError.end(), kHasScale ? 3 : 0};
   static constexpr StateBlock kAccelScale{kGyroScale.end(), kHasScale ? 3 : 0};
   static constexpr StateBlock kGyroGSens{kAccelScale.end(), kHasGSens ? 9 : 0};
-  static constexpr StateBlock kOdoScale{kGyroGSens.end(), kHasOdoScale ? 1 : 0};
+  static constexpr StateBlock kGyroMisalign{kGyroGSens.end(), kHasMisalign ? 6 : 0};
+  static constexpr StateBlock kAccelMisalign{kGyroMisalign.end(), kHasMisalign ? 6 : 0};
+  static constexpr StateBlock kGyroWander{kAccelMisalign.end(), kHasGyroWander ? 3 : 0};
+  static constexpr StateBlock kOdoScale{kGyroWander.end(), kHasOdoScale ? 1 : 0};
   static constexpr StateBlock kSlip{kOdoScale.end(), 2 * kSlipOrder};
   static constexpr int kSize = kSlip.end();
   static constexpr int kSensor = kSize - 9;  // the states after the navigation core
@@ -106,14 +125,16 @@ struct StateLayout {
 // The blocks of layout n at run time (harness code that handles every layout through one path:
 // statistics, output); {0, 0} for a block the layout does not have, all zero for an unknown n.
 struct LayoutBlocks {
-  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale, gyro_g_sensitivity, odometer_scale, slip;
+  StateBlock gyro_drift, accel_bias, gps_error, gyro_scale, accel_scale, gyro_g_sensitivity, odometer_scale, slip,
+      gyro_misalign, accel_misalign, gyro_wander;
 };
 template <int N>
 constexpr LayoutBlocks layoutBlocksOf() {
   using L = StateLayout<N>;
   const auto present = [](StateBlock b) { return b.dof ? b : StateBlock{0, 0}; };
   return {present(L::kGyroDrift), present(L::kAccelBias), present(L::kGpsError), present(L::kGyroScale),
-          present(L::kAccelScale), present(L::kGyroGSens), present(L::kOdoScale), present(L::kSlip)};
+          present(L::kAccelScale), present(L::kGyroGSens), present(L::kOdoScale), present(L::kSlip),
+          present(L::kGyroMisalign), present(L::kAccelMisalign), present(L::kGyroWander)};
 }
 constexpr LayoutBlocks layoutBlocks(int n) {
   switch (n) {
@@ -124,6 +145,7 @@ constexpr LayoutBlocks layoutBlocks(int n) {
     case state::kAll: return layoutBlocksOf<state::kAll>();
     case state::kGpsGSens: return layoutBlocksOf<state::kGpsGSens>();
     case state::kEvery: return layoutBlocksOf<state::kEvery>();
+    case state::kComplete: return layoutBlocksOf<state::kComplete>();
     case state::kOdo: return layoutBlocksOf<state::kOdo>();
     case state::kSlip: return layoutBlocksOf<state::kSlip>();
     case state::kSlip2: return layoutBlocksOf<state::kSlip2>();

@@ -34,6 +34,13 @@ struct ImuNoiseModel {
   // gyro axis i, body force axis j) [rad/s per m/s^2] and one correlation time [s]. Unused elsewhere.
   Eigen::Matrix3d gyro_g_sensitivity_sigma = Eigen::Matrix3d::Zero();
   double gyro_g_sensitivity_tau = 1e12;
+  // Misalignment states of the 48-state layout: 1-sigma of each off-diagonal element [-] (rad of
+  // cross-axis coupling), random constants. Unused elsewhere.
+  double gyro_misalign_sigma = 0.0;
+  double accel_misalign_sigma = 0.0;
+  // The gyro's in-run drift (bias instability) as its own Gauss-Markov state, 48-state layout
+  // [rad/s]; gyro_drift then holds the turn-on constant and the rate random walk. Unused elsewhere.
+  GaussMarkov3 gyro_wander{Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(100.0)};
 };
 
 struct InitialUncertainty {

@@ -91,6 +91,12 @@ void layoutMeasurement(const FilterConfig& cfg, const NavState& s, const Eigen::
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H.template block<3, 1>(3, L::kGyroGSens.index + 3 * i + j) = J.col(i) * f_ib_b(j);
   }
+  if constexpr (L::kHasMisalign || L::kHasGyroWander) {
+    const Eigen::Matrix3d J = -s.q_lb.toRotationMatrix() * skew(cfg.lever_arm_b);
+    for (int k = 0; k < L::kGyroMisalign.dof; ++k)
+      H.template block<3, 1>(3, L::kGyroMisalign.index + k) = J.col(state::kMisalignRow[k]) * omega_ib_b(state::kMisalignCol[k]);
+    if constexpr (L::kHasGyroWander) H.template block<3, 3>(3, L::kGyroWander.index) = J;
+  }
 }
 
 #define NAV_LAYOUT_MEASUREMENT(N)                                                                                \
@@ -104,6 +110,7 @@ NAV_LAYOUT_MEASUREMENT(21)
 NAV_LAYOUT_MEASUREMENT(24)
 NAV_LAYOUT_MEASUREMENT(27)
 NAV_LAYOUT_MEASUREMENT(33)
+NAV_LAYOUT_MEASUREMENT(48)
 NAV_LAYOUT_MEASUREMENT(16)
 NAV_LAYOUT_MEASUREMENT(17)
 NAV_LAYOUT_MEASUREMENT(19)
@@ -251,6 +258,9 @@ void Ekf<N>::resetHeading(double heading, double heading_var) {
   gyro_scale_b_.setZero();
   accel_scale_b_.setZero();
   gyro_g_sens_b_.setZero();
+  gyro_misalign_b_.setZero();
+  accel_misalign_b_.setZero();
+  gyro_wander_b_.setZero();
   const auto restart = [&](int i, double var) {
     P_.row(i).setZero();
     P_.col(i).setZero();
@@ -436,6 +446,7 @@ NAV_GPS_INSTANTIATE(21)
 NAV_GPS_INSTANTIATE(24)
 NAV_GPS_INSTANTIATE(27)
 NAV_GPS_INSTANTIATE(33)
+NAV_GPS_INSTANTIATE(48)
 NAV_GPS_INSTANTIATE(16)
 NAV_GPS_INSTANTIATE(17)
 NAV_GPS_INSTANTIATE(19)

@@ -32,6 +32,9 @@ void vehicleVelocityMeasurement(const Eigen::Matrix3d& R_vb, const Eigen::Vector
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H.template block<3, 1>(0, L::kGyroGSens.index + 3 * i + j) = J_v_w.col(i) * f_ib_b(j);
+  for (int k = 0; k < L::kGyroMisalign.dof; ++k)
+    H.template block<3, 1>(0, L::kGyroMisalign.index + k) = J_v_w.col(state::kMisalignRow[k]) * omega_ib_b(state::kMisalignCol[k]);
+  if constexpr (L::kHasGyroWander) H.template block<3, 3>(0, L::kGyroWander.index) = J_v_w;
 }
 
 template <int N>
@@ -138,6 +141,9 @@ NhcUpdateReport updateNhc(Ekf<N>& ekf, const NhcConfig& c, int spacing) {
   if constexpr (L::kHasScale) H(0, L::kGyroScale.index + 2) -= J_w * w_z;
   if constexpr (L::kHasGSens)
     for (int j = 0; j < 3; ++j) H(0, L::kGyroGSens.index + 6 + j) -= J_w * f_ib_b(j);
+  for (int k = 0; k < L::kGyroMisalign.dof; ++k)  // the z axis' elements (2,0), (2,1)
+    if (state::kMisalignRow[k] == 2) H(0, L::kGyroMisalign.index + k) -= J_w * omega_ib_b(state::kMisalignCol[k]);
+  if constexpr (L::kHasGyroWander) H(0, L::kGyroWander.index + 2) -= J_w;
   toFilterCoordinates<N, 2>(ekf, s, H);
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero(), R_u;
   if constexpr (L::kHasSlip) {
@@ -234,6 +240,7 @@ NAV_NHC_INSTANTIATE(21)
 NAV_NHC_INSTANTIATE(24)
 NAV_NHC_INSTANTIATE(27)
 NAV_NHC_INSTANTIATE(33)
+NAV_NHC_INSTANTIATE(48)
 NAV_NHC_INSTANTIATE(16)
 NAV_NHC_INSTANTIATE(17)
 NAV_NHC_INSTANTIATE(19)

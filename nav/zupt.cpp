@@ -89,6 +89,9 @@ ZuptUpdateReport updateZupt(Ekf<N>& ekf, const StopDetector& win, bool velocity,
   if constexpr (L::kHasGSens)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) H(3 + i, L::kGyroGSens.index + 3 * i + j) = win.meanForce()(j);
+  for (int k = 0; k < L::kGyroMisalign.dof; ++k)
+    H(3 + state::kMisalignRow[k], L::kGyroMisalign.index + k) = win.meanRate()(state::kMisalignCol[k]);
+  if constexpr (L::kHasGyroWander) H.template block<3, 3>(3, L::kGyroWander.index).setIdentity();
   toFilterCoordinates<N, 6>(ekf, s, H);
   // The velocity's error is the car's rocking at rest (IdleMotionConfig) plus sigma_velocity,
   // weighted for the interval since the last velocity rows (at least a window: they do not overlap).
@@ -149,6 +152,7 @@ NAV_ZUPT_INSTANTIATE(21)
 NAV_ZUPT_INSTANTIATE(24)
 NAV_ZUPT_INSTANTIATE(27)
 NAV_ZUPT_INSTANTIATE(33)
+NAV_ZUPT_INSTANTIATE(48)
 NAV_ZUPT_INSTANTIATE(16)
 NAV_ZUPT_INSTANTIATE(17)
 NAV_ZUPT_INSTANTIATE(19)

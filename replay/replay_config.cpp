@@ -165,6 +165,10 @@ ReplayConfig loadReplayConfigFromString(const std::string& text, const std::stri
                       "a replay runs one filter: exactly one of ekf15_full, ekf15_paper, ekf9_full, ekf9_paper, "
                       "ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, or iekf9, iekf15, iekf18_gps, iekf21_sf, iekf24, iekf27_gs, iekf33");
   const std::string& est = c.filter.estimators[0];
+  if (sim::estimatorLayout(est) == nav::state::kComplete)
+    sim::yamlio::fail(pseudo_path, est_line, "filter.estimators",
+                      est + " is Monte Carlo only: a replay config has no keys for its misalignment and in-run drift "
+                            "models yet; use ekf33");
   // The odometer estimators read an odometer_log; no other estimator does, so one given to them
   // would be ignored.
   if ((sim::estimatorLayout(est) == nav::state::kOdo) != c.odometer_file.has_value())

@@ -102,7 +102,8 @@ DriveMotion driveMotion(const Trajectory& truth) {
 }
 
 MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_bs, const DriveMotion& motion,
-                                   bool scale_factor_states, bool g_sensitivity_states) {
+                                   bool scale_factor_states, bool g_sensitivity_states, bool misalignment_states,
+                                   bool gyro_wander_states) {
   const Eigen::Matrix3d R_sb = R_bs.transpose();
   // The mean and the variance of the rate and specific force along each sensor axis.
   const Eigen::Vector3d w_mean2 = (R_sb * motion.omega_ib_b_mean).cwiseAbs2();
@@ -114,19 +115,21 @@ MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_
   // Variance, driving PSD and equivalent white noise per sensor axis, then rotated into body axes.
   Eigen::Vector3d var_g, var_a, q_g, q_a, white_g, white_a;
   const double G2 = g_sensitivity_states ? 0.0 : e.gyro_g_sensitivity * e.gyro_g_sensitivity;
-  const double Mg2 = e.gyro_misalign_sigma * e.gyro_misalign_sigma, Ma2 = e.accel_misalign_sigma * e.accel_misalign_sigma;
+  const double ms = misalignment_states ? 0.0 : 1.0;
+  const double Mg2 = ms * e.gyro_misalign_sigma * e.gyro_misalign_sigma, Ma2 = ms * e.accel_misalign_sigma * e.accel_misalign_sigma;
+  const double wg = gyro_wander_states ? 0.0 : 1.0;  // the in-run drift in the drift state
   for (int i = 0; i < 3; ++i) {
     // With scale-factor states the filter carries S itself: it leaves the bias and the white noise.
     const double sf = scale_factor_states ? 0.0 : 1.0;
     const double Sg2 = sf * e.gyro_scale_sigma(i) * e.gyro_scale_sigma(i);
     const double Sa2 = sf * e.accel_scale_sigma(i) * e.accel_scale_sigma(i);
-    var_g(i) = e.gyro_turn_on(i) * e.gyro_turn_on(i) + e.gyro_gm_sigma(i) * e.gyro_gm_sigma(i) + G2 * f_mean2.sum() +
+    var_g(i) = e.gyro_turn_on(i) * e.gyro_turn_on(i) + wg * e.gyro_gm_sigma(i) * e.gyro_gm_sigma(i) + G2 * f_mean2.sum() +
                Sg2 * w_mean2(i) + Mg2 * (w_mean2.sum() - w_mean2(i));
     var_a(i) = e.accel_turn_on(i) * e.accel_turn_on(i) + e.accel_gm_sigma(i) * e.accel_gm_sigma(i) + Sa2 * f_mean2(i) +
                Ma2 * (f_mean2.sum() - f_mean2(i));
     white_g(i) = 2.0 * tau_f * G2 * f_var.sum() + 2.0 * tau_w * (Sg2 * w_var(i) + Mg2 * (w_var.sum() - w_var(i)));
     white_a(i) = 2.0 * tau_f * (Sa2 * f_var(i) + Ma2 * (f_var.sum() - f_var(i)));
-    q_g(i) = (e.gyro_gm_sigma(i) > 0.0 ? 2.0 * e.gyro_gm_sigma(i) * e.gyro_gm_sigma(i) / e.gyro_gm_tau(i) : 0.0) +
+    q_g(i) = (e.gyro_gm_sigma(i) > 0.0 ? wg * 2.0 * e.gyro_gm_sigma(i) * e.gyro_gm_sigma(i) / e.gyro_gm_tau(i) : 0.0) +
              e.gyro_rrw(i) * e.gyro_rrw(i);
     q_a(i) = (e.accel_gm_sigma(i) > 0.0 ? 2.0 * e.accel_gm_sigma(i) * e.accel_gm_sigma(i) / e.accel_gm_tau(i) : 0.0) +
              e.accel_rrw(i) * e.accel_rrw(i);
@@ -141,7 +144,17 @@ MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& R_
     }
     return b;
   };
-  return {model(var_g, q_g), model(var_a, q_a), R2 * white_g, R2 * white_a};
+  MatchedBiasModels out{model(var_g, q_g), model(var_a, q_a), R2 * white_g, R2 * white_a, {}};
+  if (gyro_wander_states) {
+    // Its own Gauss-Markov process: the truth's sigma and tau through the mounting (a rotated
+    // mounting averages the taus of the sensor axes it mixes; the profiles give them equal).
+    const Eigen::Vector3d var_b = R2 * e.gyro_gm_sigma.cwiseAbs2(), tau_b = R2 * e.gyro_gm_tau;
+    for (int i = 0; i < 3; ++i) {
+      out.gyro_wander.sigma(i) = std::sqrt(var_b(i));
+      out.gyro_wander.tau(i) = tau_b(i) > 0.0 ? tau_b(i) : kRandomConstantTau;
+    }
+  }
+  return out;
 }
 
 }  // namespace sim

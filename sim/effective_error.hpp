@@ -111,13 +111,19 @@ struct MatchedBiasModels {
   // axis, added to the angle and velocity random walk squared) [rad^2/s], [m^2/s^3].
   Eigen::Vector3d gyro_extra_psd = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_extra_psd = Eigen::Vector3d::Zero();
+  BiasModel gyro_wander;  // the in-run drift's own state (gyro_wander_states), body axes [rad/s]
 };
 
 // The filter noise rule above for the IMU errors `e` mounted with `mounting_R_bs` on a drive with
 // `motion`. scale_factor_states: the filter has scale-factor states (layouts 21, 24, 33), so the
 // S terms leave both sums; g_sensitivity_states (27, 33): likewise the G terms. Misalignment
 // stays: no layout carries it.
+// misalignment_states (the 48-state layout): the misalignments leave the bias and the white noise
+// as the scale factor does; gyro_wander_states: the gyro's in-run Gauss-Markov drift has a state
+// of its own (gyro_wander, its sigma through the mounting and its tau), so the drift's sigma and
+// Q keep only the turn-on constant and the rate random walk.
 MatchedBiasModels matchedBiasModel(const ImuErrors& e, const Eigen::Matrix3d& mounting_R_bs, const DriveMotion& motion,
-                                   bool scale_factor_states = false, bool g_sensitivity_states = false);
+                                   bool scale_factor_states = false, bool g_sensitivity_states = false,
+                                   bool misalignment_states = false, bool gyro_wander_states = false);
 
 }  // namespace sim

@@ -24,7 +24,18 @@ nav::FilterConfig filterConfigOf(const Scenario& sc, nav::ErrorModel model, cons
   const bool scale_states = blocks.gyro_scale.dof > 0;
   const bool g_states = blocks.gyro_g_sensitivity.dof > 0;
   const Eigen::Matrix3d R_bs_mount = mountingRotation(sc.imu.mounting_rpy);
-  const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states, g_states);
+  const bool misalign_states = blocks.gyro_misalign.dof > 0, wander_states = blocks.gyro_wander.dof > 0;
+  const MatchedBiasModels rule = matchedBiasModel(e, R_bs_mount, motion, scale_states, g_states, misalign_states, wander_states);
+  if (misalign_states) {
+    // Each off-diagonal element i.i.d. with the truth's sigma (a rotated mounting mixes it with
+    // the scale factor's diagonal, which this leaves in the bias: sim/imu_model.hpp).
+    c.imu.gyro_misalign_sigma = e.gyro_misalign_sigma;
+    c.imu.accel_misalign_sigma = e.accel_misalign_sigma;
+  }
+  if (wander_states) {
+    c.imu.gyro_wander.sigma = rule.gyro_wander.sigma;
+    c.imu.gyro_wander.tau = rule.gyro_wander.tau;
+  }
   if (g_states) {
     // The truth draws every element of G independently with one sigma, a distribution the
     // mounting rotation leaves unchanged (R_bs G R_sb has the same i.i.d. elements).

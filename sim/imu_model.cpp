@@ -229,6 +229,20 @@ ImuErrorState ImuSynthesizer::errorState() const {
   st.gyro_g_sensitivity_b = R_bs_ * constants_.gyro_g_sensitivity * R_bs_.transpose();
   st.gyro_error_without_g_b = eff.gyro_b - st.gyro_g_sensitivity_b * f_ib_b_;
   st.gyro_error_without_scale_g_b = st.gyro_error_without_scale_b - st.gyro_g_sensitivity_b * f_ib_b_;
+  const auto offDiagonal = [](Eigen::Matrix3d m) {
+    m.diagonal().setZero();
+    return m;
+  };
+  st.gyro_misalign_b = offDiagonal(R_bs_ * (constants_.gyro_scale + constants_.gyro_misalign) * R_bs_.transpose());
+  st.accel_misalign_b = offDiagonal(R_bs_ * (constants_.accel_scale + constants_.accel_misalign) * R_bs_.transpose());
+  st.gyro_wander_b = R_bs_ * st.gyro_gm_s;
+  // Written out rather than subtracted from the whole error, so that a part the truth lacks is an
+  // exact zero (a drift state of zero sigma, urban_outages: no turn-on, no rate random walk): what is
+  // left is the bias without its GM part (gyro) and the diagonal a rotated mounting gives M.
+  const Eigen::Vector3d M_g_diag = (R_bs_ * constants_.gyro_misalign * R_bs_.transpose()).diagonal();
+  const Eigen::Vector3d M_a_diag = (R_bs_ * constants_.accel_misalign * R_bs_.transpose()).diagonal();
+  st.gyro_error_complete_b = R_bs_ * (constants_.gyro_turn_on_s + st.gyro_rw_s) + M_g_diag.cwiseProduct(omega_ib_b_);
+  st.accel_error_complete_b = st.accel_bias_b + M_a_diag.cwiseProduct(f_ib_b_);
   return st;
 }
 

@@ -71,6 +71,14 @@ struct ImuErrorState {
   Eigen::Matrix3d gyro_g_sensitivity_b = Eigen::Matrix3d::Zero();
   Eigen::Vector3d gyro_error_without_g_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_error_without_scale_g_b = Eigen::Vector3d::Zero();
+  // For the 48-state layout (misalignment and in-run drift states): the misalignments' truth, the
+  // off-diagonal of R_bs (S + M) R_sb (zero diagonal), the in-run drift's, R_bs times the GM part,
+  // and the bias states' truth without the scale, g-sensitivity, misalignment and that GM part.
+  Eigen::Matrix3d gyro_misalign_b = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d accel_misalign_b = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gyro_wander_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_error_complete_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_error_complete_b = Eigen::Vector3d::Zero();
   // The bias alone (no motion-dependent part):
   Eigen::Vector3d gyro_bias_b = Eigen::Vector3d::Zero();   // R_bs (turn-on + GM + RRW) [rad/s]
   Eigen::Vector3d accel_bias_b = Eigen::Vector3d::Zero();  // [m/s^2]

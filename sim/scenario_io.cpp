@@ -478,6 +478,7 @@ int estimatorLayout(const std::string& name) {
   if (base == "ekf24") return nav::state::kAll;
   if (base == "ekf27_gs") return nav::state::kGpsGSens;
   if (base == "ekf33") return nav::state::kEvery;
+  if (base == "ekf48") return nav::state::kComplete;
   if (base == "ekf16_odo") return nav::state::kOdo;
   if (base == "ekf17") return nav::state::kSlip;
   if (base == "ekf19") return nav::state::kSlip2;
@@ -499,7 +500,7 @@ nav::ErrorModel estimatorModel(const std::string& name) {
 const std::vector<std::string>& estimatorNames() {
   static const std::vector<std::string> names = {"ins_only", "gps_only", "ekf15_full", "ekf15_paper", "ekf9_paper", "ekf9_full", "ekf18_gps",
                                                 "ekf21_sf", "ekf24", "ekf27_gs", "ekf33", "ekf15_oc", "iekf9", "iekf15", "iekf18_gps",
-                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf15_gsf", "iekf15_gsf", "ekf15_so",
+                                                "iekf21_sf", "iekf24", "iekf27_gs", "iekf33", "ekf48", "iekf48", "ekf15_gsf", "iekf15_gsf", "ekf15_so",
                                                 "ekf15_nhc", "ekf33_nhc", "ekf15_zupt", "ekf15_nhc_zupt", "ekf16_odo",
                                                 "ekf16_odo_nhc", "ekf16_odo_nhc_zupt", "ekf17_nhc", "ekf17_nhc_zupt",
                                                 "ekf19_nhc", "ekf19_nhc_zupt"};

@@ -485,7 +485,12 @@ std::string readmeText(const sim::Scenario& sc, const ExportConfig& cfg, const s
 
 }  // namespace
 
-bool replayCanRun(const std::string& e) { return sim::estimatorLayout(e) > 0; }
+// The 48-state layout is Monte Carlo only: the replay config has no keys for its misalignment and
+// in-run drift models yet, so its replay could not reproduce the trial's filter.
+bool replayCanRun(const std::string& e) {
+  const int layout = sim::estimatorLayout(e);
+  return layout > 0 && layout != nav::state::kComplete;
+}
 
 ExportOutput exportTrial(const ExportConfig& cfg) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -503,7 +508,7 @@ ExportOutput exportTrial(const ExportConfig& cfg) {
       throw std::runtime_error("--estimator " + estimator +
                                ": insmc replay cannot run it (it runs one GNSS-aided filter: ekf15_full, ekf15_paper, "
                                "ekf9_full, ekf9_paper, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf16_odo, ekf17_nhc, ekf19_nhc or an iekf "
-                               "of one of those layouts, with the *_nhc and *_zupt aids)");
+                               "of one of those layouts, with the *_nhc and *_zupt aids; ekf48 is Monte Carlo only)");
   } else {
     for (const auto& s : all)
       if (replayCanRun(s.name)) {

@@ -140,7 +140,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
       const YAML::Node g = t->take("groups");
       if (!g.IsSequence() || g.size() == 0)
         sim::yamlio::fail(file, line, t->keyPath("groups"), "must be a list of NEES groups (state, position, velocity, attitude, gyro, accel, gps_error, "
-                          "gyro_scale, accel_scale, gyro_gsens, heading)");
+                          "gyro_scale, accel_scale, gyro_gsens, heading, gyro_misalign, accel_misalign, gyro_wander)");
       for (const auto& x : g) {
         const std::string group = x.as<std::string>();
         std::size_t k = 0;
@@ -148,7 +148,7 @@ GateCheck readCheck(const MapReader::Item& item, const std::string& file, const 
         if (k == analysis::kNeesGroups)
           sim::yamlio::fail(file, line, t->keyPath("groups"), "unknown NEES group '" + group +
                                                               "' (state, position, velocity, attitude, gyro, accel, gps_error, gyro_scale, "
-                                                              "accel_scale, gyro_gsens, heading)");
+                                                              "accel_scale, gyro_gsens, heading, gyro_misalign, accel_misalign, gyro_wander)");
         a.groups.push_back(k);
       }
     } else {

@@ -2,8 +2,9 @@
 # scenarios/gates/layouts.yaml --threads 2`, run by scripts/test after ci.yaml). urban_outages'
 # truth holds only the errors the 15-state filter models: no scale factor, no g-sensitivity, no
 # correlated GPS error. A larger layout must then be the 15-state filter with its added states
-# idle at zero sigma, so it is held to the same bounds as ci.yaml's urban_ekf15 (that file says
-# what each stands on): the trial-mean NEES of every window within 5 % of the dof and the NIS
+# idle at zero sigma (ekf48: its drift state idle too, the truth's Gauss-Markov drift in the
+# in-run drift state, which is that drift's own model), so it is held to the same bounds as
+# ci.yaml's urban_ekf15 (that file says what each stands on): the trial-mean NEES of every window within 5 % of the dof and the NIS
 # within 2 %, the whole-state ANEES and the ANIS inside on the binomial limit of their epochs,
 # and the outage drift P95 bounds. No baseline: ci.yaml's ekf15 baseline already pins the numbers.
 name: layouts
@@ -74,6 +75,21 @@ checks:
     trials: 200
     seed: 3
     estimator: ekf33
+    anees_inside_min: binomial
+    anees_effective_epochs: 25
+    anis_inside_min: binomial
+    trial_mean_nees: {windows: every, tolerance: 0.05}
+    trial_mean_nis: {tolerance: 0.02}
+    outage_p95:
+      - {outage: 0, at_s: 10, max_m: 6.2}
+      - {outage: 1, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 30, max_m: 41.6}
+      - {outage: 2, at_s: 60, max_m: 187}
+  - name: urban_ekf48
+    scenario: ../urban_outages.yaml
+    trials: 200
+    seed: 3
+    estimator: ekf48
     anees_inside_min: binomial
     anees_effective_epochs: 25
     anis_inside_min: binomial

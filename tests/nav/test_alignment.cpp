@@ -246,11 +246,13 @@ TEST(Alignment, GivenACarThatSlips_WhenTheAzimuthComesFromTheCourse_ThenTheSlipA
   EXPECT_EQ(d.cwiseAbs().maxCoeff(), 0.0);
 }
 
-// The start of the 33-state layout (bias, scale factor and g-sensitivity states) over many draws of
-// the sensor errors at rest: the start errors of the attitude and the sensor states against
-// startCovariance<33>. bias_from_static: the static mean rate is the gyro-drift estimate.
-double meanStartNees(bool bias_from_static, int draws) {
-  using L = nav::StateLayout<33>;
+// The start of the 33-state layout (bias, scale factor and g-sensitivity states) or the 48-state one
+// (and misalignments and the gyro's in-run drift) over many draws of the sensor errors at rest: the
+// start errors of the attitude and the sensor states against startCovariance<N>, their mean NEES
+// and its dof. bias_from_static: the static mean rate is the gyro-drift estimate.
+template <int N>
+std::pair<double, int> meanStartNees(bool bias_from_static, int draws) {
+  using L = nav::StateLayout<N>;
   // A short wait and a small drift keep the wait's rotation (0.15 deg) first order against the
   // angle random walk that the start covariance must also hold.
   constexpr double dt = 0.02, level_s = 60.0, wait_s = 1.0, g = 9.79;
@@ -272,6 +274,10 @@ double meanStartNees(bool bias_from_static, int draws) {
   cfg.imu.accel_scale.sigma.setConstant(sigma_sa);
   cfg.imu.gyro_g_sensitivity_sigma.setConstant(sigma_G);
   cfg.gps_pos_error.sigma.setConstant(1.0);
+  const double sigma_m = 1e-3, sigma_d = 15.0 / 3600.0 * kDeg;
+  cfg.imu.gyro_misalign_sigma = sigma_m;
+  cfg.imu.accel_misalign_sigma = sigma_m;
+  cfg.imu.gyro_wander = {Eigen::Vector3d::Constant(sigma_d), Eigen::Vector3d::Constant(100.0)};
   // The static mean measured the bias to its noise (the g-sensitivity's part it took for bias).
   if (bias_from_static) cfg.p0.gyro_drift.setConstant(arw / std::sqrt(level_s));
   const nav::EulerAngles att{2.0 * kDeg, -3.0 * kDeg, 30.0 * kDeg};
@@ -282,18 +288,28 @@ double meanStartNees(bool bias_from_static, int draws) {
   std::mt19937_64 rng(20261224);
   std::normal_distribution<double> n01;
   const auto draw = [&](double sigma) { return Eigen::Vector3d(sigma * n01(rng), sigma * n01(rng), sigma * n01(rng)); };
-  int idx[24], m = 0;
-  for (const nav::StateBlock b : {L::kAtt, L::kGyroDrift, L::kAccelBias, L::kGyroScale, L::kAccelScale, L::kGyroGSens})
+  int idx[N], m = 0;
+  for (const nav::StateBlock b : {L::kAtt, L::kGyroDrift, L::kAccelBias, L::kGyroScale, L::kAccelScale, L::kGyroGSens,
+                                  L::kGyroMisalign, L::kAccelMisalign, L::kGyroWander})
     for (int k = 0; k < b.dof; ++k) idx[m++] = b.index + k;
   double sum = 0.0;
   for (int d = 0; d < draws; ++d) {
     const Eigen::Vector3d b = draw(sigma_b), ba = draw(sigma_a), sg = draw(sigma_sg), sa = draw(sigma_sa);
-    Eigen::Matrix3d G;
+    Eigen::Matrix3d G, M_g = Eigen::Matrix3d::Zero(), M_a = Eigen::Matrix3d::Zero();
     for (int i = 0; i < 3; ++i) G.row(i) = draw(sigma_G).transpose();
+    Eigen::Vector3d d_g = Eigen::Vector3d::Zero();
+    if constexpr (L::kHasMisalign) {
+      for (int k = 0; k < 6; ++k) {
+        M_g(nav::state::kMisalignRow[k], nav::state::kMisalignCol[k]) = sigma_m * n01(rng);
+        M_a(nav::state::kMisalignRow[k], nav::state::kMisalignCol[k]) = sigma_m * n01(rng);
+      }
+      d_g = draw(sigma_d);
+    }
     nav::Aligner a;
     EXPECT_EQ(a.configure(s, cfg), nav::Status::kOk);
     const auto n = static_cast<int>(std::lround((level_s + wait_s) / dt));
-    const Eigen::Vector3d w_meas = w_b + sg.cwiseProduct(w_b) + b + G * f_b, f_meas = f_b + sa.cwiseProduct(f_b) + ba;
+    const Eigen::Vector3d w_meas = w_b + sg.cwiseProduct(w_b) + M_g * w_b + b + d_g + G * f_b;
+    const Eigen::Vector3d f_meas = f_b + sa.cwiseProduct(f_b) + M_a * f_b + ba;
     for (int k = 1; k <= n; ++k) {
       nav::ImuIncrement inc = nav::incrementFromRates(k * dt, dt, w_meas, f_meas);
       inc.dtheta_b += draw(arw * std::sqrt(dt));
@@ -302,44 +318,54 @@ double meanStartNees(bool bias_from_static, int draws) {
     }
     nav::AlignedStart st;
     EXPECT_EQ(a.tryStart(fixAtRest(n * dt), n * dt, att.azimuth + sigma_A * n01(rng), st), nav::AlignWait::kNone);
-    const Eigen::Matrix<double, 33, 33> P0 = nav::startCovariance<33>(cfg, st);
+    const Eigen::Matrix<double, N, N> P0 = nav::startCovariance<N>(cfg, st);
     // Errors as error_state.hpp defines them: the attitude computed against true, the sensor
     // states true minus the filter's initial estimate (the drift's: st.gyro_drift0_b).
-    Eigen::Matrix<double, 33, 1> e = Eigen::Matrix<double, 33, 1>::Zero();
+    Eigen::Matrix<double, N, 1> e = Eigen::Matrix<double, N, 1>::Zero();
     const Eigen::AngleAxisd eps(st.state.q_lb * q_true.conjugate());
-    e.segment<3>(L::kAtt.index) = eps.angle() * eps.axis();
-    e.segment<3>(L::kGyroDrift.index) = b - st.gyro_drift0_b;
-    e.segment<3>(L::kAccelBias.index) = ba;
-    e.segment<3>(L::kGyroScale.index) = sg;
-    e.segment<3>(L::kAccelScale.index) = sa;
+    e.template segment<3>(L::kAtt.index) = eps.angle() * eps.axis();
+    e.template segment<3>(L::kGyroDrift.index) = b - st.gyro_drift0_b;
+    e.template segment<3>(L::kAccelBias.index) = ba;
+    e.template segment<3>(L::kGyroScale.index) = sg;
+    e.template segment<3>(L::kAccelScale.index) = sa;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) e(L::kGyroGSens.index + 3 * i + j) = G(i, j);
-    Eigen::Matrix<double, 24, 24> Ps;
-    Eigen::Matrix<double, 24, 1> es;
-    for (int i = 0; i < 24; ++i) {
+    if constexpr (L::kHasMisalign) {
+      for (int k = 0; k < 6; ++k) {
+        e(L::kGyroMisalign.index + k) = M_g(nav::state::kMisalignRow[k], nav::state::kMisalignCol[k]);
+        e(L::kAccelMisalign.index + k) = M_a(nav::state::kMisalignRow[k], nav::state::kMisalignCol[k]);
+      }
+      e.template segment<3>(L::kGyroWander.index) = d_g;
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic> Ps(m, m);
+    Eigen::Matrix<double, Eigen::Dynamic, 1> es(m);
+    for (int i = 0; i < m; ++i) {
       es(i) = e(idx[i]);
-      for (int j = 0; j < 24; ++j) Ps(i, j) = P0(idx[i], idx[j]);
+      for (int j = 0; j < m; ++j) Ps(i, j) = P0(idx[i], idx[j]);
     }
     sum += es.dot(Ps.ldlt().solve(es));
   }
-  return sum / draws;
+  return {sum / draws, m};
 }
 
 TEST(Alignment, GivenScaleAndGSensitivityStates_WhenTheFilterStartsAfterAWaitAtRest_ThenTheStartCovarianceHoldsWhatTheyDid) {
-  // Given an IMU at rest whose gyros also see g-sensitivity G f and scale factors, and whose
-  // accelerometers see biases and scale factors, drawn from the filter's own sigmas
+  // Given an IMU at rest whose gyros also see g-sensitivity G f, scale factors (and, for the
+  // 48-state layout, cross-axis coupling and an in-run drift), and whose accelerometers see
+  // biases and scale factors (and coupling), drawn from the filter's own sigmas
   constexpr int kDraws = 400;
-  const boost::math::chi_squared chi(24.0 * kDraws);
-  const double lo = boost::math::quantile(chi, 0.0005) / kDraws, hi = boost::math::quantile(chi, 0.9995) / kDraws;
   for (const bool from_static : {false, true}) {
     // When it levels for 60 s, waits 1 s (the gyros turning the attitude by (b + G f) 1 s) and
     // starts, with the static mean rate as the drift estimate or not
-    const double nees = meanStartNees(from_static, kDraws);
-    // Then the start errors of attitude and sensor states are chi-square distributed with 24 dof
-    // under startCovariance<33> (99.9 % bounds of the mean): without the g-sensitivity's part the
-    // wait's tilt or the static drift estimate (0.1 deg/s of G g) is far outside them
-    EXPECT_GT(nees, lo) << "bias from static " << from_static;
-    EXPECT_LT(nees, hi) << "bias from static " << from_static;
+    for (const auto [nees, dof] : {meanStartNees<33>(from_static, kDraws), meanStartNees<48>(from_static, kDraws)}) {
+      // Then the start errors of attitude and sensor states are chi-square distributed with
+      // their dof (24, 39) under startCovariance (99.9 % bounds of the mean): without the
+      // g-sensitivity's part the wait's tilt or the static drift estimate (0.1 deg/s of G g) is far
+      // outside them
+      const boost::math::chi_squared chi(static_cast<double>(dof) * kDraws);
+      const double lo = boost::math::quantile(chi, 0.0005) / kDraws, hi = boost::math::quantile(chi, 0.9995) / kDraws;
+      EXPECT_GT(nees, lo) << "bias from static " << from_static << ", " << dof << " dof";
+      EXPECT_LT(nees, hi) << "bias from static " << from_static << ", " << dof << " dof";
+    }
   }
 }
 

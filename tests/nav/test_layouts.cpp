@@ -205,3 +205,99 @@ TEST(Layouts, GivenAKnownScaleFactor_WhenCompensated_ThenTheIntegratedRateIsTheT
   ASSERT_EQ(ekf.predict(inc), nav::Status::kOk);
   EXPECT_NEAR((ekf.lastOmegaIbB() - w_true).norm(), 0.0, 1e-15);
 }
+
+namespace {
+nav::FilterConfig completeConfig() {
+  nav::FilterConfig cfg = testdrive::mpuConfig();
+  cfg.gps_pos_error.sigma.setConstant(2.0);
+  cfg.imu.gyro_scale.sigma.setConstant(2e-3);
+  cfg.imu.accel_scale.sigma.setConstant(1e-3);
+  cfg.imu.gyro_g_sensitivity_sigma.setConstant(1.8e-4);
+  cfg.imu.gyro_misalign_sigma = 1e-3;
+  cfg.imu.accel_misalign_sigma = 1e-3;
+  cfg.imu.gyro_wander = {Eigen::Vector3d::Constant(7e-5), Eigen::Vector3d::Constant(100.0)};
+  return cfg;
+}
+}  // namespace
+
+// Given IMU data with gyro and accelerometer cross-axis coupling and an in-run gyro drift, when the
+// 48-state filter's estimates are those values, then the rate it integrates is the true one to
+// first order in the coupling (the compensation inverts w_meas = (I + M) w + d).
+TEST(Layouts, GivenKnownMisalignmentsAndDrift_WhenCompensated_ThenTheIntegratedRateIsTheTrueOne) {
+  const nav::FilterConfig cfg = completeConfig();
+  const testdrive::Drive d = testdrive::constantVelocityDrive(1.0, {10.0, 5.0, 0.0}, cfg, 3);
+  nav::Ekf48 ekf;
+  ASSERT_EQ(ekf.initialise(cfg, d.truth.front(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), nav::Status::kOk);
+  using L = nav::StateLayout<48>;
+  Eigen::Matrix3d M_g = Eigen::Matrix3d::Zero(), M_a = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 48, 1> dx = Eigen::Matrix<double, 48, 1>::Zero();
+  for (int k = 0; k < 6; ++k) {
+    const int i = nav::state::kMisalignRow[k], j = nav::state::kMisalignCol[k];
+    M_g(i, j) = 1e-3 * (k + 1);
+    M_a(i, j) = -0.7e-3 * (k + 1);
+    dx(L::kGyroMisalign.index + k) = M_g(i, j);
+    dx(L::kAccelMisalign.index + k) = M_a(i, j);
+  }
+  const Eigen::Vector3d drift(1e-4, -2e-4, 3e-4);
+  dx.segment<3>(L::kGyroWander.index) = drift;
+  ekf.feedback(dx);
+  EXPECT_EQ(ekf.gyroMisalignment(), M_g);
+  EXPECT_EQ(ekf.accelMisalignment(), M_a);
+  EXPECT_EQ(ekf.gyroWander(), drift);
+  const Eigen::Vector3d w_true(0.1, -0.2, 0.5), f_true(1.5, -0.8, 9.8);
+  // When it integrates one sample whose sensors carry exactly those errors
+  const nav::ImuIncrement inc =
+      nav::incrementFromRates(kImuDt, kImuDt, w_true + M_g * w_true + drift, f_true + M_a * f_true);
+  ASSERT_EQ(ekf.predict(inc), nav::Status::kOk);
+  // Then the compensated rate is the truth's up to the first-order inversion's M^2 w (2e-5 rad/s
+  // here) and the drift estimate's decay over the sample towards its zero mean, exactly; without
+  // the compensation it would be off by M w + d, 3e-3 rad/s
+  const double decay = std::exp(-kImuDt / cfg.imu.gyro_wander.tau.x());
+  const Eigen::Vector3d expected =
+      w_true - M_g * M_g * w_true + (Eigen::Matrix3d::Identity() - M_g) * ((1.0 - decay) * drift);
+  EXPECT_LT((ekf.lastOmegaIbB() - expected).norm(), 1e-15);
+  EXPECT_GT((M_g * w_true + drift).norm(), 1e-3);
+}
+
+// Given a moving vehicle, when the misalignment and in-run drift columns of the GPS update's H (the
+// lever arm's rate term) are compared with central differences of the innovation, then they agree.
+TEST(Layouts, GivenTheMisalignmentAndDriftBlocks_WhenHIsDifferentiatedNumerically_ThenTheColumnsAgree) {
+  nav::FilterConfig cfg = completeConfig();
+  cfg.lever_arm_b = {0.3, 1.2, 1.4};
+  const testdrive::Drive d = testdrive::constantVelocityDrive(2.0, {10.0, 5.0, 0.0}, cfg, 3);
+  nav::NavState s = d.truth.back();
+  s.q_lb = nav::quatLbFromEuler({2.0 * kDeg, -3.0 * kDeg, 40.0 * kDeg});
+  const Eigen::Vector3d omega(0.1, -0.2, 0.3), e_gps(1.0, -2.0, 0.5), f_b(1.5, -0.8, 9.9);
+  const nav::GpsFix fix = testdrive::fixOf(d.truth.back(), {1.0, 2.0, 3.0}, Eigen::Vector3d::Constant(3.0), true);
+  const auto model = [&](const Eigen::Vector3d& w, Eigen::Matrix<double, 6, 48>& H) {
+    nav::GpsMeasurementModel m = nav::gpsMeasurementModel(cfg, s, w, fix);
+    nav::layoutMeasurement<48>(cfg, s, w, f_b, e_gps, fix, m, H);
+    return m.innovation;
+  };
+  Eigen::Matrix<double, 6, 48> H, Hx;
+  model(omega, H);
+  using L = nav::StateLayout<48>;
+  const double h = 1e-5;
+  for (int k = 0; k < 6; ++k) {
+    // Residual dM_ij: the compensated rate on axis i carries dM_ij * omega_j more.
+    const int i = nav::state::kMisalignRow[k], j = nav::state::kMisalignCol[k];
+    Eigen::Vector3d wp = omega, wm = omega;
+    wp(i) += h * omega(j);
+    wm(i) -= h * omega(j);
+    const Eigen::Matrix<double, 6, 1> dnu = (model(wp, Hx) - model(wm, Hx)) / (2.0 * h);
+    for (int r = 0; r < 6; ++r) EXPECT_NEAR(dnu(r), H(r, L::kGyroMisalign.index + k), 1e-8) << k << r;
+    // The accelerometer's coupling does not enter a position and velocity fix.
+    for (int r = 0; r < 6; ++r) EXPECT_EQ(H(r, L::kAccelMisalign.index + k), 0.0);
+  }
+  for (int i = 0; i < 3; ++i) {
+    // Residual in-run drift: the compensated rate carries it like the drift.
+    Eigen::Vector3d wp = omega, wm = omega;
+    wp(i) += h;
+    wm(i) -= h;
+    const Eigen::Matrix<double, 6, 1> dnu = (model(wp, Hx) - model(wm, Hx)) / (2.0 * h);
+    for (int r = 0; r < 6; ++r) {
+      EXPECT_NEAR(dnu(r), H(r, L::kGyroWander.index + i), 1e-8) << i << r;
+      EXPECT_EQ(H(r, L::kGyroWander.index + i), H(r, L::kGyroDrift.index + i));
+    }
+  }
+}

@@ -131,7 +131,7 @@ TEST(Propagation, StructuredEqualsDenseForBothErrorModels) {
   }
 }
 
-// Given every layout of error_state.hpp (the optional GPS-error, scale-factor and g-sensitivity blocks with the
+// Given every layout of error_state.hpp (the optional GPS-error, scale-factor, g-sensitivity, misalignment and drift blocks with the
 // sigmas of a MEMS IMU and receiver) at the moving vehicle, when discretised and propagated, then
 // the structured path equals the dense one within round-off, and its 15-state core is the 15-state
 // filter's exactly as far as the optional blocks do not reach it (zero sigma, zero motion: equal).
@@ -143,6 +143,9 @@ void compareLayout(const Point& p, std::mt19937& gen) {
   cfg.imu.accel_scale = {Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(3600.0)};
   cfg.imu.gyro_g_sensitivity_sigma.setConstant(1.8e-4);  // 0.1 deg/s/g
   cfg.imu.gyro_g_sensitivity_tau = 3600.0;
+  cfg.imu.gyro_misalign_sigma = 1e-3;
+  cfg.imu.accel_misalign_sigma = 1e-3;
+  cfg.imu.gyro_wander = {Eigen::Vector3d::Constant(7e-5), Eigen::Vector3d::Constant(100.0)};
   const Eigen::Vector3d omega_b(0.1, -0.05, 0.3), f_b = p.s.q_lb.conjugate() * p.f_l;
   Mat<N> F, Qc;
   nav::layoutModel<N>(nav::ErrorModel::kFull, p.s, p.f_l, omega_b, f_b, cfg, F, Qc);
@@ -166,6 +169,7 @@ TEST(Propagation, StructuredEqualsDenseForEveryLayout) {
   compareLayout<24>(p, gen);
   compareLayout<27>(p, gen);
   compareLayout<33>(p, gen);
+  compareLayout<48>(p, gen);
   // With the optional blocks' sigmas zero the core of layoutModel is continuousF / continuousQ.
   Mat<24> F, Qc;
   nav::layoutModel<24>(nav::ErrorModel::kFull, p.s, p.f_l, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), p.cfg, F, Qc);

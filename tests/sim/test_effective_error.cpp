@@ -189,3 +189,49 @@ TEST(FilterSetup, GivenAStaticGyroMean_WhenTheFilterIsConfigured_ThenTheInitialG
     EXPECT_EQ(keyed.p0.gyro_drift(i), 1e-4);
   }
 }
+
+namespace {
+
+TEST(EffectiveError, GivenTheCompleteLayout_WhenTheRuleIsApplied_ThenTheDriftKeepsOnlyTheTurnOnAndTheRandomWalk) {
+  // Given the MPU-6050's gyro terms (turn-on, in-run Gauss-Markov drift, rate random walk, scale
+  // factor, misalignment, g-sensitivity) and a motion that turns and fluctuates
+  sim::ImuErrors e;
+  e.gyro_turn_on = Eigen::Vector3d::Constant(0.16 * kDeg);
+  e.gyro_gm_sigma = Eigen::Vector3d::Constant(10.0 * 1.076 / 3600.0 * kDeg);
+  e.gyro_gm_tau = Eigen::Vector3d::Constant(100.0);
+  e.gyro_rrw = Eigen::Vector3d::Constant(1e-6);
+  e.gyro_g_sensitivity = 0.1 * kDeg / kG0;
+  e.gyro_scale_sigma = Eigen::Vector3d::Constant(0.002);
+  e.gyro_misalign_sigma = 1e-3;
+  e.accel_turn_on = Eigen::Vector3d::Constant(1.1e-3 * kG0);
+  e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
+  e.accel_misalign_sigma = 1e-3;
+  sim::DriveMotion motion = sim::DriveMotion::atRest();
+  motion.omega_ib_b_mean.z() = 10.0 * kDeg;
+  motion.omega_ib_b_cov(2, 2) = std::pow(10.0 * kDeg, 2);
+  motion.f_ib_b_cov(0, 0) = 1.0;
+  motion.rate_correlation_time = 2.0;
+  motion.force_correlation_time = 0.5;
+  // When the rule derives the 48-state layout's model (scale, g-sensitivity, misalignment and
+  // in-run drift states)
+  const sim::MatchedBiasModels m = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), motion, true, true, true, true);
+  // Then the drift state is the turn-on constant with the rate random walk as its only Q, the
+  // in-run drift is a state of its own with the truth's sigma and tau, and no motion-dependent
+  // error is left to the white noise or the biases
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(m.gyro.sigma(i), e.gyro_turn_on(i), 1e-18);
+    EXPECT_NEAR(2.0 * std::pow(m.gyro.sigma(i), 2) / m.gyro.tau(i), std::pow(e.gyro_rrw(i), 2), 1e-24);
+    EXPECT_NEAR(m.gyro_wander.sigma(i), e.gyro_gm_sigma(i), 1e-18);
+    EXPECT_EQ(m.gyro_wander.tau(i), 100.0);
+    EXPECT_EQ(m.gyro_extra_psd(i), 0.0);
+    EXPECT_EQ(m.accel_extra_psd(i), 0.0);
+    EXPECT_NEAR(m.accel.sigma(i), e.accel_turn_on(i), 1e-18);
+  }
+  // And without those states the same terms are in the drift (the 15-state rule above)
+  const sim::MatchedBiasModels m15 = sim::matchedBiasModel(e, Eigen::Matrix3d::Identity(), motion);
+  EXPECT_GT(m15.gyro.sigma(0), m.gyro.sigma(0));
+  EXPECT_GT(m15.gyro_extra_psd(0), 0.0);
+  EXPECT_EQ(m15.gyro_wander.sigma, Eigen::Vector3d::Zero());
+}
+
+}  // namespace

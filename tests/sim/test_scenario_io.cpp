@@ -170,7 +170,7 @@ TEST(ScenarioErrors, GivenAnUnknownProfileOrEstimator_WhenLoaded_ThenTheChoicesA
   expectError(kDrive + "filter:\n  estimators: [ekf15_full, ukf]\n", "estimators",
               "key 'filter.estimators[1]': unknown estimator 'ukf' (one of: ins_only, gps_only, ekf15_full, ekf15_paper, "
               "ekf9_paper, ekf9_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf15_oc, iekf9, iekf15, iekf18_gps, iekf21_sf, "
-              "iekf24, iekf27_gs, iekf33, ekf15_gsf, iekf15_gsf, ekf15_so, ekf15_nhc, ekf33_nhc, ekf15_zupt, ekf15_nhc_zupt, ekf16_odo, ekf16_odo_nhc, ekf16_odo_nhc_zupt, ekf17_nhc, ekf17_nhc_zupt, ekf19_nhc, ekf19_nhc_zupt)");
+              "iekf24, iekf27_gs, iekf33, ekf48, iekf48, ekf15_gsf, iekf15_gsf, ekf15_so, ekf15_nhc, ekf33_nhc, ekf15_zupt, ekf15_nhc_zupt, ekf16_odo, ekf16_odo_nhc, ekf16_odo_nhc_zupt, ekf17_nhc, ekf17_nhc_zupt, ekf19_nhc, ekf19_nhc_zupt)");
   expectError(kDrive + "filter:\n  estimators: [ekf15_full, ekf15_full]\n", "estimators",
               "key 'filter.estimators[1]': estimator 'ekf15_full' is listed twice");
   expectError(kDrive + "filter:\n  azimuth: compass\n", "azimuth", "key 'filter.azimuth': unknown azimuth source 'compass'");
