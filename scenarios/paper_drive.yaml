@@ -53,11 +53,11 @@ imu:
   rate_hz: 50       # the paper's 20 ms
 gps:
   rate_hz: 1        # the paper's 1 s; noise: the NEO-6 defaults
-# 11 500 IMU epochs x 10 filters x 300 trials = 35 M estimator-epochs (~35 s at 1 us each).
+# 11 500 IMU epochs x 11 filters x 300 trials = 38 M estimator-epochs (~38 s at 1 us each).
 trials: 300
 seed: 20180611
 filter:
-  estimators: [ins_only, gps_only, ekf9_paper, ekf15_paper, ekf15_full, ekf9_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf48]
+  estimators: [ins_only, gps_only, ekf9_paper, ekf15_paper, ekf15_full, ekf9_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf48, iekf48]
   # The paper does not say how its initial azimuth was found; a MEMS gyro cannot gyrocompass, so
   # it is taken as given (the road's known direction) to 2 deg.
   azimuth: given

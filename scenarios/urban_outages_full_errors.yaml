@@ -16,7 +16,7 @@
 # follow is the part that moves with the motion (scale factor in turns, g-sensitivity and
 # misalignment as the attitude changes against gravity) and the NEO-6's correlated position error,
 # which the receiver's reported sigma treats as white: this file measures what that costs.
-# Work: 33 000 IMU epochs x 9 filters x 200 trials = 59 M estimator-epochs.
+# Work: 33 000 IMU epochs x 10 filters x 200 trials = 66 M estimator-epochs.
 name: urban_outages_full_errors
 description: >-
   The urban_outages drive with every MPU-6050 error (modelled or not) and correlated GPS error.
@@ -83,6 +83,7 @@ seed: 4
 filter:
   # The larger layouts (nav/error_state.hpp): ekf18_gps carries the receiver's Gauss-Markov error as
   # states, ekf21_sf the scale factors, ekf24 both, ekf27_gs the GPS error and the g-sensitivity,
-  # ekf33 all of those, ekf48 also the misalignments and the gyro's in-run drift.
-  estimators: [ekf15_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf48, ekf15_paper, ekf9_paper, ins_only, gps_only]
+  # ekf33 all of those, ekf48 also the misalignments and the gyro's in-run drift, iekf48 its
+  # invariant error.
+  estimators: [ekf15_full, ekf18_gps, ekf21_sf, ekf24, ekf27_gs, ekf33, ekf48, iekf48, ekf15_paper, ekf9_paper, ins_only, gps_only]
   azimuth: gps

@@ -114,3 +114,17 @@ checks:
     anees_inside_min: binomial
     anees_effective_epochs: 25
     anees_groups: [gyro, gyro_scale, gyro_gsens]
+  # Issue 14's acceptance for the best state layout on paper_drive, the scenario's own trials and
+  # seed: position, velocity and attitude block ANEES each inside its 95 % band on at least 90 % of
+  # epochs, the ANIS on at least 90 %, the horizontal RMS within 15 % of its sigma (the issue's
+  # figures). ekf48 100 / 93.0 / 98.8 %, ANIS 96.5 %, RMS 2.6 % below; ekf33 had velocity 88.3 %
+  # (the drift's in-run wander as a random walk: README, layouts).
+  - name: paper_drive_ekf48
+    scenario: ../paper_drive.yaml
+    trials: 300
+    seed: 20180611
+    estimator: ekf48
+    anees_inside_min: 0.90
+    anees_groups: [position, velocity, attitude]
+    anis_inside_min: 0.90
+    rms_sigma_tolerance: 0.15

@@ -7,14 +7,13 @@
 #   consistency and drift assertions as ci.yaml's urban_ekf15 (see that file for every bound). The
 #   paper's EKF is optimistic after the 60 s outage (second-order gravity leak of the tilt the
 #   bias wander drives) and drifts past the 30 s and 60 s bounds.
-# - layouts_paper_drive, layouts_full_errors: issue 14's acceptance for the best state layout
-#   (ekf33, nav/error_state.hpp) on paper_drive and urban_outages_full_errors, the scenarios' own
-#   trials and seeds: the position, velocity and attitude block ANEES each inside its 95 % band on
-#   at least 90 % of epochs, the ANIS on at least 90 %, the horizontal RMS within 15 % of its
-#   sigma. Today paper_drive misses on the velocity block alone (88.3 %; 94.7-98.8 % on seeds 1-6),
-#   urban_outages_full_errors on velocity and attitude (66.6 and 81.1 %). Both below the band:
-#   the drift state holds the turn-on constant and the in-run wander as one random walk, and the
-#   misalignments are white noise; without those truth errors 98 / 92 % (README, layouts).
+# - layouts_full_errors: issue 14's acceptance for the best state layout (iekf48,
+#   nav/error_state.hpp) on urban_outages_full_errors, the scenario's own trials and seed: the
+#   position, velocity and attitude block ANEES each inside its 95 % band on at least 90 % of
+#   epochs, the ANIS on at least 90 %, the horizontal RMS within 15 % of its sigma. Today 100 /
+#   92.7 / 89.5 % (attitude above the band between the second and fifth corners; ekf48 67.4 %,
+#   ekf33 81.1 % below it: README, layouts). The same acceptance on paper_drive, which ekf48
+#   passes, is layouts.yaml's paper_drive_ekf48 (ekf33 missed it on velocity, 88.3 %).
 # - highway_1h_heading: highway_1h.yaml (issue 15), an hour of 850 s straights: the heading NEES
 #   (1 dof) inside its 95 % band on at least 90 % of epochs and no trial's heading error beyond
 #   5 sigma, for ekf15_oc and iekf15. ekf15_oc, whose bias estimates follow their Gauss-Markov
@@ -45,20 +44,11 @@ checks:
       - {outage: 1, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 30, max_m: 41.6}
       - {outage: 2, at_s: 60, max_m: 187}
-  - name: layouts_paper_drive
-    scenario: ../paper_drive.yaml
-    trials: 300
-    seed: 20180611
-    estimator: ekf33
-    anees_inside_min: 0.90
-    anees_groups: [position, velocity, attitude]
-    anis_inside_min: 0.90
-    rms_sigma_tolerance: 0.15
   - name: layouts_full_errors
     scenario: ../urban_outages_full_errors.yaml
     trials: 200
     seed: 4
-    estimator: ekf33
+    estimator: iekf48
     anees_inside_min: 0.90
     anees_groups: [position, velocity, attitude]
     anis_inside_min: 0.90
