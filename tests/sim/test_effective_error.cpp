@@ -69,8 +69,9 @@ TEST(EffectiveError, GivenATruthOfGaussMarkovBiasesAlone_WhenTheRuleIsApplied_Th
   }
 }
 
-TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_ThenSigmaCoversThemAndQIsTheTruthsWander) {
-  // Given the mpu6050-like budget: turn-on residual, instability, g-sensitivity, scale, misalignment
+// The mpu6050-like budget: turn-on residual, instability (100 s) and rate random walk, g-sensitivity,
+// scale factor and misalignment on the gyro; turn-on, scale and misalignment on the accelerometer.
+sim::ImuErrors mpu6050LikeBudget() {
   sim::ImuErrors e;
   e.gyro_turn_on = Eigen::Vector3d::Constant(0.16 * kDeg);
   e.gyro_gm_sigma = Eigen::Vector3d::Constant(10.0 * 1.076 / 3600.0 * kDeg);
@@ -82,6 +83,12 @@ TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_T
   e.accel_turn_on = Eigen::Vector3d::Constant(1.1e-3 * kG0);
   e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
   e.accel_misalign_sigma = 1e-3;
+  return e;
+}
+
+TEST(EffectiveError, GivenConstantAndMotionDependentTerms_WhenTheRuleIsApplied_ThenSigmaCoversThemAndQIsTheTruthsWander) {
+  // Given the mpu6050-like budget: turn-on residual, instability, g-sensitivity, scale, misalignment
+  const sim::ImuErrors e = mpu6050LikeBudget();
   // and a drive turning steadily at 10 deg/s, gravity on z
   sim::DriveMotion motion = sim::DriveMotion::atRest();
   motion.omega_ib_b_mean.z() = 10.0 * kDeg;
@@ -195,17 +202,7 @@ namespace {
 TEST(EffectiveError, GivenTheCompleteLayout_WhenTheRuleIsApplied_ThenTheDriftKeepsOnlyTheTurnOnAndTheRandomWalk) {
   // Given the MPU-6050's gyro terms (turn-on, in-run Gauss-Markov drift, rate random walk, scale
   // factor, misalignment, g-sensitivity) and a motion that turns and fluctuates
-  sim::ImuErrors e;
-  e.gyro_turn_on = Eigen::Vector3d::Constant(0.16 * kDeg);
-  e.gyro_gm_sigma = Eigen::Vector3d::Constant(10.0 * 1.076 / 3600.0 * kDeg);
-  e.gyro_gm_tau = Eigen::Vector3d::Constant(100.0);
-  e.gyro_rrw = Eigen::Vector3d::Constant(1e-6);
-  e.gyro_g_sensitivity = 0.1 * kDeg / kG0;
-  e.gyro_scale_sigma = Eigen::Vector3d::Constant(0.002);
-  e.gyro_misalign_sigma = 1e-3;
-  e.accel_turn_on = Eigen::Vector3d::Constant(1.1e-3 * kG0);
-  e.accel_scale_sigma = Eigen::Vector3d::Constant(1e-3);
-  e.accel_misalign_sigma = 1e-3;
+  const sim::ImuErrors e = mpu6050LikeBudget();
   sim::DriveMotion motion = sim::DriveMotion::atRest();
   motion.omega_ib_b_mean.z() = 10.0 * kDeg;
   motion.omega_ib_b_cov(2, 2) = std::pow(10.0 * kDeg, 2);
