@@ -2,6 +2,8 @@
 // registers itself here (app/commands.hpp); `insmc --help` lists them.
 // Exit codes: 0 success, 1 error, 2 scenario or config file error (FILE:LINE: ...), 3 a check failed,
 // 4 complete results that carry warnings (app/commands.hpp).
+#include <malloc.h>
+
 #include <exception>
 #include <iostream>
 #include <string>
@@ -30,6 +32,11 @@ int fail(const mc::Cluster& cluster, int code, const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Each trial allocates and frees its per-estimator record buffers (about 0.5 MB each). glibc's
+  // default thresholds hand some of them back to the kernel and page-fault them in again on the
+  // next trial (half the Monte Carlo's system time); a batch program keeps its heap instead.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   const mc::ClusterSession session(argc, argv);
   const mc::Cluster& cluster = mc::Cluster::world();
   CLI::App cli{"insmc: Monte Carlo simulation of a loosely coupled MEMS INS/GPS EKF.\n"

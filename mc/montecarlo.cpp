@@ -133,7 +133,7 @@ TrialOutput runOneTrial(const sim::Scenario& sc, const sim::Trajectory& truth, c
       TrialEstimatorRow& row = out.row.estimators[i];
       const nav::NavState& x = ep.estimate;
       const bool finite = std::isfinite(x.lat) && std::isfinite(x.lon) && std::isfinite(x.h) && x.v_l.allFinite() &&
-                          x.q_lb.coeffs().allFinite() && ep.P.allFinite();
+                          x.q_lb.coeffs().allFinite() && ep.P.topLeftCorner(ep.states, ep.states).allFinite();
       if (!finite) ++row.nonfinite_epochs;
       const double herr = rec.horizontalError();
       // End of each outage: the last epoch before GPS returns.

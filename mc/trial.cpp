@@ -442,6 +442,7 @@ TrialRun runTrial(const sim::Scenario& sc, const sim::Trajectory& shared_truth, 
         ep.estimate.v_l = f.v_l;
         ep.estimate.q_lb = T.q_lb;  // gps_only has no attitude
         ep.states = 6;
+        ep.P.topLeftCorner<6, 6>().setZero();
         const nav::earth::Radii r = nav::earth::radii(T.lat);
         const double mN = r.M + T.h, mE = (r.N + T.h) * std::cos(T.lat);
         ep.P(0, 0) = std::pow(f.pos_std_enu.y() / mN, 2);

@@ -85,7 +85,9 @@ struct TrialEpoch {
   // states), first `states` entries valid; P likewise.
   static constexpr int kMaxStates = nav::state::kComplete;
   Eigen::Matrix<double, kMaxStates, 1> error = Eigen::Matrix<double, kMaxStates, 1>::Zero();
-  Eigen::Matrix<double, kMaxStates, kMaxStates> P = Eigen::Matrix<double, kMaxStates, kMaxStates>::Zero();
+  // Only its top-left states x states is written: zeroing all 48 x 48 (18 KB) per epoch and
+  // estimator cost the Monte Carlo 8 % of its time.
+  Eigen::Matrix<double, kMaxStates, kMaxStates> P;
   int states = 0;      // the layout size (9, 15, 18, 21, 24), 6 (gps_only: position and velocity) or 0
   bool has_nis = false;  // a GPS update was attempted since the previous epoch of this estimator
   nav::GpsUpdateReport gps;  // the last such update
