@@ -254,7 +254,10 @@ class Ekf {
   // the estimates follow their conditional mean), recomputed only when dt changes.
   struct MeanDecay {
     double dt = -1.0;
-    Eigen::Vector3d gyro_drift, accel_bias, gyro_scale, accel_scale, gps_error, gyro_wander;
+    // 1 (no decay) until the first sample sets them; also keeps -Wmaybe-uninitialized quiet.
+    Eigen::Vector3d gyro_drift = Eigen::Vector3d::Ones(), accel_bias = Eigen::Vector3d::Ones(),
+                    gyro_scale = Eigen::Vector3d::Ones(), accel_scale = Eigen::Vector3d::Ones(),
+                    gps_error = Eigen::Vector3d::Ones(), gyro_wander = Eigen::Vector3d::Ones();
     double gyro_g_sens = 1.0, odo_scale = 1.0, slip_lateral = 1.0, slip_vertical = 1.0;
   };
   MeanDecay decay_;
